@@ -1,1 +1,19 @@
-//! manta-model
+//! Shell models: materials, the Kirchhoff–Love triangle, supports, loads, cavities, mass and the
+//! assembled equilibrium problem handed to the solvers.
+
+pub mod error;
+pub mod kl_triangle;
+pub mod material;
+pub mod stencil;
+
+pub use error::ModelError;
+pub use kl_triangle::{ElementOutput, KlTriangle};
+pub use material::Material;
+pub use stencil::{build_elements, EdgeCondition, StencilStats};
+pub mod cavity;
+pub mod loads;
+pub mod model;
+
+pub use cavity::{Cavity, CavityControl};
+pub use loads::Load;
+pub use model::{CavityState, ShellModel, ShellSpec};

@@ -1,1 +1,33 @@
-//! manta-solvers
+//! manta-solvers: nonlinear equilibrium solvers for manta (units mm / N / MPa).
+//!
+//! * [`Problem`]: residual `r(u, λ) = ∂Π/∂u`, load vector `q = -∂r/∂λ`, tangent
+//!   `K = ∂r/∂u` (+ low-rank terms);
+//! * [`StepConstraint`]: scalar constraints `g(u, λ) = 0` closing the bordered Newton
+//!   system (load, displacement, arc-length, volume, ...);
+//! * [`newton_solve`] / [`newton_corrector`]: (bordered) Newton with line search;
+//! * [`trace_path`]: continuation with adaptive steps, inertia monitoring, critical point
+//!   location/classification and branch switching;
+//! * [`stability_certificate`]: inertia and near-zero eigenvalues at an equilibrium.
+
+pub mod arc_length;
+pub mod constraint;
+pub mod critical;
+pub mod error;
+pub mod line_search;
+pub mod newton;
+pub mod path;
+pub mod problem;
+pub mod stability;
+
+pub use arc_length::{ArcLengthConstraint, ArcLengthKind};
+pub use constraint::{ConstraintValue, DofControl, HyperplaneConstraint, LoadControl, StepConstraint};
+pub use critical::{CriticalKind, CriticalPoint, Detection};
+pub use error::{ProblemError, SolveError};
+pub use line_search::LineSearchOptions;
+pub use newton::{newton_corrector, newton_solve, NewtonOptions, NewtonReport};
+pub use path::{
+    trace_path, ConstraintFactory, CustomStep, PathControl, PathOptions, PathPoint, PathResult,
+    StepDecision, Termination,
+};
+pub use problem::Problem;
+pub use stability::{stability_certificate, StabilityCertificate, StabilityOptions};

@@ -1,0 +1,298 @@
+//! Deterministic parallel finite-element assembly.
+
+use crate::pattern::SparsityPattern;
+use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
+
+/// Per-element buffers handed to the assembly kernel.
+///
+/// The kernel receives zeroed `gradient` (length `ndof_e = nodes.len() * dofs_per_node`,
+/// local DOF `p*dofs_per_node + c` for local node `p`) and `hessian`
+/// (`ndof_e * ndof_e`, row-major, full symmetric) buffers and fills them together with
+/// `energy`. When `want_hessian` is false the kernel may leave `hessian` untouched.
+#[derive(Clone, Debug, Default)]
+pub struct LocalContribution {
+    /// Global node list of the element.
+    pub nodes: Vec<usize>,
+    /// Element energy `E_e`.
+    pub energy: f64,
+    /// Element gradient `dE_e/du_e` (local DOF order).
+    pub gradient: Vec<f64>,
+    /// Element Hessian `d^2E_e/du_e^2`, row-major `ndof_e x ndof_e`.
+    pub hessian: Vec<f64>,
+    /// Whether the Hessian is requested.
+    pub want_hessian: bool,
+}
+
+/// Raw pointer wrapper used for the race-free colour-parallel scatter.
+#[derive(Clone, Copy)]
+struct SharedMut(*mut f64);
+// SAFETY: only used to write disjoint entries (elements of one colour share no node).
+unsafe impl Send for SharedMut {}
+unsafe impl Sync for SharedMut {}
+
+impl SharedMut {
+    /// Accessor (a method call makes closures capture the whole `Sync` wrapper).
+    fn get(&self) -> *mut f64 {
+        self.0
+    }
+}
+
+/// Deterministic parallel finite-element assembler. Built once per mesh; refills values
+/// without re-sorting.
+///
+/// Assembles `E = sum_e E_e`, `g = sum_e P_e^T g_e` and the upper triangle of
+/// `K = sum_e P_e^T H_e P_e`.
+///
+/// Determinism: elements are greedily coloured (in element order) so that no two elements
+/// of one colour share a node. Colours are processed in a fixed order, and inside a colour
+/// every global entry receives at most one contribution, so each entry is the sum of its
+/// element contributions in a fixed order (increasing colour) independently of the number
+/// of threads or scheduling; energies are summed sequentially in element order. No per-thread
+/// copies of the global arrays are needed.
+///
+/// Memory: for each element with `m` nodes, `m(m+1)/2` `u32` block offsets (12 nodes: 312 bytes)
+/// plus the node list; plus one `u32` colour-ordered element index and one `f64` energy slot.
+pub struct Assembler {
+    pattern: Arc<SparsityPattern>,
+    element_nodes: Vec<Vec<usize>>,
+    /// `offsets[off_ptr[e]..off_ptr[e+1]]`: node block index `k` for local node pairs `(p, q)`, `p <= q`,
+    /// in row-major upper order.
+    off_ptr: Vec<usize>,
+    offsets: Vec<u32>,
+    /// element indices grouped by colour; colour `c` is `color_elems[color_ptr[c]..color_ptr[c+1]]`
+    color_ptr: Vec<usize>,
+    color_elems: Vec<u32>,
+}
+
+impl Assembler {
+    /// Builds the pattern, block offsets and the element colouring.
+    ///
+    /// `element_nodes[e]` is the global node list of element `e` (any length, nodes distinct).
+    ///
+    /// # Panics
+    /// On structural errors: node index out of range, repeated node inside one element,
+    /// more than `u32::MAX` elements.
+    pub fn new(num_nodes: usize, dofs_per_node: usize, element_nodes: Vec<Vec<usize>>) -> Self {
+        assert!(element_nodes.len() < u32::MAX as usize, "too many elements");
+        let pattern = SparsityPattern::from_element_nodes(
+            num_nodes,
+            dofs_per_node,
+            element_nodes.iter().map(|v| v.as_slice()),
+        );
+        let mut off_ptr = Vec::with_capacity(element_nodes.len() + 1);
+        off_ptr.push(0usize);
+        let mut total = 0usize;
+        for nodes in &element_nodes {
+            total += nodes.len() * (nodes.len() + 1) / 2;
+            off_ptr.push(total);
+        }
+        let mut offsets = Vec::with_capacity(total);
+        for (e, nodes) in element_nodes.iter().enumerate() {
+            for p in 0..nodes.len() {
+                for q in p..nodes.len() {
+                    let (a, b) = (nodes[p], nodes[q]);
+                    assert!(p == q || a != b, "element {e} repeats node {a}");
+                    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+                    let k = pattern
+                        .node_block_offset(lo, hi)
+                        .expect("pattern contains all element node pairs");
+                    offsets.push(k as u32);
+                }
+            }
+        }
+
+        // Greedy colouring: colour of element = smallest colour not used by any of its nodes.
+        let mut node_colors: Vec<Vec<u64>> = vec![Vec::new(); num_nodes];
+        let mut elem_color = vec![0u32; element_nodes.len()];
+        let mut used: Vec<u64> = Vec::new();
+        let mut num_colors = 0usize;
+        for (e, nodes) in element_nodes.iter().enumerate() {
+            used.clear();
+            for &a in nodes {
+                let nc = &node_colors[a];
+                if used.len() < nc.len() {
+                    used.resize(nc.len(), 0);
+                }
+                for (u, w) in used.iter_mut().zip(nc) {
+                    *u |= *w;
+                }
+            }
+            let mut c = 0usize;
+            loop {
+                let w = c / 64;
+                if w >= used.len() || used[w] == u64::MAX {
+                    if w >= used.len() {
+                        break;
+                    }
+                    c = (w + 1) * 64;
+                    continue;
+                }
+                let free = !used[w];
+                c = w * 64 + free.trailing_zeros() as usize;
+                break;
+            }
+            elem_color[e] = c as u32;
+            num_colors = num_colors.max(c + 1);
+            for &a in nodes {
+                let nc = &mut node_colors[a];
+                if nc.len() <= c / 64 {
+                    nc.resize(c / 64 + 1, 0);
+                }
+                nc[c / 64] |= 1u64 << (c % 64);
+            }
+        }
+        drop(node_colors);
+        let mut color_ptr = vec![0usize; num_colors + 1];
+        for &c in &elem_color {
+            color_ptr[c as usize + 1] += 1;
+        }
+        for c in 0..num_colors {
+            color_ptr[c + 1] += color_ptr[c];
+        }
+        let mut fill = color_ptr.clone();
+        let mut color_elems = vec![0u32; element_nodes.len()];
+        for (e, &c) in elem_color.iter().enumerate() {
+            color_elems[fill[c as usize]] = e as u32;
+            fill[c as usize] += 1;
+        }
+        Self {
+            pattern: Arc::new(pattern),
+            element_nodes,
+            off_ptr,
+            offsets,
+            color_ptr,
+            color_elems,
+        }
+    }
+
+    /// The (shared) sparsity pattern.
+    pub fn pattern(&self) -> &Arc<SparsityPattern> {
+        &self.pattern
+    }
+
+    /// Number of elements.
+    pub fn num_elements(&self) -> usize {
+        self.element_nodes.len()
+    }
+
+    /// Global node list of element `e`.
+    pub fn element_nodes(&self, e: usize) -> &[usize] {
+        &self.element_nodes[e]
+    }
+
+    /// Number of colours of the element colouring (parallel phases per assembly).
+    pub fn num_colors(&self) -> usize {
+        self.color_ptr.len() - 1
+    }
+
+    /// Loops over all elements in parallel (rayon, colour by colour) and assembles
+    /// `E = sum_e E_e` (returned), `gradient = sum_e P_e^T g_e` (zeroed first) and, when
+    /// `values` is `Some`, the upper triangle of `K = sum_e P_e^T H_e P_e` into the
+    /// pattern's value array (zeroed first; only `H_e` entries that map to `row <= col`
+    /// are read, i.e. the kernel must supply a symmetric `H_e`).
+    ///
+    /// The result is bit-for-bit deterministic independent of thread count. Kernel errors:
+    /// the error of the lowest element index is returned (all elements are still evaluated).
+    ///
+    /// # Panics
+    /// If `gradient.len() != n` or `values.len() != nnz`, or if the kernel resizes its buffers.
+    pub fn assemble<F, E>(
+        &self,
+        gradient: &mut [f64],
+        values: Option<&mut [f64]>,
+        kernel: F,
+    ) -> Result<f64, E>
+    where
+        F: Fn(usize, &mut LocalContribution) -> Result<(), E> + Sync,
+        E: Send,
+    {
+        let pat = &*self.pattern;
+        let d = pat.dofs_per_node();
+        assert_eq!(gradient.len(), pat.n(), "gradient length must equal n");
+        gradient.fill(0.0);
+        let want_hessian = values.is_some();
+        let vals_ptr = match values {
+            Some(v) => {
+                assert_eq!(v.len(), pat.nnz(), "values length must equal nnz");
+                v.fill(0.0);
+                SharedMut(v.as_mut_ptr())
+            }
+            None => SharedMut(std::ptr::null_mut()),
+        };
+        let grad_ptr = SharedMut(gradient.as_mut_ptr());
+        let mut energies = vec![0.0f64; self.num_elements()];
+        let energy_ptr = SharedMut(energies.as_mut_ptr());
+        let first_error: Mutex<Option<(usize, E)>> = Mutex::new(None);
+        let col_ptr = pat.col_ptr();
+
+        for c in 0..self.num_colors() {
+            let elems = &self.color_elems[self.color_ptr[c]..self.color_ptr[c + 1]];
+            elems
+                .par_iter()
+                .for_each_init(LocalContribution::default, |local, &e| {
+                    let e = e as usize;
+                    let nodes = &self.element_nodes[e];
+                    let ndof = nodes.len() * d;
+                    local.nodes.clear();
+                    local.nodes.extend_from_slice(nodes);
+                    local.energy = 0.0;
+                    local.gradient.clear();
+                    local.gradient.resize(ndof, 0.0);
+                    local.hessian.clear();
+                    local.hessian.resize(ndof * ndof, 0.0);
+                    local.want_hessian = want_hessian;
+                    if let Err(err) = kernel(e, local) {
+                        let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                        if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
+                            *guard = Some((e, err));
+                        }
+                        return;
+                    }
+                    assert!(
+                        local.gradient.len() == ndof && local.hessian.len() == ndof * ndof,
+                        "kernel must not resize the local buffers"
+                    );
+                    // SAFETY: elements of one colour share no node, so the gradient entries,
+                    // energy slot and (node-pair block) value entries written here are disjoint
+                    // from those written by any concurrently processed element; all indices are
+                    // in bounds by construction of the pattern and offsets.
+                    unsafe {
+                        *energy_ptr.get().add(e) = local.energy;
+                        for (p, &a) in nodes.iter().enumerate() {
+                            for i in 0..d {
+                                *grad_ptr.get().add(a * d + i) += local.gradient[p * d + i];
+                            }
+                        }
+                        if want_hessian {
+                            let offs = &self.offsets[self.off_ptr[e]..self.off_ptr[e + 1]];
+                            let h = &local.hessian;
+                            let mut t = 0usize;
+                            for p in 0..nodes.len() {
+                                for q in p..nodes.len() {
+                                    let k = offs[t] as usize;
+                                    t += 1;
+                                    let (a, b) = (nodes[p], nodes[q]);
+                                    // global block (row node, col node) with row node <= col node,
+                                    // and the matching local node indices (lr, lc).
+                                    let (cn, lr, lc) = if a <= b { (b, p, q) } else { (a, q, p) };
+                                    for j in 0..d {
+                                        let base = col_ptr[cn * d + j] + k * d;
+                                        let imax = if p == q { j + 1 } else { d };
+                                        for i in 0..imax {
+                                            *vals_ptr.get().add(base + i) +=
+                                                h[(lr * d + i) * ndof + lc * d + j];
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                });
+        }
+        if let Some((_, err)) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(err);
+        }
+        Ok(energies.iter().sum())
+    }
+}

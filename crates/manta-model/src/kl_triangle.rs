@@ -1,0 +1,546 @@
+//! Rotation-free Kirchhoff–Love shell triangle (positions only, total Lagrangian).
+//!
+//! Energy of one element with reference area `A`, thickness `t`:
+//!
+//! `Pi_e = A [ t W_m(E) + t^3/12 W_b(kappa) ]`
+//!
+//! * Membrane: constant-strain triangle, `F = sum_k x_k (grad N_k)^T` (3x2, reference frame of the
+//!   element where the reference metric is the identity), `E = 1/2 (F^T F - I)`.
+//! * Bending: the second fundamental form is averaged over the element with the divergence
+//!   theorem, `int_A phi_,ab dA = sum_i l_i g_i[:, a] nu_i,b`, where `g_i = d_t,i t_i^T + d_nu,i nu_i^T`
+//!   is the surface gradient at the mid-point of edge `i` (`t_i`, `nu_i` its unit tangent and outward
+//!   conormal), `d_t,i = (x_b - x_a)/l_i` (exact for quadratic fields) and `d_nu,i` a conormal
+//!   derivative shared by the two triangles of the edge (see [`crate::stencil`]). Then
+//!   `G_ab = 1/A sym(sum_i ...)`, `b_ab = n . G_ab` with `n` the unit normal of the deformed triangle,
+//!   `kappa = b - b_ref`. Because `G` is linear in the positions and the edge gradients are shared,
+//!   curvature sums telescope between neighbours (constant-curvature patch test on any mesh).
+//!
+//! Voigt form with engineering shear everywhere: `E = (E11, E22, 2E12)`, `kappa = (k11, k22, 2k12)`.
+
+use crate::material::Material;
+use crate::ModelError;
+
+/// How the conormal derivative at one edge mid-point is built from nodal positions:
+/// `d_nu = P sum_k w_k x_k`, with `P = I` or `P = u u^T` (clamped edges and symmetry planes).
+#[derive(Clone, Debug)]
+pub struct EdgeStencil {
+    /// Local indices of the edge end points `a -> b` (counter-clockwise in the element).
+    pub a: usize,
+    pub b: usize,
+    /// Coefficients of `d_t` in `G` (already divided by the edge length), Voigt.
+    pub alpha: [f64; 3],
+    /// Coefficients of `d_nu` in `G`, Voigt.
+    pub beta: [f64; 3],
+    /// `(local node, weight)` pairs of the conormal derivative.
+    pub weights: Vec<(usize, f64)>,
+    /// Unit direction `u` when the conormal derivative is projected (`P = u u^T`).
+    pub projector: Option<[f64; 3]>,
+}
+
+/// Reference data of one element.
+#[derive(Clone, Debug)]
+pub struct KlTriangle {
+    /// Global node numbers; the first three are the triangle's own vertices.
+    pub nodes: Vec<usize>,
+    /// Gradients of the linear shape functions of vertices 0..3 in the element frame.
+    pub grad_n: [[f64; 2]; 3],
+    pub area: f64,
+    pub thickness: f64,
+    pub material: Material,
+    pub edges: [EdgeStencil; 3],
+    /// Reference value of `b` (Voigt), so the reference state is stress free.
+    pub b_ref: [f64; 3],
+}
+
+/// Energy, gradient and (optionally) Hessian of one element.
+pub struct ElementOutput<'a> {
+    pub energy: &'a mut f64,
+    pub gradient: &'a mut [f64],
+    pub hessian: Option<&'a mut [f64]>,
+}
+
+/// Split of an element energy into membrane and bending parts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnergySplit {
+    pub membrane: f64,
+    pub bending: f64,
+}
+
+type Mat3 = [[f64; 3]; 3];
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+/// `[a]x` with `[a]x b = a x b`.
+fn skew(a: [f64; 3]) -> Mat3 {
+    [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
+}
+fn matmul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    c
+}
+fn transpose(a: &Mat3) -> Mat3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = a[j][i];
+        }
+    }
+    c
+}
+
+impl KlTriangle {
+    /// The linear map `G_c = sum_k M[k][c] x_k` (3x3 blocks), for every local node `k`, Voigt `c`.
+    pub fn curvature_operator(&self) -> Vec<[Mat3; 3]> {
+        let mut m = vec![[[[0.0; 3]; 3]; 3]; self.nodes.len()];
+        let add_scaled = |blk: &mut Mat3, s: f64, proj: Option<[f64; 3]>| match proj {
+            None => {
+                for d in 0..3 {
+                    blk[d][d] += s;
+                }
+            }
+            Some(u) => {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        blk[i][j] += s * u[i] * u[j];
+                    }
+                }
+            }
+        };
+        for edge in &self.edges {
+            for c in 0..3 {
+                add_scaled(&mut m[edge.b][c], edge.alpha[c], None);
+                add_scaled(&mut m[edge.a][c], -edge.alpha[c], None);
+                for &(k, w) in &edge.weights {
+                    add_scaled(&mut m[k][c], edge.beta[c] * w, edge.projector);
+                }
+            }
+        }
+        m
+    }
+
+    /// `G` (Voigt, three 3-vectors) at positions `x` (local order).
+    pub fn curvature_vectors(&self, x: &[[f64; 3]], op: &[[Mat3; 3]]) -> [[f64; 3]; 3] {
+        let mut g = [[0.0; 3]; 3];
+        for (k, blocks) in op.iter().enumerate() {
+            for c in 0..3 {
+                for i in 0..3 {
+                    g[c][i] += blocks[c][i][0] * x[k][0] + blocks[c][i][1] * x[k][1] + blocks[c][i][2] * x[k][2];
+                }
+            }
+        }
+        g
+    }
+
+    /// Unit normal of the triangle spanned by the first three positions.
+    pub fn unit_normal(x: &[[f64; 3]]) -> Result<([f64; 3], f64), ModelError> {
+        let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
+        let r = dot(z, z).sqrt();
+        if !(r.is_finite() && r > 0.0) {
+            return Err(ModelError::Element("degenerate (collapsed) triangle in the deformed state".into()));
+        }
+        Ok(([z[0] / r, z[1] / r, z[2] / r], r))
+    }
+
+    /// Reference second fundamental form (Voigt) at reference positions `x_ref`.
+    pub fn second_form(&self, x: &[[f64; 3]]) -> Result<[f64; 3], ModelError> {
+        let op = self.curvature_operator();
+        let g = self.curvature_vectors(x, &op);
+        let (n, _) = Self::unit_normal(x)?;
+        Ok([dot(n, g[0]), dot(n, g[1]), dot(n, g[2])])
+    }
+
+    /// Membrane strain and deformation gradient columns at positions `x`.
+    fn membrane_strain(&self, x: &[[f64; 3]]) -> ([f64; 3], [[f64; 3]; 2]) {
+        let mut f = [[0.0; 3]; 2];
+        for k in 0..3 {
+            for a in 0..2 {
+                for i in 0..3 {
+                    f[a][i] += x[k][i] * self.grad_n[k][a];
+                }
+            }
+        }
+        let e = [0.5 * (dot(f[0], f[0]) - 1.0), 0.5 * (dot(f[1], f[1]) - 1.0), dot(f[0], f[1])];
+        (e, f)
+    }
+
+    /// Membrane and bending energies at positions `x` (local order), without derivatives.
+    pub fn energy_split(&self, x: &[[f64; 3]]) -> Result<EnergySplit, ModelError> {
+        let (e, _) = self.membrane_strain(x);
+        let wm = self.material.membrane(e)?.energy;
+        let kappa = {
+            let b = self.second_form(x)?;
+            [b[0] - self.b_ref[0], b[1] - self.b_ref[1], b[2] - self.b_ref[2]]
+        };
+        let wb = crate::material::linear_state(&self.material.linear_tangent(), kappa).energy;
+        let t = self.thickness;
+        Ok(EnergySplit { membrane: self.area * t * wm, bending: self.area * t * t * t / 12.0 * wb })
+    }
+
+    /// Energy, gradient (3 per local node) and Hessian (row-major, full) at positions `x`.
+    /// Output buffers must be zeroed by the caller; results are added.
+    pub fn evaluate(&self, x: &[[f64; 3]], out: ElementOutput<'_>) -> Result<(), ModelError> {
+        let nl = self.nodes.len();
+        let nd = 3 * nl;
+        let t = self.thickness;
+        let a0 = self.area;
+
+        // ---------------- membrane (vertices 0..3)
+        let (e, f) = self.membrane_strain(x);
+        let st = self.material.membrane(e)?;
+        let wm = a0 * t;
+        *out.energy += wm * st.energy;
+        // dE_c/dx_k as 3-vectors
+        let mut de = [[[0.0; 3]; 3]; 3]; // [k][c][i]
+        for (k, dek) in de.iter_mut().enumerate() {
+            let g = self.grad_n[k];
+            for i in 0..3 {
+                dek[0][i] = g[0] * f[0][i];
+                dek[1][i] = g[1] * f[1][i];
+                dek[2][i] = g[0] * f[1][i] + g[1] * f[0][i];
+            }
+        }
+        for k in 0..3 {
+            for i in 0..3 {
+                out.gradient[3 * k + i] += wm * (st.stress[0] * de[k][0][i] + st.stress[1] * de[k][1][i] + st.stress[2] * de[k][2][i]);
+            }
+        }
+
+        // ---------------- bending
+        let op = self.curvature_operator();
+        let g = self.curvature_vectors(x, &op);
+        let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
+        let r = dot(z, z).sqrt();
+        if !(r.is_finite() && r > 0.0) {
+            return Err(ModelError::Element("degenerate (collapsed) triangle in the deformed state".into()));
+        }
+        let n = [z[0] / r, z[1] / r, z[2] / r];
+        let kappa = [dot(n, g[0]) - self.b_ref[0], dot(n, g[1]) - self.b_ref[1], dot(n, g[2]) - self.b_ref[2]];
+        let cb = self.material.linear_tangent();
+        let wb = a0 * t * t * t / 12.0;
+        let mut dbend = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                dbend[i][j] = wb * cb[i][j];
+            }
+        }
+        let mut m = [0.0; 3];
+        for i in 0..3 {
+            m[i] = dbend[i][0] * kappa[0] + dbend[i][1] * kappa[1] + dbend[i][2] * kappa[2];
+        }
+        *out.energy += 0.5 * (m[0] * kappa[0] + m[1] * kappa[1] + m[2] * kappa[2]);
+
+        // dz/dx_k for the three vertices, and J_k = dn/dx_k = P Z_k / r
+        let e1 = sub(x[1], x[0]);
+        let e2 = sub(x[2], x[0]);
+        let zk: [Mat3; 3] = {
+            let s1 = skew(e1);
+            let s2 = skew(e2);
+            let mut z0 = [[0.0; 3]; 3];
+            let mut z1 = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    z0[i][j] = s2[i][j] - s1[i][j];
+                    z1[i][j] = -s2[i][j];
+                }
+            }
+            [z0, z1, s1]
+        };
+        let mut proj = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                proj[i][j] = (if i == j { 1.0 } else { 0.0 }) - n[i] * n[j];
+            }
+        }
+        let jk: [Mat3; 3] = {
+            let mut out = [[[0.0; 3]; 3]; 3];
+            for k in 0..3 {
+                let pz = matmul(&proj, &zk[k]);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        out[k][i][j] = pz[i][j] / r;
+                    }
+                }
+            }
+            out
+        };
+        // db_c/dx_k = M_kc^T n + [k<3] J_k^T G_c, stored as db[k][c][i]
+        let mut db = vec![[[0.0; 3]; 3]; nl];
+        for k in 0..nl {
+            for c in 0..3 {
+                let mk = &op[k][c];
+                for i in 0..3 {
+                    db[k][c][i] = mk[0][i] * n[0] + mk[1][i] * n[1] + mk[2][i] * n[2];
+                }
+                if k < 3 {
+                    for i in 0..3 {
+                        db[k][c][i] += jk[k][0][i] * g[c][0] + jk[k][1][i] * g[c][1] + jk[k][2][i] * g[c][2];
+                    }
+                }
+            }
+        }
+        for k in 0..nl {
+            for i in 0..3 {
+                out.gradient[3 * k + i] += m[0] * db[k][0][i] + m[1] * db[k][1][i] + m[2] * db[k][2][i];
+            }
+        }
+
+        let Some(h) = out.hessian else {
+            return Ok(());
+        };
+
+        // membrane Hessian: dE^T C dE + S . d2E
+        for j in 0..3 {
+            for k in 0..3 {
+                let gj = self.grad_n[j];
+                let gk = self.grad_n[k];
+                let geo = st.stress[0] * gj[0] * gk[0] + st.stress[1] * gj[1] * gk[1] + st.stress[2] * (gj[0] * gk[1] + gj[1] * gk[0]);
+                for p in 0..3 {
+                    for q in 0..3 {
+                        let mut v = 0.0;
+                        for c in 0..3 {
+                            for d in 0..3 {
+                                v += de[j][c][p] * st.tangent[c][d] * de[k][d][q];
+                            }
+                        }
+                        if p == q {
+                            v += geo;
+                        }
+                        h[(3 * j + p) * nd + 3 * k + q] += wm * v;
+                    }
+                }
+            }
+        }
+
+        // bending material part: db^T D db
+        let mut ddb = vec![[[0.0; 3]; 3]; nl]; // D db, [k][c][i]
+        for k in 0..nl {
+            for c in 0..3 {
+                for i in 0..3 {
+                    ddb[k][c][i] = dbend[c][0] * db[k][0][i] + dbend[c][1] * db[k][1][i] + dbend[c][2] * db[k][2][i];
+                }
+            }
+        }
+        for j in 0..nl {
+            for p in 0..3 {
+                let row = (3 * j + p) * nd;
+                for k in 0..nl {
+                    for q in 0..3 {
+                        h[row + 3 * k + q] += db[j][0][p] * ddb[k][0][q] + db[j][1][p] * ddb[k][1][q] + db[j][2][p] * ddb[k][2][q];
+                    }
+                }
+            }
+        }
+
+        // bending geometric part: m . d2b
+        // (1) d2(n.v)/dx_j dx_k for vertices with v = sum_c m_c G_c
+        let mut v = [0.0; 3];
+        for c in 0..3 {
+            for i in 0..3 {
+                v[i] += m[c] * g[c][i];
+            }
+        }
+        let vn = dot(v, n);
+        let w = {
+            let mut w = [0.0; 3];
+            for i in 0..3 {
+                w[i] = (v[i] - vn * n[i]) / r;
+            }
+            w
+        };
+        let mut hzz = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let delta = if i == j { 1.0 } else { 0.0 };
+                hzz[i][j] = (-v[i] * n[j] - n[i] * v[j] - vn * delta + 3.0 * vn * n[i] * n[j]) / (r * r);
+            }
+        }
+        // C = -[w]x enters the bilinear part of z = e1 x e2: H01 = C, H02 = -C, H12 = C.
+        let cw = {
+            let s = skew(w);
+            let mut c = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    c[i][j] = -s[i][j];
+                }
+            }
+            c
+        };
+        for j in 0..3 {
+            let zt = transpose(&zk[j]);
+            let zh = matmul(&zt, &hzz);
+            for k in 0..3 {
+                let mut blk = matmul(&zh, &zk[k]);
+                let sign = match (j, k) {
+                    (0, 1) | (1, 2) => 1.0,
+                    (0, 2) => -1.0,
+                    (1, 0) | (2, 1) => -1.0, // transpose of C = -C
+                    (2, 0) => 1.0,
+                    _ => 0.0,
+                };
+                if sign != 0.0 {
+                    for p in 0..3 {
+                        for q in 0..3 {
+                            blk[p][q] += sign * cw[p][q];
+                        }
+                    }
+                }
+                for p in 0..3 {
+                    for q in 0..3 {
+                        h[(3 * j + p) * nd + 3 * k + q] += blk[p][q];
+                    }
+                }
+            }
+        }
+        // (2) cross terms J_j^T Q_k + Q_j^T J_k with Q_k = sum_c m_c M_kc
+        for k in 0..nl {
+            let mut qk = [[0.0; 3]; 3];
+            for c in 0..3 {
+                for p in 0..3 {
+                    for q in 0..3 {
+                        qk[p][q] += m[c] * op[k][c][p][q];
+                    }
+                }
+            }
+            for j in 0..3 {
+                let blk = matmul(&transpose(&jk[j]), &qk); // rows: x_j comps, cols: x_k comps
+                for p in 0..3 {
+                    for q in 0..3 {
+                        h[(3 * j + p) * nd + 3 * k + q] += blk[p][q];
+                        h[(3 * k + q) * nd + 3 * j + p] += blk[p][q];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stencil::TriangleFrame;
+
+    /// Small deterministic pseudo-random generator for test configurations.
+    pub(crate) struct Lcg(u64);
+    impl Lcg {
+        pub(crate) fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    fn synthetic_element(material: Material, rng: &mut Lcg) -> KlTriangle {
+        let x = [[0.0, 0.0, 0.0], [1.1, 0.1, 0.05], [0.3, 0.9, -0.1]];
+        let frame = TriangleFrame::new(x).unwrap();
+        let nl = 8;
+        let edges: Vec<EdgeStencil> = (0..3)
+            .map(|i| {
+                let (a, b, l, t, nu) = frame.edge(i);
+                let weights = (0..nl).map(|k| (k, rng.next())).collect();
+                let projector = if i == 1 {
+                    let u = [rng.next(), rng.next(), rng.next()];
+                    let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+                    Some([u[0] / n, u[1] / n, u[2] / n])
+                } else {
+                    None
+                };
+                EdgeStencil {
+                    a,
+                    b,
+                    alpha: [t[0] * nu[0], t[1] * nu[1], t[0] * nu[1] + t[1] * nu[0]],
+                    beta: [l * nu[0] * nu[0], l * nu[1] * nu[1], 2.0 * l * nu[0] * nu[1]],
+                    weights,
+                    projector,
+                }
+            })
+            .collect();
+        KlTriangle {
+            nodes: (0..nl).collect(),
+            grad_n: frame.grad_n,
+            area: frame.area,
+            thickness: 0.3,
+            material,
+            edges: [edges[0].clone(), edges[1].clone(), edges[2].clone()],
+            b_ref: [0.2 * rng.next(), 0.2 * rng.next(), 0.2 * rng.next()],
+        }
+    }
+
+    fn energy(el: &KlTriangle, x: &[[f64; 3]]) -> f64 {
+        let mut e = 0.0;
+        let mut g = vec![0.0; 3 * x.len()];
+        el.evaluate(x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: None }).unwrap();
+        e
+    }
+
+    fn gradient(el: &KlTriangle, x: &[[f64; 3]]) -> Vec<f64> {
+        let mut e = 0.0;
+        let mut g = vec![0.0; 3 * x.len()];
+        el.evaluate(x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: None }).unwrap();
+        g
+    }
+
+    /// Gradient and Hessian against central differences on strongly deformed random states.
+    #[test]
+    fn gradient_and_hessian_match_finite_differences() {
+        let mut rng = Lcg(7);
+        for material in [
+            Material::StVenantKirchhoff { youngs: 10.0, poisson: 0.3 },
+            Material::NeoHookean { youngs: 10.0, poisson: 0.45 },
+            Material::IncompressibleNeoHookean { shear_modulus: 3.0 },
+        ] {
+            for _trial in 0..3 {
+                let el = synthetic_element(material, &mut rng);
+                let nl = el.nodes.len();
+                let base = [[0.0, 0.0, 0.0], [1.1, 0.1, 0.05], [0.3, 0.9, -0.1]];
+                let x: Vec<[f64; 3]> = (0..nl)
+                    .map(|k| {
+                        let b = if k < 3 { base[k] } else { [rng.next(), rng.next(), rng.next()] };
+                        [b[0] + 0.3 * rng.next(), b[1] + 0.3 * rng.next(), b[2] + 0.3 * rng.next()]
+                    })
+                    .collect();
+                let nd = 3 * nl;
+                let mut e = 0.0;
+                let mut g = vec![0.0; nd];
+                let mut h = vec![0.0; nd * nd];
+                el.evaluate(&x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: Some(&mut h) }).unwrap();
+                let step = 1e-5;
+                let gmax = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let hmax = h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let mut worst_g = 0.0_f64;
+                let mut worst_h = 0.0_f64;
+                for d in 0..nd {
+                    let mut xp = x.clone();
+                    let mut xm = x.clone();
+                    xp[d / 3][d % 3] += step;
+                    xm[d / 3][d % 3] -= step;
+                    let fd = (energy(&el, &xp) - energy(&el, &xm)) / (2.0 * step);
+                    worst_g = worst_g.max((fd - g[d]).abs() / gmax);
+                    let (gp, gm) = (gradient(&el, &xp), gradient(&el, &xm));
+                    for r in 0..nd {
+                        let fd = (gp[r] - gm[r]) / (2.0 * step);
+                        worst_h = worst_h.max((fd - h[r * nd + d]).abs() / hmax);
+                    }
+                }
+                assert!(worst_g < 1e-7, "{material:?}: gradient error {worst_g:e}");
+                assert!(worst_h < 1e-6, "{material:?}: Hessian error {worst_h:e}");
+                for r in 0..nd {
+                    for c in 0..nd {
+                        assert!((h[r * nd + c] - h[c * nd + r]).abs() <= 1e-12 * hmax, "Hessian not symmetric");
+                    }
+                }
+            }
+        }
+    }
+}

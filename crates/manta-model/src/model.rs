@@ -1,0 +1,658 @@
+//! The assembled shell model: reference mesh, elements, supports, loads and cavities, exposed to
+//! the solvers as a [`manta_solvers::Problem`] in the nodal displacements `u` (3 per node).
+//!
+//! Total potential at load factor `lambda`:
+//! `Pi(u) = sum_e Pi_e(X + u) - lambda f_s . u - f_d . u - sum_cavities W_c(V_c(X + u))`,
+//! with `W_c = lambda p_ref (V - V_0)` (pressure control) or `p_s V_s ln V - p_amb V` (isothermal
+//! gas). Fixed DOFs take `u_i = lambda ubar_i` and are eliminated (zero residual, identity rows).
+
+use std::sync::Arc;
+
+use manta_linalg::{Assembler, LocalContribution, LowRankTerm, SparsityPattern, SymmetricMatrix};
+use manta_mesh::{Topology, TriMesh};
+use manta_solvers::{Problem, ProblemError};
+
+use crate::cavity::{add_volume_gradient, for_each_volume_hessian_block, volume, Cavity, CavityControl};
+use crate::kl_triangle::{ElementOutput, KlTriangle};
+use crate::loads::{planar_angle, unwrapped_end_angles, Load};
+use crate::material::Material;
+use crate::stencil::{build_elements, EdgeCondition, StencilStats};
+use crate::ModelError;
+
+/// Rule assigning a rotational condition to boundary edges by their reference end points.
+pub type EdgeRule = Box<dyn Fn([f64; 3], [f64; 3]) -> Option<EdgeCondition> + Send + Sync>;
+
+/// Everything needed to build a [`ShellModel`].
+pub struct ShellSpec {
+    pub mesh: TriMesh,
+    /// Thickness (mm) per element, or one value for all.
+    pub thickness: Vec<f64>,
+    /// Material per element, or one for all.
+    pub material: Vec<Material>,
+    /// Mass density (tonne/mm^3).
+    pub density: f64,
+    /// First matching rule wins; boundary edges matched by none are free.
+    pub edge_rules: Vec<EdgeRule>,
+    /// Fixed DOFs `(node, component, ubar)`: `u = lambda * ubar` (ubar = 0 for supports).
+    pub constraints: Vec<(usize, usize, f64)>,
+    pub loads: Vec<Load>,
+    pub cavities: Vec<Cavity>,
+}
+
+impl ShellSpec {
+    pub fn new(mesh: TriMesh, thickness: f64, material: Material) -> Self {
+        ShellSpec {
+            mesh,
+            thickness: vec![thickness],
+            material: vec![material],
+            density: 0.0,
+            edge_rules: Vec::new(),
+            constraints: Vec::new(),
+            loads: Vec::new(),
+            cavities: Vec::new(),
+        }
+    }
+
+    /// Fixes the listed components of every node matching `pred`.
+    pub fn fix_nodes_where(&mut self, pred: impl Fn([f64; 3]) -> bool, components: &[usize]) -> usize {
+        let nodes = self.mesh.nodes_where(pred);
+        for &n in &nodes {
+            for &c in components {
+                self.constraints.push((n, c, 0.0));
+            }
+        }
+        nodes.len()
+    }
+
+    /// Adds an edge rule for boundary edges whose both end points satisfy `pred`.
+    pub fn edges_where(&mut self, pred: impl Fn([f64; 3]) -> bool + Send + Sync + 'static, condition: EdgeCondition) {
+        self.edge_rules.push(Box::new(move |a, b| (pred(a) && pred(b)).then_some(condition)));
+    }
+}
+
+enum Extra {
+    CavityTriangle { cavity: usize, triangle: [usize; 3] },
+    RowMomentEnd { load: usize, row: usize },
+}
+
+/// Assembled shell model.
+pub struct ShellModel {
+    pub mesh: TriMesh,
+    pub topology: Topology,
+    pub elements: Vec<KlTriangle>,
+    pub stencil_stats: StencilStats,
+    pub density: f64,
+    pub fixed: Vec<bool>,
+    pub prescribed: Vec<f64>,
+    pub loads: Vec<Load>,
+    pub cavities: Vec<Cavity>,
+    reference_volumes: Vec<f64>,
+    assembler: Assembler,
+    extras: Vec<Extra>,
+    f_scaled: Vec<f64>,
+    f_dead: Vec<f64>,
+    any_prescribed: bool,
+    force_scale: f64,
+}
+
+/// Per-cavity state at a configuration.
+#[derive(Clone, Copy, Debug)]
+pub struct CavityState {
+    pub volume: f64,
+    /// Gauge pressure acting on the walls (MPa).
+    pub pressure: f64,
+}
+
+fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, ModelError> {
+    match values.len() {
+        1 => Ok(vec![values[0]; n]),
+        m if m == n => Ok(values.to_vec()),
+        m => Err(ModelError::invalid(field, format!("{m} values"), &format!("1 or {n} (one per element)"))),
+    }
+}
+
+impl ShellModel {
+    pub fn new(spec: ShellSpec) -> Result<Self, ModelError> {
+        let mesh = spec.mesh;
+        let nt = mesh.triangles.len();
+        let nn = mesh.nodes.len();
+        if nt == 0 {
+            return Err(ModelError::Mesh("mesh has no triangles".into()));
+        }
+        let thickness = per_element(&spec.thickness, nt, "thickness")?;
+        for &t in &thickness {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(ModelError::invalid("thickness", t, "a finite value > 0 mm"));
+            }
+        }
+        let material = per_element(&spec.material, nt, "material")?;
+        for m in &material {
+            m.validate()?;
+        }
+        if !(spec.density.is_finite() && spec.density >= 0.0) {
+            return Err(ModelError::invalid("density", spec.density, "a finite value >= 0 tonne/mm^3"));
+        }
+        let topology = Topology::new(&mesh).map_err(|e| ModelError::Mesh(e.to_string()))?;
+        let rules = &spec.edge_rules;
+        let condition = |edge: usize| {
+            let [a, b] = topology.edges[edge];
+            rules.iter().find_map(|r| r(mesh.nodes[a], mesh.nodes[b])).unwrap_or(EdgeCondition::Free)
+        };
+        let (elements, stencil_stats) = build_elements(&mesh, &topology, &thickness, &material, &condition)?;
+
+        let mut fixed = vec![false; 3 * nn];
+        let mut prescribed = vec![0.0; 3 * nn];
+        for &(node, comp, value) in &spec.constraints {
+            if node >= nn || comp > 2 {
+                return Err(ModelError::invalid("constraint", format!("node {node} component {comp}"), "an existing node and component 0..=2"));
+            }
+            if !value.is_finite() {
+                return Err(ModelError::invalid("prescribed displacement", value, "a finite value (mm)"));
+            }
+            fixed[3 * node + comp] = true;
+            prescribed[3 * node + comp] = value;
+        }
+        let any_prescribed = prescribed.iter().any(|&v| v != 0.0);
+
+        // Element node lists for the sparsity pattern: shells, cavity triangles, moment row ends.
+        let mut lists: Vec<Vec<usize>> = elements.iter().map(|e| e.nodes.clone()).collect();
+        let mut extras = Vec::new();
+        for (c, cavity) in spec.cavities.iter().enumerate() {
+            for &t in &cavity.triangles {
+                if t.iter().any(|&n| n >= nn) {
+                    return Err(ModelError::invalid("cavity triangle", format!("{t:?}"), "existing node numbers"));
+                }
+                lists.push(t.to_vec());
+                extras.push(Extra::CavityTriangle { cavity: c, triangle: t });
+            }
+        }
+        for (l, load) in spec.loads.iter().enumerate() {
+            match load {
+                Load::NodalForce { node, .. } if *node >= nn => {
+                    return Err(ModelError::invalid("force node", node, "an existing node"))
+                }
+                Load::RowMoment { rows, weights, axes, .. } => {
+                    if rows.len() != weights.len() || axes.0 > 2 || axes.1 > 2 || axes.0 == axes.1 {
+                        return Err(ModelError::invalid("row moment", format!("{} rows, {} weights", rows.len(), weights.len()), "one weight per row, two distinct axes"));
+                    }
+                    for (r, row) in rows.iter().enumerate() {
+                        if row.len() < 3 || row.iter().any(|&n| n >= nn) {
+                            return Err(ModelError::invalid("row moment row", r, "rows of at least 3 existing nodes"));
+                        }
+                        lists.push(row[row.len() - 3..].to_vec());
+                        extras.push(Extra::RowMomentEnd { load: l, row: r });
+                    }
+                }
+                _ => {}
+            }
+        }
+        let assembler = Assembler::new(nn, 3, lists);
+
+        let mut model = ShellModel {
+            reference_volumes: spec.cavities.iter().map(|c| volume(&mesh.nodes, &c.triangles)).collect(),
+            mesh,
+            topology,
+            elements,
+            stencil_stats,
+            density: spec.density,
+            fixed,
+            prescribed,
+            loads: spec.loads,
+            cavities: spec.cavities,
+            assembler,
+            extras,
+            f_scaled: vec![0.0; 3 * nn],
+            f_dead: vec![0.0; 3 * nn],
+            any_prescribed,
+            force_scale: 1.0,
+        };
+        model.build_fixed_loads();
+        model.force_scale = model.reference_force_scale()?;
+        Ok(model)
+    }
+
+    fn build_fixed_loads(&mut self) {
+        let n = self.f_scaled.len();
+        let mut fs = vec![0.0; n];
+        let mut fd = vec![0.0; n];
+        for load in &self.loads {
+            let target = if load.is_scaled() { &mut fs } else { &mut fd };
+            match load {
+                Load::NodalForce { node, force, .. } => {
+                    for i in 0..3 {
+                        target[3 * node + i] += force[i];
+                    }
+                }
+                Load::AreaLoad { traction, elements, .. } => {
+                    let all: Vec<usize> = (0..self.mesh.triangles.len()).collect();
+                    for &e in elements.as_ref().unwrap_or(&all) {
+                        let a = self.mesh.triangle_area(e) / 3.0;
+                        for &v in &self.mesh.triangles[e] {
+                            for i in 0..3 {
+                                target[3 * v + i] += a * traction[i];
+                            }
+                        }
+                    }
+                }
+                Load::Gravity { acceleration, .. } => {
+                    for (e, el) in self.elements.iter().enumerate() {
+                        let m = self.density * el.thickness * el.area / 3.0;
+                        for &v in &self.mesh.triangles[e] {
+                            for i in 0..3 {
+                                target[3 * v + i] += m * acceleration[i];
+                            }
+                        }
+                    }
+                }
+                Load::RowMoment { .. } => {}
+            }
+        }
+        self.f_scaled = fs;
+        self.f_dead = fd;
+    }
+
+    fn reference_force_scale(&mut self) -> Result<f64, ModelError> {
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut s = norm(&self.f_scaled) + norm(&self.f_dead);
+        for c in &self.cavities {
+            let mut g = vec![0.0; self.f_scaled.len()];
+            add_volume_gradient(&self.mesh.nodes, &c.triangles, 1.0, &mut g);
+            let p = match c.control {
+                CavityControl::Pressure { reference_pressure, .. } => reference_pressure.abs(),
+                CavityControl::IsothermalGas { sealed_pressure, ambient_pressure, .. } => {
+                    sealed_pressure.abs().max(ambient_pressure.abs())
+                }
+            };
+            s += p * norm(&g);
+        }
+        for load in &self.loads {
+            if let Load::RowMoment { rows, weights, moment, .. } = load {
+                for (row, w) in rows.iter().zip(weights) {
+                    let (a, b) = (self.mesh.nodes[row[row.len() - 2]], self.mesh.nodes[row[row.len() - 1]]);
+                    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+                    s += (moment * w).abs() / l;
+                }
+            }
+        }
+        if self.any_prescribed {
+            let u = vec![0.0; self.f_scaled.len()];
+            let kv = self.hessian_times(&u, 0.0, &self.prescribed.clone()).map_err(|e| ModelError::Element(e.to_string()))?;
+            s += norm(&kv);
+        }
+        Ok(if s > 0.0 && s.is_finite() { s } else { 1.0 })
+    }
+
+    pub fn num_nodes(&self) -> usize {
+        self.mesh.nodes.len()
+    }
+
+    /// Current positions `X + u`, with fixed DOFs set to `lambda * ubar`.
+    pub fn positions(&self, u: &[f64], lambda: f64) -> Vec<[f64; 3]> {
+        self.mesh
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(n, x)| {
+                let mut p = *x;
+                for i in 0..3 {
+                    let d = 3 * n + i;
+                    p[i] += if self.fixed[d] { lambda * self.prescribed[d] } else { u[d] };
+                }
+                p
+            })
+            .collect()
+    }
+
+    /// Displacements with fixed DOFs set to `lambda * ubar`.
+    pub fn full_displacement(&self, u: &[f64], lambda: f64) -> Vec<f64> {
+        u.iter().enumerate().map(|(d, &v)| if self.fixed[d] { lambda * self.prescribed[d] } else { v }).collect()
+    }
+
+    /// Volume and wall pressure of every cavity.
+    pub fn cavity_states(&self, u: &[f64], lambda: f64) -> Vec<CavityState> {
+        let x = self.positions(u, lambda);
+        self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect()
+    }
+
+    fn cavity_state(&self, cavity: &Cavity, x: &[[f64; 3]], lambda: f64) -> CavityState {
+        let v = volume(x, &cavity.triangles);
+        let pressure = match cavity.control {
+            CavityControl::Pressure { reference_pressure, scaled } => {
+                if scaled {
+                    lambda * reference_pressure
+                } else {
+                    reference_pressure
+                }
+            }
+            CavityControl::IsothermalGas { sealed_pressure, sealed_volume, ambient_pressure } => {
+                let vs = sealed_volume.unwrap_or(volume(&self.mesh.nodes, &cavity.triangles));
+                sealed_pressure * vs / v - ambient_pressure
+            }
+        };
+        CavityState { volume: v, pressure }
+    }
+
+    /// Volume of cavity `c` and its gradient with respect to the free DOFs (fixed entries zero).
+    pub fn cavity_volume_gradient(&self, c: usize, u: &[f64], lambda: f64) -> (f64, Vec<f64>) {
+        let x = self.positions(u, lambda);
+        let mut g = vec![0.0; 3 * self.num_nodes()];
+        add_volume_gradient(&x, &self.cavities[c].triangles, 1.0, &mut g);
+        for (d, gd) in g.iter_mut().enumerate() {
+            if self.fixed[d] {
+                *gd = 0.0;
+            }
+        }
+        (volume(&x, &self.cavities[c].triangles), g)
+    }
+
+    /// Strain energy split into membrane and bending parts (N mm = mJ).
+    pub fn strain_energy(&self, u: &[f64], lambda: f64) -> Result<(f64, f64), ModelError> {
+        let x = self.positions(u, lambda);
+        let mut m = 0.0;
+        let mut b = 0.0;
+        for el in &self.elements {
+            let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
+            let s = el.energy_split(&xl)?;
+            m += s.membrane;
+            b += s.bending;
+        }
+        Ok((m, b))
+    }
+
+    /// Internal minus external force at every DOF, fixed ones included (their entries are the
+    /// support reactions with opposite sign: the force the support exerts is `-r`).
+    pub fn full_residual(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
+        let mut r = vec![0.0; 3 * self.num_nodes()];
+        self.evaluate(u, lambda, &mut r, None, &mut Vec::new())?;
+        Ok(r)
+    }
+
+    /// Lumped (row-sum) mass per DOF (tonne).
+    pub fn lumped_mass(&self) -> Vec<f64> {
+        let mut m = vec![0.0; 3 * self.num_nodes()];
+        for (e, el) in self.elements.iter().enumerate() {
+            let share = self.density * el.thickness * el.area / 3.0;
+            for &v in &self.mesh.triangles[e] {
+                for i in 0..3 {
+                    m[3 * v + i] += share;
+                }
+            }
+        }
+        m
+    }
+
+    /// Consistent mass matrix of the linear triangle, `rho t A / 12 (1 + delta_ij)` per pair of
+    /// vertices and direction, on the tangent's pattern.
+    pub fn consistent_mass(&self) -> SymmetricMatrix {
+        let mut m = SymmetricMatrix::zeros(self.assembler.pattern().clone());
+        for (e, el) in self.elements.iter().enumerate() {
+            let base = self.density * el.thickness * el.area / 12.0;
+            let t = self.mesh.triangles[e];
+            for a in 0..3 {
+                for b in 0..3 {
+                    if t[a] > t[b] {
+                        continue;
+                    }
+                    let v = if a == b { 2.0 * base } else { base };
+                    for i in 0..3 {
+                        m.add_to(3 * t[a] + i, 3 * t[b] + i, v);
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// `H(u) v` for the full (unconstrained) Hessian of the potential.
+    pub fn hessian_times(&self, u: &[f64], lambda: f64, v: &[f64]) -> Result<Vec<f64>, ProblemError> {
+        let x = self.positions(u, lambda);
+        let states: Vec<CavityState> = self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect();
+        let mut out = vec![0.0; v.len()];
+        self.assembler.assemble(&mut out, None, |e, local| {
+            let mut tmp = LocalContribution { nodes: local.nodes.clone(), ..Default::default() };
+            let nd = 3 * local.nodes.len();
+            tmp.gradient = vec![0.0; nd];
+            tmp.hessian = vec![0.0; nd * nd];
+            tmp.want_hessian = true;
+            self.kernel(e, &x, lambda, &states, &mut tmp)?;
+            for r in 0..nd {
+                let mut s = 0.0;
+                for c in 0..nd {
+                    s += tmp.hessian[r * nd + c] * v[3 * local.nodes[c / 3] + c % 3];
+                }
+                local.gradient[r] = s;
+            }
+            Ok::<(), ProblemError>(())
+        })?;
+        // rank-one gas terms
+        for (c, cavity) in self.cavities.iter().enumerate() {
+            if let Some(coef) = self.gas_rank_one_coefficient(c, &states[c]) {
+                let mut g = vec![0.0; v.len()];
+                add_volume_gradient(&x, &cavity.triangles, 1.0, &mut g);
+                let gv: f64 = g.iter().zip(v).map(|(a, b)| a * b).sum();
+                for (o, gi) in out.iter_mut().zip(&g) {
+                    *o += coef * gv * gi;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn gas_rank_one_coefficient(&self, c: usize, state: &CavityState) -> Option<f64> {
+        match self.cavities[c].control {
+            CavityControl::IsothermalGas { sealed_pressure, sealed_volume, .. } => {
+                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
+                Some(sealed_pressure * vs / (state.volume * state.volume))
+            }
+            CavityControl::Pressure { .. } => None,
+        }
+    }
+
+    /// One assembly kernel call: shell element, cavity wall triangle or moment row end.
+    fn kernel(
+        &self,
+        e: usize,
+        x: &[[f64; 3]],
+        lambda: f64,
+        states: &[CavityState],
+        local: &mut LocalContribution,
+    ) -> Result<(), ProblemError> {
+        let ns = self.elements.len();
+        if e < ns {
+            let el = &self.elements[e];
+            let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
+            let hessian = if local.want_hessian { Some(&mut local.hessian[..]) } else { None };
+            return el
+                .evaluate(&xl, ElementOutput { energy: &mut local.energy, gradient: &mut local.gradient, hessian })
+                .map_err(|err| ProblemError::msg(format!("element {e}: {err}")));
+        }
+        match &self.extras[e - ns] {
+            Extra::CavityTriangle { cavity, triangle } => {
+                // -p V_T: the gas pushes the wall outward; energy handled globally.
+                let p = states[*cavity].pressure;
+                let pos: Vec<[f64; 3]> = triangle.iter().map(|&n| x[n]).collect();
+                let local_tri = [[0usize, 1, 2]];
+                add_volume_gradient(&pos, &local_tri, -p, &mut local.gradient);
+                if local.want_hessian {
+                    let h = &mut local.hessian;
+                    for_each_volume_hessian_block(&pos, &local_tri, -p, |i, j, b| {
+                        for r in 0..3 {
+                            for c in 0..3 {
+                                h[(3 * i + r) * 9 + 3 * j + c] += b[r][c];
+                            }
+                        }
+                    });
+                }
+                Ok(())
+            }
+            Extra::RowMomentEnd { load, row } => {
+                let Load::RowMoment { rows, weights, moment, axes, scaled } = &self.loads[*load] else {
+                    unreachable!("row moment extra points at a row moment load")
+                };
+                let factor = if *scaled { lambda } else { 1.0 };
+                let m = factor * moment * weights[*row];
+                let r = &rows[*row];
+                let (t1, t2) = unwrapped_end_angles(x, r, *axes);
+                local.energy = -m * (1.5 * t1 - 0.5 * t2);
+                // local nodes: 0 = r[n-3], 1 = r[n-2], 2 = r[n-1]; chord 1 = (1 -> 2), chord 2 = (0 -> 1)
+                let n = r.len();
+                let d = |a: usize, b: usize| {
+                    let (p, q) = (x[r[a]], x[r[b]]);
+                    [q[axes.0] - p[axes.0], q[axes.1] - p[axes.1]]
+                };
+                let chords = [(1usize, 2usize, 1.5), (0, 1, -0.5)];
+                let dirs = [d(n - 2, n - 1), d(n - 3, n - 2)];
+                for (k, &(a, b, w)) in chords.iter().enumerate() {
+                    let (_, g, h) = planar_angle(dirs[k]);
+                    for (ax_i, &ax) in [axes.0, axes.1].iter().enumerate() {
+                        local.gradient[3 * b + ax] += -m * w * g[ax_i];
+                        local.gradient[3 * a + ax] -= -m * w * g[ax_i];
+                    }
+                    if local.want_hessian {
+                        let hh = &mut local.hessian;
+                        for (i, &ai) in [axes.0, axes.1].iter().enumerate() {
+                            for (j, &aj) in [axes.0, axes.1].iter().enumerate() {
+                                let v = -m * w * h[i][j];
+                                for (p, sp) in [(a, -1.0), (b, 1.0)] {
+                                    for (q, sq) in [(a, -1.0), (b, 1.0)] {
+                                        hh[(3 * p + ai) * 9 + 3 * q + aj] += sp * sq * v;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Full residual (all DOFs) and optionally the tangent values (unconstrained) and rank-one
+    /// gas terms. Returns the total potential.
+    fn evaluate(
+        &self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        values: Option<&mut [f64]>,
+        low_rank: &mut Vec<LowRankTerm>,
+    ) -> Result<f64, ProblemError> {
+        let x = self.positions(u, lambda);
+        let states: Vec<CavityState> = self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect();
+        if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
+            return Err(ProblemError::msg(format!("cavity {bad} volume is not finite")));
+        }
+        let mut energy = self.assembler.assemble(r, values, |e, local| self.kernel(e, &x, lambda, &states, local))?;
+        let ud = self.full_displacement(u, lambda);
+        for d in 0..r.len() {
+            let f = lambda * self.f_scaled[d] + self.f_dead[d];
+            r[d] -= f;
+            energy -= f * ud[d];
+        }
+        for (c, cavity) in self.cavities.iter().enumerate() {
+            let s = states[c];
+            match cavity.control {
+                CavityControl::Pressure { .. } => energy += s.pressure * self.reference_volumes[c],
+                CavityControl::IsothermalGas { sealed_pressure, sealed_volume, ambient_pressure } => {
+                    let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
+                    // the per-triangle kernels added -p V; replace by the true gas potential
+                    energy += s.pressure * s.volume - sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume;
+                }
+            }
+            if let Some(coef) = self.gas_rank_one_coefficient(c, &s) {
+                let mut g = vec![0.0; r.len()];
+                add_volume_gradient(&x, &cavity.triangles, 1.0, &mut g);
+                for (d, gd) in g.iter_mut().enumerate() {
+                    if self.fixed[d] {
+                        *gd = 0.0;
+                    }
+                }
+                low_rank.push(LowRankTerm { coefficient: coef, vector: g });
+            }
+        }
+        Ok(energy)
+    }
+
+    /// The load vector `q = -dr/dlambda` on all DOFs (fixed ones zero).
+    fn load_vector(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
+        let x = self.positions(u, lambda);
+        let mut q = self.f_scaled.clone();
+        for cavity in &self.cavities {
+            if let CavityControl::Pressure { reference_pressure, scaled: true } = cavity.control {
+                add_volume_gradient(&x, &cavity.triangles, reference_pressure, &mut q);
+            }
+        }
+        for load in &self.loads {
+            if let Load::RowMoment { rows, weights, moment, axes, scaled: true } = load {
+                for (row, w) in rows.iter().zip(weights) {
+                    let n = row.len();
+                    for (a, b, wt) in [(n - 2, n - 1, 1.5), (n - 3, n - 2, -0.5)] {
+                        let (p, qq) = (x[row[a]], x[row[b]]);
+                        let (_, g, _) = planar_angle([qq[axes.0] - p[axes.0], qq[axes.1] - p[axes.1]]);
+                        for (i, &ax) in [axes.0, axes.1].iter().enumerate() {
+                            q[3 * row[b] + ax] += moment * w * wt * g[i];
+                            q[3 * row[a] + ax] -= moment * w * wt * g[i];
+                        }
+                    }
+                }
+            }
+        }
+        if self.any_prescribed {
+            let kv = self.hessian_times(u, lambda, &self.prescribed)?;
+            for (qd, k) in q.iter_mut().zip(kv) {
+                *qd -= k;
+            }
+        }
+        for (d, qd) in q.iter_mut().enumerate() {
+            if self.fixed[d] {
+                *qd = 0.0;
+            }
+        }
+        Ok(q)
+    }
+}
+
+impl Problem for ShellModel {
+    fn num_dofs(&self) -> usize {
+        3 * self.num_nodes()
+    }
+
+    fn pattern(&self) -> Arc<SparsityPattern> {
+        self.assembler.pattern().clone()
+    }
+
+    fn residual(&mut self, u: &[f64], lambda: f64, r: &mut [f64], q: &mut [f64]) -> Result<Option<f64>, ProblemError> {
+        let energy = self.evaluate(u, lambda, r, None, &mut Vec::new())?;
+        for (d, rd) in r.iter_mut().enumerate() {
+            if self.fixed[d] {
+                *rd = 0.0;
+            }
+        }
+        q.copy_from_slice(&self.load_vector(u, lambda)?);
+        Ok(Some(energy))
+    }
+
+    fn tangent(&mut self, u: &[f64], lambda: f64, values: &mut [f64], low_rank: &mut Vec<LowRankTerm>) -> Result<(), ProblemError> {
+        let mut r = vec![0.0; self.num_dofs()];
+        self.evaluate(u, lambda, &mut r, Some(values), low_rank)?;
+        let pattern = self.assembler.pattern();
+        let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+        for col in 0..self.fixed.len() {
+            for p in col_ptr[col]..col_ptr[col + 1] {
+                let row = row_idx[p];
+                if self.fixed[col] || self.fixed[row] {
+                    values[p] = if row == col { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn fixed_dofs(&self) -> Option<&[bool]> {
+        Some(&self.fixed)
+    }
+
+    fn force_scale(&self) -> f64 {
+        self.force_scale
+    }
+}

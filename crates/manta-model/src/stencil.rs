@@ -1,0 +1,394 @@
+//! Reference-configuration data of the Kirchhoff–Love triangles: local frames, shape-function
+//! gradients and the conormal-derivative stencils of every edge.
+//!
+//! Interior edge `(a, b)` between triangles `T0` and `T1`: a quadratic
+//! `phi(s, n) = c0 + c1 s + c2 n + c3 s^2 + c4 s n + c5 n^2` is fitted by least squares, in the
+//! edge's mean tangent plane (origin at the mid-point, `n` pointing from `T0` into `T1`), to all
+//! nodes of the triangles around `a` and `b`. The conormal derivative `d_nu = c2` is linear in the
+//! nodal positions, exact for quadratic fields on any mesh, and the same vector for both triangles
+//! (with opposite sign), which makes the element curvatures telescope. Where the fit is
+//! ill-conditioned the average of the two linear-triangle gradients (the classical BST/EBST
+//! choice) is used and counted.
+//!
+//! Boundary edge: free or hinged edges take the conormal derivative of the element itself
+//! (`F nu`, zero moment is then natural). Clamped edges project it on the fixed reference conormal
+//! `u` of the surface, symmetry edges on the plane normal: `d_nu = u (u . F nu)`, so the deformed
+//! surface keeps its tangent plane (clamped) or meets the plane at a right angle (symmetry).
+
+use manta_mesh::{Topology, TriMesh};
+
+use crate::kl_triangle::{EdgeStencil, KlTriangle};
+use crate::material::Material;
+use crate::ModelError;
+
+/// Rotational condition of a boundary edge (position constraints are separate DOF constraints).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EdgeCondition {
+    /// Free or hinged (simply supported): no moment across the edge.
+    Free,
+    /// Tangent plane of the reference surface kept along the edge.
+    Clamped,
+    /// Mirror plane with the given unit normal through the edge.
+    Symmetry { normal: [f64; 3] },
+}
+
+/// Counts of how the edge stencils were built.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StencilStats {
+    pub quadratic_fits: usize,
+    pub fallback_averages: usize,
+    pub boundary_edges: usize,
+    pub max_element_nodes: usize,
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    scale(a, 1.0 / dot(a, a).sqrt())
+}
+
+/// Frame and linear shape functions of one reference triangle.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleFrame {
+    pub e1: [f64; 3],
+    pub e2: [f64; 3],
+    pub normal: [f64; 3],
+    pub area: f64,
+    /// 2D vertex coordinates in the frame.
+    pub p: [[f64; 2]; 3],
+    pub grad_n: [[f64; 2]; 3],
+}
+
+impl TriangleFrame {
+    pub fn new(x: [[f64; 3]; 3]) -> Result<Self, ModelError> {
+        let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
+        let twice_area = dot(z, z).sqrt();
+        let edge = sub(x[1], x[0]);
+        if !(twice_area.is_finite() && twice_area > 1e-14 * dot(edge, edge)) {
+            return Err(ModelError::Mesh("degenerate triangle in the reference mesh".into()));
+        }
+        let normal = scale(z, 1.0 / twice_area);
+        let e1 = normalize(edge);
+        let e2 = cross(normal, e1);
+        let mut p = [[0.0; 2]; 3];
+        for k in 0..3 {
+            let d = sub(x[k], x[0]);
+            p[k] = [dot(d, e1), dot(d, e2)];
+        }
+        let a2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+        let mut grad_n = [[0.0; 2]; 3];
+        for i in 0..3 {
+            let j = (i + 1) % 3;
+            let k = (i + 2) % 3;
+            grad_n[i] = [(p[j][1] - p[k][1]) / a2, (p[k][0] - p[j][0]) / a2];
+        }
+        Ok(TriangleFrame { e1, e2, normal, area: 0.5 * twice_area, p, grad_n })
+    }
+
+    /// Edge `i` (opposite vertex `i`): local end points, length, 2D unit tangent and outward conormal.
+    pub fn edge(&self, i: usize) -> (usize, usize, f64, [f64; 2], [f64; 2]) {
+        let a = (i + 1) % 3;
+        let b = (i + 2) % 3;
+        let d = [self.p[b][0] - self.p[a][0], self.p[b][1] - self.p[a][1]];
+        let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        let t = [d[0] / l, d[1] / l];
+        (a, b, l, t, [t[1], -t[0]])
+    }
+
+    /// Weights of the element's own conormal derivative `F nu = sum_k (grad N_k . nu) x_k`.
+    pub fn conormal_weights(&self, nu: [f64; 2]) -> [f64; 3] {
+        let mut w = [0.0; 3];
+        for k in 0..3 {
+            w[k] = self.grad_n[k][0] * nu[0] + self.grad_n[k][1] * nu[1];
+        }
+        w
+    }
+
+    /// 3D direction of a 2D frame vector.
+    pub fn to_3d(&self, v: [f64; 2]) -> [f64; 3] {
+        [
+            self.e1[0] * v[0] + self.e2[0] * v[1],
+            self.e1[1] * v[0] + self.e2[1] * v[1],
+            self.e1[2] * v[0] + self.e2[2] * v[1],
+        ]
+    }
+}
+
+/// Least-squares weights of the derivative along `n_axis` at `origin` of a quadratic fitted to
+/// `points` (in the plane spanned by `s_axis`, `n_axis`). `None` when ill-conditioned.
+fn quadratic_derivative_weights(
+    points: &[[f64; 3]],
+    origin: [f64; 3],
+    s_axis: [f64; 3],
+    n_axis: [f64; 3],
+    length: f64,
+) -> Option<Vec<f64>> {
+    if points.len() < 6 {
+        return None;
+    }
+    let rows: Vec<[f64; 6]> = points
+        .iter()
+        .map(|&x| {
+            let d = sub(x, origin);
+            let s = dot(d, s_axis) / length;
+            let n = dot(d, n_axis) / length;
+            [1.0, s, n, s * s, s * n, n * n]
+        })
+        .collect();
+    let mut ata = [[0.0; 6]; 6];
+    for r in &rows {
+        for i in 0..6 {
+            for j in 0..6 {
+                ata[i][j] += r[i] * r[j];
+            }
+        }
+    }
+    // Cholesky with a conditioning guard.
+    let max_diag = (0..6).map(|i| ata[i][i]).fold(0.0_f64, f64::max);
+    let mut l = [[0.0; 6]; 6];
+    for j in 0..6 {
+        let mut d = ata[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d <= 1e-10 * max_diag {
+            return None;
+        }
+        l[j][j] = d.sqrt();
+        for i in j + 1..6 {
+            let mut v = ata[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / l[j][j];
+        }
+    }
+    // y = (A^T A)^{-1} e_2
+    let mut y = [0.0; 6];
+    y[2] = 1.0;
+    for i in 0..6 {
+        let mut v = y[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
+    for i in (0..6).rev() {
+        let mut v = y[i];
+        for k in i + 1..6 {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
+    Some(rows.iter().map(|r| (0..6).map(|i| r[i] * y[i]).sum::<f64>() / length).collect())
+}
+
+/// Nodes of all triangles touching either node of the edge, sorted.
+fn edge_neighbourhood(mesh: &TriMesh, topo: &Topology, a: usize, b: usize) -> Vec<usize> {
+    let mut nodes: Vec<usize> = topo.node_triangles[a]
+        .iter()
+        .chain(topo.node_triangles[b].iter())
+        .flat_map(|&t| mesh.triangles[t])
+        .collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
+}
+
+/// Conormal-derivative weights of every interior edge, oriented from `edge_triangles[0]` into
+/// `edge_triangles[1]`; `None` for boundary edges.
+fn interior_edge_weights(
+    mesh: &TriMesh,
+    topo: &Topology,
+    frames: &[TriangleFrame],
+    stats: &mut StencilStats,
+) -> Vec<Option<Vec<(usize, f64)>>> {
+    let mut out = Vec::with_capacity(topo.edges.len());
+    for (e, &[a, b]) in topo.edges.iter().enumerate() {
+        let [Some(t0), Some(t1)] = topo.edge_triangles[e] else {
+            out.push(None);
+            continue;
+        };
+        let xa = mesh.nodes[a];
+        let xb = mesh.nodes[b];
+        let origin = scale([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5);
+        let length = dot(sub(xb, xa), sub(xb, xa)).sqrt();
+        let s_axis = normalize(sub(xb, xa));
+        let mean_normal = normalize([
+            frames[t0].normal[0] + frames[t1].normal[0],
+            frames[t0].normal[1] + frames[t1].normal[1],
+            frames[t0].normal[2] + frames[t1].normal[2],
+        ]);
+        let mut n_axis = normalize(cross(mean_normal, s_axis));
+        let c1 = centroid(mesh, t1);
+        if dot(sub(c1, origin), n_axis) < 0.0 {
+            n_axis = scale(n_axis, -1.0);
+        }
+        let nodes = edge_neighbourhood(mesh, topo, a, b);
+        let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
+        match quadratic_derivative_weights(&points, origin, s_axis, n_axis, length) {
+            Some(w) => {
+                stats.quadratic_fits += 1;
+                out.push(Some(nodes.into_iter().zip(w).collect()));
+            }
+            None => {
+                stats.fallback_averages += 1;
+                // 1/2 (F0 nu0 - F1 nu1): nu0 points into T1, nu1 into T0.
+                let mut w: Vec<(usize, f64)> = Vec::new();
+                for (t, sign) in [(t0, 0.5), (t1, -0.5)] {
+                    let k = topo.triangle_edges[t].iter().position(|&x| x == e).expect("edge of its triangle");
+                    let (_, _, _, _, nu) = frames[t].edge(k);
+                    let cw = frames[t].conormal_weights(nu);
+                    for v in 0..3 {
+                        w.push((mesh.triangles[t][v], sign * cw[v]));
+                    }
+                }
+                out.push(Some(w));
+            }
+        }
+    }
+    out
+}
+
+fn centroid(mesh: &TriMesh, t: usize) -> [f64; 3] {
+    let [a, b, c] = mesh.triangles[t];
+    let (xa, xb, xc) = (mesh.nodes[a], mesh.nodes[b], mesh.nodes[c]);
+    [(xa[0] + xb[0] + xc[0]) / 3.0, (xa[1] + xb[1] + xc[1]) / 3.0, (xa[2] + xb[2] + xc[2]) / 3.0]
+}
+
+/// Reference conormal of the smooth surface at a boundary edge (unit, orthogonal to the edge),
+/// from a one-sided quadratic fit; the element's own conormal when the fit is ill-conditioned.
+fn boundary_conormal(mesh: &TriMesh, topo: &Topology, frame: &TriangleFrame, a: usize, b: usize, nu: [f64; 2]) -> [f64; 3] {
+    let xa = mesh.nodes[a];
+    let xb = mesh.nodes[b];
+    let origin = scale([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5);
+    let length = dot(sub(xb, xa), sub(xb, xa)).sqrt();
+    let s_axis = normalize(sub(xb, xa));
+    let n_axis = frame.to_3d(nu);
+    let nodes = edge_neighbourhood(mesh, topo, a, b);
+    let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
+    let fitted = quadratic_derivative_weights(&points, origin, s_axis, n_axis, length).map(|w| {
+        let mut d = [0.0; 3];
+        for (p, wk) in points.iter().zip(w) {
+            for i in 0..3 {
+                d[i] += wk * p[i];
+            }
+        }
+        let along = dot(d, s_axis);
+        sub(d, scale(s_axis, along))
+    });
+    match fitted {
+        Some(d) if dot(d, d) > 0.25 && dot(d, n_axis) > 0.5 => normalize(d),
+        _ => n_axis,
+    }
+}
+
+/// Builds the element data for a mesh. `edge_condition(edge)` is asked for boundary edges only.
+pub fn build_elements(
+    mesh: &TriMesh,
+    topo: &Topology,
+    thickness: &[f64],
+    material: &[Material],
+    edge_condition: &dyn Fn(usize) -> EdgeCondition,
+) -> Result<(Vec<KlTriangle>, StencilStats), ModelError> {
+    let nt = mesh.triangles.len();
+    if thickness.len() != nt || material.len() != nt {
+        return Err(ModelError::Mesh(format!(
+            "section data for {} / {} elements given, mesh has {nt}",
+            thickness.len(),
+            material.len()
+        )));
+    }
+    let mut stats = StencilStats::default();
+    let frames: Vec<TriangleFrame> = mesh
+        .triangles
+        .iter()
+        .map(|t| TriangleFrame::new([mesh.nodes[t[0]], mesh.nodes[t[1]], mesh.nodes[t[2]]]))
+        .collect::<Result<_, _>>()?;
+    let interior = interior_edge_weights(mesh, topo, &frames, &mut stats);
+    let mut elements = Vec::with_capacity(nt);
+    for (e, tri) in mesh.triangles.iter().enumerate() {
+        let frame = &frames[e];
+        // Global stencils first, then localise.
+        let mut global: Vec<(usize, usize, [f64; 3], [f64; 3], Vec<(usize, f64)>, Option<[f64; 3]>)> = Vec::new();
+        for i in 0..3 {
+            let (a, b, l, t, nu) = frame.edge(i);
+            let alpha = [t[0] * nu[0] / frame.area, t[1] * nu[1] / frame.area, (t[0] * nu[1] + t[1] * nu[0]) / frame.area];
+            let beta = [
+                l * nu[0] * nu[0] / frame.area,
+                l * nu[1] * nu[1] / frame.area,
+                2.0 * l * nu[0] * nu[1] / frame.area,
+            ];
+            let edge = topo.triangle_edges[e][i];
+            let (weights, projector) = match &interior[edge] {
+                Some(w) => {
+                    let sign = if topo.edge_triangles[edge][0] == Some(e) { 1.0 } else { -1.0 };
+                    (w.iter().map(|&(n, wk)| (n, sign * wk)).collect(), None)
+                }
+                None => {
+                    stats.boundary_edges += 1;
+                    let cw = frame.conormal_weights(nu);
+                    let w: Vec<(usize, f64)> = (0..3).map(|v| (tri[v], cw[v])).collect();
+                    let projector = match edge_condition(edge) {
+                        EdgeCondition::Free => None,
+                        EdgeCondition::Clamped => Some(boundary_conormal(mesh, topo, frame, tri[a], tri[b], nu)),
+                        EdgeCondition::Symmetry { normal } => {
+                            let len = dot(normal, normal).sqrt();
+                            if !(len.is_finite() && len > 0.0) {
+                                return Err(ModelError::invalid("symmetry normal", len, "a non-zero vector"));
+                            }
+                            Some(scale(normal, 1.0 / len))
+                        }
+                    };
+                    (w, projector)
+                }
+            };
+            global.push((a, b, alpha, beta, weights, projector));
+        }
+        let mut nodes: Vec<usize> = tri.to_vec();
+        let mut others: Vec<usize> = global
+            .iter()
+            .flat_map(|g| g.4.iter().map(|&(n, _)| n))
+            .filter(|n| !tri.contains(n))
+            .collect();
+        others.sort_unstable();
+        others.dedup();
+        nodes.extend(others);
+        let local = |n: usize| nodes.iter().position(|&m| m == n).expect("stencil node listed");
+        let edges: Vec<EdgeStencil> = global
+            .iter()
+            .map(|(a, b, alpha, beta, w, p)| EdgeStencil {
+                a: *a,
+                b: *b,
+                alpha: *alpha,
+                beta: *beta,
+                weights: w.iter().map(|&(n, wk)| (local(n), wk)).collect(),
+                projector: *p,
+            })
+            .collect();
+        stats.max_element_nodes = stats.max_element_nodes.max(nodes.len());
+        let mut element = KlTriangle {
+            grad_n: frame.grad_n,
+            area: frame.area,
+            thickness: thickness[e],
+            material: material[e],
+            edges: [edges[0].clone(), edges[1].clone(), edges[2].clone()],
+            b_ref: [0.0; 3],
+            nodes,
+        };
+        let x_ref: Vec<[f64; 3]> = element.nodes.iter().map(|&n| mesh.nodes[n]).collect();
+        element.b_ref = element.second_form(&x_ref)?;
+        elements.push(element);
+    }
+    Ok((elements, stats))
+}

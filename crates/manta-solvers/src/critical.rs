@@ -1,0 +1,309 @@
+//! Location and classification of critical points (limit points and bifurcations).
+//!
+//! **Detection** relies on the *count* of negative eigenvalues of the full tangent (negative
+//! LDLᵀ pivots with the low-rank correction, Sylvester's law of inertia) changing between two
+//! converged points; never on the sign of the determinant, which misses double eigenvalues of
+//! symmetric structures.
+//!
+//! **Location** (option `locate_critical`, default on) is by bisection of the step, re-solved
+//! from the first bracketing equilibrium `x_lo = (u_lo, λ_lo)` with a shorter constrained step:
+//! with `Δu = u_hi - u_lo`, the equilibrium at path parameter `θ ∈ (0, 1)` is the one on the
+//! cylinder `‖u - u_lo‖ = θ ‖Δu‖` (Crisfield arc length centred at `x_lo`, predictor
+//! `x_lo + θ (x_hi - x_lo)`; the displacement distance from `x_lo` is monotone along a path
+//! segment, also through limit points and snap-backs). If `Δu = 0`, `λ = λ_lo + θ Δλ` is
+//! prescribed instead. `θ` is bisected on the negative count until the bracket is narrower
+//! than `critical_tolerance` (fraction of the step) or a solve fails.
+//!
+//! **Estimate**: at both bracket ends the eigenvalues of `K` nearest zero are estimated
+//! (`manta_linalg::eigenvalues_near_zero`). If the eigenvalue nearest zero changes sign,
+//! `μ_lo > 0 > μ_hi` say, the critical state is linearly interpolated at
+//! `t = μ_lo / (μ_lo - μ_hi)` along the bracket; otherwise at the midpoint.
+//!
+//! **Classification**: with the `m = |Δ negative count|` eigenvectors `φ_j` nearest zero at
+//! the bracket end nearest singularity, the load projection
+//! `ρ = √(Σ_j (φ_j·q)² / ‖φ_j‖²) / ‖q‖` is computed. `ρ ≥ limit_point_threshold` is a limit
+//! point (the load does work on the buckling mode), otherwise a bifurcation (the mode is
+//! orthogonal to the load, e.g. symmetry breaking). `Unknown` if the eigen estimate failed or
+//! `q = 0`. Caveat: the eigen estimate is of the sparse `K` alone; low-rank terms are ignored.
+
+use manta_linalg::eigenvalues_near_zero;
+
+use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
+use crate::constraint::LoadControl;
+use crate::error::linalg_text;
+use crate::newton::newton_core;
+use crate::path::{PathOptions, PathResult, State};
+use crate::problem::{dot, norm, Problem, Tangent};
+
+/// Type of a critical point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CriticalKind {
+    /// Limit (turning) point of the load: `φ·q ≠ 0`.
+    LimitPoint,
+    /// Bifurcation: `φ·q ≈ 0`.
+    Bifurcation,
+    /// Could not be classified.
+    Unknown,
+}
+
+/// How the critical point was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detection {
+    /// The negative count changed between two converged path points.
+    InertiaChange,
+    /// A load/displacement/custom step failed and an arc-length probe from the last point
+    /// crossed a change of the negative count (the probe point is not part of the path).
+    ProbeAfterFailure,
+}
+
+/// A critical point detected along the path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalPoint {
+    /// Indices of the path points bracketing it (equal indices for
+    /// [`Detection::ProbeAfterFailure`]: after the last point).
+    pub between: (usize, usize),
+    /// Classification.
+    pub kind: CriticalKind,
+    /// Estimated critical load factor.
+    pub lambda_estimate: f64,
+    /// Estimated critical displacements.
+    pub u_estimate: Vec<f64>,
+    /// Negative count before.
+    pub negative_before: usize,
+    /// Negative count after.
+    pub negative_after: usize,
+    /// Measured `ρ = |φ·q| / (|φ||q|)` (None if not available).
+    pub null_vector_load_projection: Option<f64>,
+    /// Eigenvalue(s) of `K` nearest zero at the bracket end nearest singularity.
+    pub eigenvalues: Vec<f64>,
+    /// Corresponding eigenvectors (approximate null vectors).
+    pub null_vectors: Vec<Vec<f64>>,
+    /// Final bracket of the load factor (`λ` at the side with the old count, the new count).
+    pub bracket_lambda: (f64, f64),
+    /// Whether the bisection reached `critical_tolerance`.
+    pub located: bool,
+    /// Number of bisection solves done.
+    pub bisections: usize,
+    /// How it was found.
+    pub detected_by: Detection,
+    /// Equilibrium (bracket end) nearest to singularity, where the null vectors were computed.
+    pub nearest_u: Vec<f64>,
+    /// Load factor of `nearest_u`.
+    pub nearest_lambda: f64,
+}
+
+impl CriticalPoint {
+    /// The equilibrium nearest to singularity `(u, λ)`, if known.
+    pub fn nearest_state(&self) -> Option<(Vec<f64>, f64)> {
+        if self.nearest_u.is_empty() {
+            None
+        } else {
+            Some((self.nearest_u.clone(), self.nearest_lambda))
+        }
+    }
+}
+
+struct EigenAt {
+    values: Vec<f64>,
+    vectors: Vec<Vec<f64>>,
+}
+
+fn eigen_at<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    s: &State,
+    opts: &PathOptions,
+    fixed: Option<&[bool]>,
+    warnings: &mut Vec<String>,
+) -> Option<EigenAt> {
+    if let Err(e) = tangent.assemble(problem, &s.u, s.lambda) {
+        warnings.push(format!("critical point: eigen estimate skipped: {e}"));
+        return None;
+    }
+    match eigenvalues_near_zero(
+        &tangent.matrix,
+        &tangent.solver,
+        None,
+        fixed,
+        opts.eigen_count.max(1),
+        opts.eigen_iterations,
+    ) {
+        Ok(e) if !e.values.is_empty() => {
+            let mut idx: Vec<usize> = (0..e.values.len()).collect();
+            idx.sort_by(|&a, &b| e.values[a].abs().total_cmp(&e.values[b].abs()));
+            Some(EigenAt {
+                values: idx.iter().map(|&i| e.values[i]).collect(),
+                vectors: idx
+                    .iter()
+                    .map(|&i| e.vectors.get(i).cloned().unwrap_or_default())
+                    .collect(),
+            })
+        }
+        Ok(_) => None,
+        Err(err) => {
+            warnings.push(format!(
+                "critical point: eigen estimate failed: {}",
+                linalg_text(&err)
+            ));
+            None
+        }
+    }
+}
+
+/// Locates (optionally) and classifies the critical point between two converged states with
+/// different negative counts. Leaves `tangent` in an unspecified state.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn analyze_critical<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    lo0: &State,
+    hi0: &State,
+    between: (usize, usize),
+    detected_by: Detection,
+    opts: &PathOptions,
+    res: &mut PathResult,
+) -> CriticalPoint {
+    let n_before = lo0.negative.unwrap_or(0);
+    let n_after = hi0.negative.unwrap_or(0);
+    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
+    let mut lo = lo0.clone();
+    let mut hi = hi0.clone();
+    let mut bisections = 0;
+    let mut located = false;
+    if opts.locate_critical {
+        let du: Vec<f64> = hi0.u.iter().zip(&lo0.u).map(|(a, b)| a - b).collect();
+        let dl = hi0.lambda - lo0.lambda;
+        let du_norm = norm(&du);
+        let (mut tlo, mut thi) = (0.0f64, 1.0f64);
+        let mut newton = opts.newton;
+        newton.compute_inertia = true;
+        while (du_norm > 0.0 || dl != 0.0)
+            && thi - tlo > opts.critical_tolerance
+            && bisections < opts.max_bisections
+        {
+            let t = 0.5 * (tlo + thi);
+            let up: Vec<f64> = lo0.u.iter().zip(&du).map(|(a, d)| a + t * d).collect();
+            let lp = lo0.lambda + t * dl;
+            bisections += 1;
+            let outcome = if du_norm > 0.0 {
+                // cylinder ‖u - u_lo‖ = t ‖Δu‖ around the first bracket point
+                let mut c = ArcLengthConstraint::new(ArcLengthKind::Cylindrical, t * du_norm, 0.0);
+                newton_core(
+                    problem,
+                    tangent,
+                    &lo0.u,
+                    lo0.lambda,
+                    &up,
+                    lp,
+                    Some(&mut c),
+                    &newton,
+                    None,
+                )
+            } else {
+                let mut c = LoadControl { target: lp };
+                newton_core(
+                    problem,
+                    tangent,
+                    &lo0.u,
+                    lo0.lambda,
+                    &up,
+                    lp,
+                    Some(&mut c),
+                    &newton,
+                    None,
+                )
+            };
+            match outcome {
+                Ok(o) => {
+                    let s = State::from_outcome(o);
+                    res.total_iterations += s.iterations;
+                    match s.negative {
+                        Some(k) if k == n_before => {
+                            lo = s;
+                            tlo = t;
+                        }
+                        Some(_) => {
+                            hi = s;
+                            thi = t;
+                        }
+                        None => break,
+                    }
+                }
+                Err(e) => {
+                    res.warnings.push(format!(
+                        "critical point between points {} and {}: bisection stopped: {e}",
+                        between.0, between.1
+                    ));
+                    break;
+                }
+            }
+        }
+        located = thi - tlo <= opts.critical_tolerance;
+    }
+    let fx = fixed.as_deref();
+    let e_lo = eigen_at(problem, tangent, &lo, opts, fx, &mut res.warnings);
+    let e_hi = eigen_at(problem, tangent, &hi, opts, fx, &mut res.warnings);
+    let mu = |e: &Option<EigenAt>| e.as_ref().and_then(|e| e.values.first().copied());
+    let (mu_lo, mu_hi) = (mu(&e_lo), mu(&e_hi));
+    let t = match (mu_lo, mu_hi) {
+        (Some(a), Some(b)) if a * b < 0.0 => a / (a - b),
+        _ => 0.5,
+    };
+    let lambda_estimate = lo.lambda + t * (hi.lambda - lo.lambda);
+    let u_estimate: Vec<f64> = lo
+        .u
+        .iter()
+        .zip(&hi.u)
+        .map(|(a, b)| a + t * (b - a))
+        .collect();
+    let use_hi = match (mu_lo, mu_hi) {
+        (Some(a), Some(b)) => b.abs() < a.abs(),
+        (None, Some(_)) => true,
+        _ => false,
+    };
+    let (eig, near) = if use_hi { (e_hi, &hi) } else { (e_lo, &lo) };
+    let m = n_after.abs_diff(n_before).max(1);
+    let qn = norm(&near.q);
+    let (eigenvalues, null_vectors, rho) = match eig {
+        Some(e) => {
+            let k = m.min(e.values.len());
+            let vals = e.values[..k].to_vec();
+            let vecs = e.vectors[..k].to_vec();
+            let mut s2 = 0.0;
+            let mut ok = qn > 0.0 && qn.is_finite();
+            for v in &vecs {
+                let vn = norm(v);
+                if vn > 0.0 && v.len() == near.q.len() {
+                    s2 += (dot(v, &near.q) / vn).powi(2);
+                } else {
+                    ok = false;
+                }
+            }
+            let rho = if ok { Some(s2.sqrt() / qn) } else { None };
+            (vals, vecs, rho)
+        }
+        None => (Vec::new(), Vec::new(), None),
+    };
+    let kind = match rho {
+        Some(r) if r.is_finite() && r >= opts.limit_point_threshold => CriticalKind::LimitPoint,
+        Some(r) if r.is_finite() => CriticalKind::Bifurcation,
+        _ => CriticalKind::Unknown,
+    };
+    CriticalPoint {
+        between,
+        kind,
+        lambda_estimate,
+        u_estimate,
+        negative_before: n_before,
+        negative_after: n_after,
+        null_vector_load_projection: rho,
+        eigenvalues,
+        null_vectors,
+        bracket_lambda: (lo.lambda, hi.lambda),
+        located,
+        bisections,
+        detected_by,
+        nearest_u: near.u.clone(),
+        nearest_lambda: near.lambda,
+    }
+}

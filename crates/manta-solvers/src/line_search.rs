@@ -1,0 +1,190 @@
+//! Line search on the directional residual.
+//!
+//! Along a Newton direction `(δu, δλ)` the scalar function
+//! `φ(s) = δu · r(u + s δu, λ + s δλ)` is driven towards zero (a root, not a minimum of Π,
+//! so the search works at saddles of the potential too). The full step `s = 1` is kept when
+//! `|φ(1)| ≤ η |φ(0)|` (`η = 0.8` by default). Otherwise:
+//!
+//! * if `φ(0)` and `φ(1)` have opposite signs, regula falsi with the Illinois modification on
+//!   `[0, 1]`;
+//! * if they have the same sign and `|φ(1)| > |φ(0)|`, backtracking by halving;
+//! * if the full step could not be evaluated at all (e.g. an element inverted), backtracking
+//!   by halving until the residual can be evaluated.
+//!
+//! Trial step lengths are clamped to `[s_min, s_max]` (default `[0.1, 1]`). The best trial
+//! (smallest `|φ|`) is used only if it improves on the full step (the search is "not used when
+//! not helpful").
+
+/// Line-search settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineSearchOptions {
+    /// Enable the line search.
+    pub enabled: bool,
+    /// Accept a step once `|φ(s)| ≤ ratio · |φ(0)|` (default 0.8).
+    pub ratio: f64,
+    /// Smallest step length (default 0.1).
+    pub min_step: f64,
+    /// Largest step length (default 1).
+    pub max_step: f64,
+    /// Maximum number of extra residual evaluations (default 6).
+    pub max_evaluations: usize,
+}
+
+impl Default for LineSearchOptions {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            ratio: 0.8,
+            min_step: 0.1,
+            max_step: 1.0,
+            max_evaluations: 6,
+        }
+    }
+}
+
+/// Outcome of a line search: step length, its payload and whether a step other than 1 was
+/// taken.
+pub(crate) struct LineSearchResult<T> {
+    pub s: f64,
+    pub payload: T,
+    pub used: bool,
+}
+
+/// Runs the line search. `phi0 = φ(0)`, `full` is the evaluation at `s = 1` (None if it
+/// failed), `eval(s)` evaluates `φ(s)` and a payload (None on failure).
+pub(crate) fn line_search<T>(
+    phi0: f64,
+    full: Option<(f64, T)>,
+    opts: &LineSearchOptions,
+    mut eval: impl FnMut(f64) -> Option<(f64, T)>,
+) -> Option<LineSearchResult<T>> {
+    let smax = opts.max_step.clamp(1e-3, 1.0);
+    let smin = opts.min_step.clamp(1e-6, smax);
+    let target = opts.ratio * phi0.abs();
+    let needs = match &full {
+        None => true,
+        Some((p1, _)) => !p1.is_finite() || p1.abs() > target,
+    };
+    if !opts.enabled || !needs || !(phi0.abs() > 0.0) || !phi0.is_finite() {
+        return full.map(|(_, t)| LineSearchResult {
+            s: 1.0,
+            payload: t,
+            used: false,
+        });
+    }
+    let full_phi = full.as_ref().map(|(p, _)| p.abs()).unwrap_or(f64::INFINITY);
+    // best trial other than the full step
+    let mut best: Option<(f64, f64, T)> = None; // (|phi|, s, payload)
+    let mut evals = 0;
+    let consider = |s: f64, p: f64, t: T, best: &mut Option<(f64, f64, T)>| {
+        if p.is_finite() && best.as_ref().is_none_or(|b| p.abs() < b.0) {
+            *best = Some((p.abs(), s, t));
+        }
+    };
+
+    let mut bracket: Option<(f64, f64, f64, f64)> = None; // (s_lo, phi_lo, s_hi, phi_hi)
+    match &full {
+        Some((p1, _)) if p1.is_finite() && p1.signum() != phi0.signum() => {
+            bracket = Some((0.0, phi0, 1.0, *p1));
+        }
+        _ => {
+            // backtracking
+            let mut s = 1.0;
+            let mut last: Option<(f64, f64)> = None;
+            while evals < opts.max_evaluations {
+                s *= 0.5;
+                if s < smin {
+                    break;
+                }
+                evals += 1;
+                if let Some((p, t)) = eval(s) {
+                    let done = p.abs() <= target;
+                    let sign_change = p.is_finite() && p.signum() != phi0.signum();
+                    let lp = last;
+                    consider(s, p, t, &mut best);
+                    if done {
+                        break;
+                    }
+                    if sign_change {
+                        // root between 0 and s
+                        bracket = Some((0.0, phi0, s, p));
+                        break;
+                    }
+                    if let Some((ls, lpv)) = lp {
+                        if lpv.is_finite() && lpv.signum() != p.signum() {
+                            bracket = Some((s, p, ls, lpv));
+                            break;
+                        }
+                    }
+                    last = Some((s, p));
+                }
+            }
+        }
+    }
+    if let Some((mut slo, mut plo, mut shi, mut phi)) = bracket {
+        let mut side = 0i32;
+        while evals < opts.max_evaluations {
+            if best.as_ref().is_some_and(|b| b.0 <= target) {
+                break;
+            }
+            let denom = plo - phi;
+            if denom == 0.0 || !denom.is_finite() {
+                break;
+            }
+            let s = (slo - plo * (shi - slo) / (phi - plo)).clamp(smin, smax);
+            evals += 1;
+            let Some((p, t)) = eval(s) else { break };
+            let pf = p;
+            consider(s, p, t, &mut best);
+            if !pf.is_finite() {
+                break;
+            }
+            if pf.signum() == plo.signum() {
+                slo = s;
+                plo = pf;
+                if side == -1 {
+                    phi *= 0.5;
+                }
+                side = -1;
+            } else {
+                shi = s;
+                phi = pf;
+                if side == 1 {
+                    plo *= 0.5;
+                }
+                side = 1;
+            }
+            if (shi - slo).abs() < 1e-3 {
+                break;
+            }
+        }
+    }
+    match (best, full) {
+        (Some((bp, s, t)), Some((_, tf))) => {
+            if bp < full_phi {
+                Some(LineSearchResult {
+                    s,
+                    payload: t,
+                    used: true,
+                })
+            } else {
+                Some(LineSearchResult {
+                    s: 1.0,
+                    payload: tf,
+                    used: false,
+                })
+            }
+        }
+        (Some((_, s, t)), None) => Some(LineSearchResult {
+            s,
+            payload: t,
+            used: true,
+        }),
+        (None, Some((_, tf))) => Some(LineSearchResult {
+            s: 1.0,
+            payload: tf,
+            used: false,
+        }),
+        (None, None) => None,
+    }
+}

@@ -1,0 +1,374 @@
+//! Newton–Raphson solver, plain (fixed `λ`) or bordered by a [`StepConstraint`].
+//!
+//! Each iteration solves `K a = -r` (and `K b = q` when bordered), forms
+//! `δu = a + δλ b` with `δλ` from the constraint (see [`crate::constraint`]), optionally
+//! scales the step by the line search of [`crate::line_search`] and updates `(u, λ)`.
+//! With low-rank tangent terms the solves use the Sherman–Morrison–Woodbury update
+//! (`manta_linalg::solve_low_rank_updated`).
+//!
+//! **Convergence** at an iterate requires all of
+//!
+//! * force: `‖r_free‖ ≤ rtol · max(force_scale, ‖λ q‖, 1e-300)` or `‖r_free‖ ≤ atol`;
+//! * energy: `|δu_k · r_{k-1}| ≤ etol · |δu_1 · r_0|` for the last correction `k`, or the
+//!   force test already held before that correction (absolute floor: the correction was a
+//!   refinement of an equilibrium), or no correction was needed at all;
+//! * constraint (bordered only): `|g| ≤ constraint_tol · max(‖∂g/∂u‖‖u‖ + |∂g/∂λ||λ|, 1e-300)`.
+//!
+//! **Failure** (returned as [`SolveError::NotConverged`], never a panic): residual growing by
+//! more than `divergence_factor` over `max(‖r_0‖, force reference)`, non-finite values, factorisation
+//! failure, a problem evaluation error that the line search cannot avoid, or `max_iter`
+//! iterations. The caller's state is not modified unless the solve converges.
+
+use manta_linalg::Inertia;
+
+use crate::constraint::{ConstraintValue, StepConstraint};
+use crate::error::SolveError;
+use crate::line_search::{line_search, LineSearchOptions};
+use crate::problem::{dot, free_norm, norm, Problem, Tangent};
+
+/// Newton settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    /// Maximum number of corrections (default 30).
+    pub max_iter: usize,
+    /// Relative force tolerance (default 1e-8).
+    pub rtol: f64,
+    /// Relative energy tolerance (default 1e-16, relative to the first correction).
+    pub etol: f64,
+    /// Absolute force floor (default 0: purely relative).
+    pub atol: f64,
+    /// Relative constraint tolerance (default 1e-10).
+    pub constraint_tol: f64,
+    /// Divergence: residual growing by more than this factor over the initial residual
+    /// (default 1e6).
+    pub divergence_factor: f64,
+    /// Line search settings.
+    pub line_search: LineSearchOptions,
+    /// Factorise the tangent at the converged point and report its inertia (default true).
+    pub compute_inertia: bool,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        Self {
+            max_iter: 30,
+            rtol: 1e-8,
+            etol: 1e-16,
+            atol: 0.0,
+            constraint_tol: 1e-10,
+            divergence_factor: 1e6,
+            line_search: LineSearchOptions::default(),
+            compute_inertia: true,
+        }
+    }
+}
+
+/// Result of a converged Newton solve.
+#[derive(Debug, Clone)]
+pub struct NewtonReport {
+    /// Number of corrections performed.
+    pub iterations: usize,
+    /// `‖r_free‖` at the initial guess and after each correction.
+    pub residual_history: Vec<f64>,
+    /// `|δu_k · r_{k-1}|` of each correction.
+    pub energy_history: Vec<f64>,
+    /// Inertia of the full tangent `K + Σ c g gᵀ` at the converged point (None if
+    /// `compute_inertia` is off or the converged tangent could not be factorised, e.g. exactly
+    /// singular).
+    pub inertia: Option<Inertia>,
+    /// Whether any correction was scaled by the line search.
+    pub line_search_used: bool,
+    /// Converged load factor.
+    pub lambda: f64,
+    /// Final `‖r_free‖`.
+    pub residual_norm: f64,
+    /// Total potential at the converged point, if the problem provides one.
+    pub energy: Option<f64>,
+}
+
+/// Newton solve from the initial guess `(u, λ)`, which is also the reference state
+/// `(u0, λ0)` handed to the constraint. Without a constraint `λ` stays fixed.
+/// On success `u` and `lambda` are overwritten with the converged state.
+pub fn newton_solve<P: Problem + ?Sized>(
+    problem: &mut P,
+    u: &mut [f64],
+    lambda: &mut f64,
+    constraint: Option<&mut dyn StepConstraint<P>>,
+    opts: &NewtonOptions,
+) -> Result<NewtonReport, SolveError> {
+    let u0 = u.to_vec();
+    let l0 = *lambda;
+    newton_corrector(problem, &u0, l0, u, lambda, constraint, opts)
+}
+
+/// Newton corrector: reference (last converged) state `(u0, λ0)` for the constraint and an
+/// initial guess `(u, λ)` (e.g. a predictor). On success `u` and `lambda` are overwritten.
+pub fn newton_corrector<P: Problem + ?Sized>(
+    problem: &mut P,
+    u0: &[f64],
+    lambda0: f64,
+    u: &mut [f64],
+    lambda: &mut f64,
+    constraint: Option<&mut dyn StepConstraint<P>>,
+    opts: &NewtonOptions,
+) -> Result<NewtonReport, SolveError> {
+    let n = problem.num_dofs();
+    for (what, len) in [("reference state", u0.len()), ("initial guess", u.len())] {
+        if len != n {
+            return Err(SolveError::NotConverged {
+                step: None,
+                iteration: 0,
+                lambda: *lambda,
+                residual_norm: f64::NAN,
+                reason: format!("the {what} has {len} entries but the problem has {n} dofs"),
+            });
+        }
+    }
+    let mut tangent = Tangent::new(problem.pattern())?;
+    let out = newton_core(
+        problem,
+        &mut tangent,
+        u0,
+        lambda0,
+        u,
+        *lambda,
+        constraint,
+        opts,
+        None,
+    )?;
+    u.copy_from_slice(&out.u);
+    *lambda = out.lambda;
+    Ok(out.report)
+}
+
+/// Converged state of [`newton_core`]; the tangent passed in is left factorised at it when
+/// `report.inertia` is `Some`.
+pub(crate) struct NewtonOutcome {
+    pub u: Vec<f64>,
+    pub lambda: f64,
+    pub q: Vec<f64>,
+    pub report: NewtonReport,
+}
+
+struct Eval {
+    r: Vec<f64>,
+    q: Vec<f64>,
+    energy: Option<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn newton_core<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    u0: &[f64],
+    lambda0: f64,
+    u_init: &[f64],
+    lambda_init: f64,
+    mut constraint: Option<&mut dyn StepConstraint<P>>,
+    opts: &NewtonOptions,
+    step: Option<usize>,
+) -> Result<NewtonOutcome, SolveError> {
+    let n = problem.num_dofs();
+    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
+    let fixed = fixed.as_deref();
+    let force_scale = problem.force_scale();
+    let mut u = u_init.to_vec();
+    let mut lambda = lambda_init;
+    let fail = |iteration: usize, lambda: f64, residual_norm: f64, reason: String| {
+        SolveError::NotConverged {
+            step,
+            iteration,
+            lambda,
+            residual_norm,
+            reason,
+        }
+    };
+
+    let mut r = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let mut energy = problem.residual(&u, lambda, &mut r, &mut q)?;
+    if let Some(i) = r.iter().chain(q.iter()).position(|v| !v.is_finite()) {
+        return Err(fail(
+            0,
+            lambda,
+            f64::NAN,
+            format!("the residual or load vector is not finite at the initial guess (entry {i})"),
+        ));
+    }
+    let mut rnorm = free_norm(&r, fixed);
+    let r0norm = rnorm;
+    let mut history = vec![rnorm];
+    let mut energy_history = Vec::new();
+    let mut e1: Option<f64> = None;
+    let mut energy_ok = true; // no correction yet
+    let mut line_search_used = false;
+    let mut a = vec![0.0; n];
+    let mut b = vec![0.0; n];
+    let mut du = vec![0.0; n];
+
+    for iter in 0..=opts.max_iter {
+        let lq = lambda.abs() * norm(&q);
+        let force_tol = opts.rtol * force_scale.max(lq).max(1e-300);
+        let force_ok = rnorm <= force_tol || rnorm <= opts.atol;
+        let cval: Option<ConstraintValue> = match constraint.as_deref_mut() {
+            Some(c) => Some(
+                c.evaluate(problem, &u, lambda, u0, lambda0)
+                    .map_err(|e| fail(iter, lambda, rnorm, format!("constraint evaluation failed: {e}")))?,
+            ),
+            None => None,
+        };
+        let cons_ok = match &cval {
+            None => true,
+            Some(c) => {
+                let scale = if c.d_du.is_empty() { 0.0 } else { norm(&c.d_du) } * norm(&u)
+                    + c.d_dlambda.abs() * lambda.abs();
+                c.value.is_finite() && c.value.abs() <= opts.constraint_tol * scale.max(1e-300)
+            }
+        };
+        if force_ok && cons_ok && energy_ok {
+            let mut report = NewtonReport {
+                iterations: iter,
+                residual_history: history,
+                energy_history,
+                inertia: None,
+                line_search_used,
+                lambda,
+                residual_norm: rnorm,
+                energy,
+            };
+            if opts.compute_inertia {
+                match tangent.assemble(problem, &u, lambda) {
+                    Ok(()) => report.inertia = tangent.inertia().ok(),
+                    Err(_) => tangent.invalidate(),
+                }
+            } else {
+                tangent.invalidate();
+            }
+            return Ok(NewtonOutcome {
+                u,
+                lambda,
+                q,
+                report,
+            });
+        }
+        if iter == opts.max_iter {
+            return Err(fail(
+                iter,
+                lambda,
+                rnorm,
+                format!(
+                    "maximum number of iterations ({}) reached without convergence",
+                    opts.max_iter
+                ),
+            ));
+        }
+        // ---- correction
+        if let Err(e) = tangent.assemble(problem, &u, lambda) {
+            return Err(fail(iter, lambda, rnorm, e.to_string()));
+        }
+        a.iter_mut().zip(&r).for_each(|(x, y)| *x = -y);
+        tangent
+            .solve(&mut a)
+            .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
+        let mut dl = 0.0;
+        if let (Some(c), Some(cv)) = (constraint.as_deref_mut(), &cval) {
+            b.copy_from_slice(&q);
+            tangent
+                .solve(&mut b)
+                .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
+            dl = match c.solve_increment(&u, lambda, u0, lambda0, &a, &b) {
+                Some(d) => d,
+                None => {
+                    let denom = cv.du_dot(&b) + cv.d_dlambda;
+                    let num = cv.value + cv.du_dot(&a);
+                    let d = -num / denom;
+                    if denom == 0.0 || !d.is_finite() {
+                        return Err(fail(
+                            iter,
+                            lambda,
+                            rnorm,
+                            "the step constraint is tangent to the equilibrium path (singular \
+                             bordered system)"
+                                .into(),
+                        ));
+                    }
+                    d
+                }
+            };
+            if !dl.is_finite() {
+                return Err(fail(iter, lambda, rnorm, "non-finite load correction".into()));
+            }
+            for i in 0..n {
+                du[i] = a[i] + dl * b[i];
+            }
+        } else {
+            du.copy_from_slice(&a);
+        }
+        let phi0 = dot(&du, &r);
+        let e_k = phi0.abs();
+        energy_history.push(e_k);
+        let e_first = *e1.get_or_insert(e_k);
+
+        // ---- trial evaluation (full step, then line search)
+        let mut trial = |s: f64| -> Option<(f64, Eval)> {
+            let ut: Vec<f64> = u.iter().zip(&du).map(|(x, d)| x + s * d).collect();
+            let lt = lambda + s * dl;
+            let mut rt = vec![0.0; n];
+            let mut qt = vec![0.0; n];
+            let en = problem.residual(&ut, lt, &mut rt, &mut qt).ok()?;
+            if rt.iter().chain(qt.iter()).any(|v| !v.is_finite()) {
+                return None;
+            }
+            Some((
+                dot(&du, &rt),
+                Eval {
+                    r: rt,
+                    q: qt,
+                    energy: en,
+                },
+            ))
+        };
+        let full = trial(1.0);
+        let Some(ls) = line_search(phi0, full, &opts.line_search, &mut trial) else {
+            return Err(fail(
+                iter,
+                lambda,
+                rnorm,
+                "the residual could not be evaluated along the Newton step (problem error or \
+                 non-finite values, also after step reduction)"
+                    .into(),
+            ));
+        };
+        line_search_used |= ls.used;
+        for i in 0..n {
+            u[i] += ls.s * du[i];
+        }
+        lambda += ls.s * dl;
+        r = ls.payload.r;
+        q = ls.payload.q;
+        energy = ls.payload.energy;
+        rnorm = free_norm(&r, fixed);
+        history.push(rnorm);
+        if !rnorm.is_finite() {
+            return Err(fail(iter + 1, lambda, rnorm, "non-finite residual".into()));
+        }
+        if rnorm > opts.divergence_factor * r0norm.max(force_tol / opts.rtol.max(1e-300)) {
+            return Err(fail(
+                iter + 1,
+                lambda,
+                rnorm,
+                format!(
+                    "divergence: the residual grew by more than a factor {:.0e}",
+                    opts.divergence_factor
+                ),
+            ));
+        }
+        energy_ok = e_k <= opts.etol * e_first || force_ok || e_k == 0.0;
+    }
+    Err(fail(
+        opts.max_iter,
+        lambda,
+        rnorm,
+        "maximum number of iterations reached without convergence".into(),
+    ))
+}

@@ -1,0 +1,917 @@
+//! Path following (continuation) of `r(u, λ) = 0`.
+//!
+//! Every step is a tangent predictor followed by a bordered Newton corrector
+//! ([`crate::newton`]) closed by a [`StepConstraint`] built from the [`PathControl`]:
+//!
+//! * **Predictor**: at the last converged point solve `K b = q`. For arc-length,
+//!   `Δλ = ±Δs / √(b·b + ψ²‖q‖²)`, `Δu = Δλ b`, with the sign of `Δu_prev·b + ψ²‖q‖² Δλ_prev`
+//!   (Feng's angle criterion with the previous converged increment; first step:
+//!   `opts.initial_direction`). For the other controls the linearised constraint gives
+//!   `Δλ = -g(u0, λ0) / (∂g/∂u·b + ∂g/∂λ)`, `Δu = Δλ b` (load control: `Δλ = step`; displacement
+//!   control: `Δλ = step / b[dof]`).
+//! * **Step size**: after a converged step the size is multiplied by
+//!   `√(desired_iterations / iterations)` clamped to `[0.5, 2]`; on failure it is halved, up to
+//!   `max_cuts` times per step. For arc-length the size stays in `[min_step, max_step]`; for
+//!   load, displacement and custom control it is a fraction in `[2^-max_cuts, 1]` of the
+//!   nominal step (the nominal step is never exceeded). Load and displacement steps are signed
+//!   as given; `initial_direction` only orients the first arc-length step.
+//! * **Stability**: the negative pivot count of the full tangent (with low-rank terms) is
+//!   recorded at every converged point; a change between consecutive points of the same branch
+//!   is a critical point, located and classified by [`crate::critical`].
+//! * Under load, displacement or custom control a step that fails at the smallest size is
+//!   followed (option `probe_limit_points`) by a probe with cylindrical arc-length steps from the
+//!   last point; if the probe crosses a change of the negative count the critical point is
+//!   located and the trace stops with [`Termination::CriticalPoint`] (e.g. pressure control at
+//!   a limit point).
+//! * **Jump check** (option `check_jumps`, load/displacement/custom control): if the corrector
+//!   moved far from the predictor (`‖u1 - u_pred‖ > 0.25 ‖u1 - u0‖`), the equilibrium half way
+//!   (`‖u - u0‖ = ½‖u1 - u0‖`, cylinder centred at the last point) is solved. The step is
+//!   rejected as a snap-through jump (and cut) if that fails, if its negative count is neither
+//!   that of `u0` nor of `u1`, or if the controlled quantity (`λ` for load control, `u[dof]`
+//!   for displacement control) at the midpoint is outside the range of the step (±10 %): the
+//!   control variable must be monotone along an accepted step.
+
+use manta_linalg::eigenvalues_near_zero;
+
+use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
+use crate::constraint::{DofControl, HyperplaneConstraint, LoadControl, StepConstraint};
+use crate::critical::{analyze_critical, CriticalKind, CriticalPoint, Detection};
+use crate::error::{linalg_text, SolveError};
+use crate::newton::{newton_core, NewtonOptions, NewtonOutcome};
+use crate::problem::{dot, norm, Problem, Tangent};
+
+/// What the caller of a custom control learns about the step to build.
+#[derive(Debug, Clone, Copy)]
+pub struct CustomStep<'a> {
+    /// Step number (1-based).
+    pub step: usize,
+    /// Step-size fraction in `(0, 1]` (1 = nominal step; halved on failures).
+    pub scale: f64,
+    /// Last converged displacements.
+    pub u0: &'a [f64],
+    /// Last converged load factor.
+    pub lambda0: f64,
+}
+
+/// Factory of per-step constraints for [`PathControl::Custom`] (e.g. volume control with a
+/// target volume `V0 + scale·ΔV` per step).
+pub type ConstraintFactory<'c, P> =
+    Box<dyn FnMut(&CustomStep<'_>) -> Box<dyn StepConstraint<P> + 'c> + 'c>;
+
+/// How each step of the path is controlled.
+pub enum PathControl<'c, P: Problem + ?Sized> {
+    /// Load control with increment `step` of `λ` (signed).
+    Load {
+        /// `Δλ` per step.
+        step: f64,
+    },
+    /// Displacement control of one DOF with increment `step` (signed); `λ` is free.
+    Dof {
+        /// Controlled DOF.
+        dof: usize,
+        /// `Δu[dof]` per step.
+        step: f64,
+    },
+    /// Arc-length control.
+    ArcLength {
+        /// First arc length `Δs`.
+        initial_step: f64,
+        /// Smallest arc length.
+        min_step: f64,
+        /// Largest arc length.
+        max_step: f64,
+        /// Constraint kind.
+        kind: ArcLengthKind,
+    },
+    /// User constraint per step (e.g. volume/syringe control).
+    Custom(ConstraintFactory<'c, P>),
+}
+
+/// Options of [`trace_path`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathOptions {
+    /// Newton corrector options.
+    pub newton: NewtonOptions,
+    /// Maximum number of steps (default 100).
+    pub max_steps: usize,
+    /// Maximum number of step halvings per step (default 6).
+    pub max_cuts: usize,
+    /// Adapt the step size to the iteration count (default true).
+    pub adaptive: bool,
+    /// Desired Newton iterations per step (default 5).
+    pub desired_iterations: usize,
+    /// Sign (+1/-1) of `Δλ` of the first arc-length step (default +1).
+    pub initial_direction: f64,
+    /// Stop once `λ ≥ lambda_max` (load control lands exactly on it). Default +∞.
+    pub lambda_max: f64,
+    /// Stop once `λ ≤ lambda_min`. Default -∞.
+    pub lambda_min: f64,
+    /// Stop at the first critical point (default false).
+    pub stop_on_critical: bool,
+    /// Locate critical points by bisection (default true).
+    pub locate_critical: bool,
+    /// Bisection stops when the bracket is narrower than this fraction of the step secant
+    /// (default 1e-4).
+    pub critical_tolerance: f64,
+    /// Maximum number of bisections (default 40).
+    pub max_bisections: usize,
+    /// `|φ·q| / (|φ||q|)` at or above this is a limit point, below a bifurcation (default 0.1).
+    pub limit_point_threshold: f64,
+    /// Number of eigenpairs near zero estimated at critical points (default 3).
+    pub eigen_count: usize,
+    /// Iterations of the eigen estimator (default 50).
+    pub eigen_iterations: usize,
+    /// Probe for a limit point when load/displacement/custom control fails (default true).
+    pub probe_limit_points: bool,
+    /// Switch to the bifurcated branch at bifurcations (default false).
+    pub branch_switch: bool,
+    /// Branch-switch amplitude: `η = scale · ‖Δu_last‖` along the unit null vector (default 0.5).
+    pub branch_switch_scale: f64,
+    /// Estimate the eigenvalue of `K` nearest zero at every point (costly; default false).
+    pub compute_min_eigen: bool,
+    /// Reject load/displacement/custom steps whose corrector jumped to a distant equilibrium
+    /// (snap-through), see [`trace_path`] (default true).
+    pub check_jumps: bool,
+}
+
+impl Default for PathOptions {
+    fn default() -> Self {
+        Self {
+            newton: NewtonOptions::default(),
+            max_steps: 100,
+            max_cuts: 6,
+            adaptive: true,
+            desired_iterations: 5,
+            initial_direction: 1.0,
+            lambda_max: f64::INFINITY,
+            lambda_min: f64::NEG_INFINITY,
+            stop_on_critical: false,
+            locate_critical: true,
+            critical_tolerance: 1e-4,
+            max_bisections: 40,
+            limit_point_threshold: 0.1,
+            eigen_count: 3,
+            eigen_iterations: 50,
+            probe_limit_points: true,
+            branch_switch: false,
+            branch_switch_scale: 0.5,
+            compute_min_eigen: false,
+            check_jumps: true,
+        }
+    }
+}
+
+/// A converged point of the path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathPoint {
+    /// Step number (0 = start point).
+    pub step: usize,
+    /// Displacements.
+    pub u: Vec<f64>,
+    /// Load factor.
+    pub lambda: f64,
+    /// Negative eigenvalue count of the full tangent (None if it could not be factorised).
+    pub negative_pivots: Option<usize>,
+    /// Newton iterations of the corrector.
+    pub iterations: usize,
+    /// Step size used (arc length, or `Δλ`, `Δu[dof]`, scale for custom control).
+    pub arc_length_step: f64,
+    /// Total potential, if the problem provides one.
+    pub energy: Option<f64>,
+    /// Eigenvalue of `K` nearest zero (only with `compute_min_eigen`).
+    pub min_eigen_estimate: Option<f64>,
+    /// Branch number (incremented by each branch switch).
+    pub branch: usize,
+}
+
+/// Decision of the observer after each converged point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepDecision {
+    /// Keep going.
+    Continue,
+    /// Stop the trace.
+    Stop,
+}
+
+/// Why the trace ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Termination {
+    /// `max_steps` steps done.
+    MaxSteps,
+    /// `λ` reached `lambda_max` or `lambda_min`.
+    LambdaBound,
+    /// The observer asked to stop.
+    ObserverStopped,
+    /// Stopped at a critical point (`stop_on_critical`, or a limit point that the control
+    /// cannot pass); index into `critical_points`.
+    CriticalPoint {
+        /// Index into [`PathResult::critical_points`].
+        index: usize,
+    },
+    /// A step failed at the smallest step size; all converged points are kept.
+    NotConverged {
+        /// Failing step.
+        step: usize,
+        /// Load factor of the last iterate.
+        lambda: f64,
+        /// Residual norm of the last iterate.
+        residual_norm: f64,
+        /// Plain-English reason.
+        reason: String,
+    },
+}
+
+/// Result of [`trace_path`].
+#[derive(Debug, Clone)]
+pub struct PathResult {
+    /// Converged points (the first is the start point).
+    pub points: Vec<PathPoint>,
+    /// Detected critical points.
+    pub critical_points: Vec<CriticalPoint>,
+    /// Why the trace ended.
+    pub termination: Termination,
+    /// Total Newton iterations (including failed attempts and bisections).
+    pub total_iterations: usize,
+    /// Total number of step halvings.
+    pub step_cuts: usize,
+    /// Non-fatal notes (failed branch switch, failed eigen estimate, ...).
+    pub warnings: Vec<String>,
+}
+
+/// A converged state used internally.
+#[derive(Debug, Clone)]
+pub(crate) struct State {
+    pub u: Vec<f64>,
+    pub lambda: f64,
+    pub q: Vec<f64>,
+    pub negative: Option<usize>,
+    pub energy: Option<f64>,
+    pub iterations: usize,
+}
+
+impl State {
+    pub(crate) fn from_outcome(o: NewtonOutcome) -> Self {
+        Self {
+            negative: o.report.inertia.map(|i| i.negative),
+            energy: o.report.energy,
+            iterations: o.report.iterations,
+            u: o.u,
+            lambda: o.lambda,
+            q: o.q,
+        }
+    }
+}
+
+fn not_converged(step: usize, e: &SolveError) -> Termination {
+    match e {
+        SolveError::NotConverged {
+            lambda,
+            residual_norm,
+            reason,
+            ..
+        } => Termination::NotConverged {
+            step,
+            lambda: *lambda,
+            residual_norm: *residual_norm,
+            reason: reason.clone(),
+        },
+        other => Termination::NotConverged {
+            step,
+            lambda: f64::NAN,
+            residual_norm: f64::NAN,
+            reason: other.to_string(),
+        },
+    }
+}
+
+/// `b = K⁻¹ q` at the last converged state (re-factorising if needed).
+pub(crate) fn tangent_load_solution<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    last: &State,
+) -> Result<Vec<f64>, SolveError> {
+    if !tangent.is_factorized() {
+        tangent
+            .assemble(problem, &last.u, last.lambda)
+            .map_err(|e| SolveError::NotConverged {
+                step: None,
+                iteration: 0,
+                lambda: last.lambda,
+                residual_norm: f64::NAN,
+                reason: format!("predictor: {e}"),
+            })?;
+    }
+    let mut b = last.q.clone();
+    tangent.solve(&mut b).map_err(SolveError::Linear)?;
+    Ok(b)
+}
+
+/// One arc-length step from `last` (shared by the arc-length control and the limit probe).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn arc_length_step<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    last: &State,
+    prev: Option<&(Vec<f64>, f64)>,
+    kind: ArcLengthKind,
+    ds: f64,
+    initial_direction: f64,
+    newton: &NewtonOptions,
+    step: usize,
+) -> Result<NewtonOutcome, SolveError> {
+    let b = tangent_load_solution(problem, tangent, last)?;
+    let mut c = ArcLengthConstraint::new(kind, ds, norm(&last.q));
+    let sign = match prev {
+        Some((du, dl)) => {
+            let s = dot(du, &b) + c.load_weight * dl;
+            if s == 0.0 || !s.is_finite() {
+                initial_direction.signum()
+            } else {
+                s.signum()
+            }
+        }
+        None => {
+            if initial_direction < 0.0 {
+                -1.0
+            } else {
+                1.0
+            }
+        }
+    };
+    let dl = c.predictor(&b, sign);
+    if dl == 0.0 {
+        return Err(SolveError::NotConverged {
+            step: Some(step),
+            iteration: 0,
+            lambda: last.lambda,
+            residual_norm: f64::NAN,
+            reason: "arc-length predictor undefined (K⁻¹q is zero or not finite)".into(),
+        });
+    }
+    c.predictor_du = b.iter().map(|x| dl * x).collect();
+    c.predictor_dlambda = dl;
+    let up: Vec<f64> = last.u.iter().zip(&c.predictor_du).map(|(a, d)| a + d).collect();
+    newton_core(
+        problem,
+        tangent,
+        &last.u,
+        last.lambda,
+        &up,
+        last.lambda + dl,
+        Some(&mut c),
+        newton,
+        Some(step),
+    )
+}
+
+/// A step closed by a general constraint, with the linearised tangent predictor.
+pub(crate) fn constrained_step<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    last: &State,
+    c: &mut dyn StepConstraint<P>,
+    newton: &NewtonOptions,
+    step: usize,
+) -> Result<(NewtonOutcome, Vec<f64>), SolveError> {
+    let (mut up, mut lp) = (last.u.clone(), last.lambda);
+    if let Ok(b) = tangent_load_solution(problem, tangent, last) {
+        let cv = c.evaluate(problem, &last.u, last.lambda, &last.u, last.lambda)?;
+        let denom = cv.du_dot(&b) + cv.d_dlambda;
+        let dl = -cv.value / denom;
+        if denom != 0.0 && dl.is_finite() {
+            up.iter_mut().zip(&b).for_each(|(x, bi)| *x += dl * bi);
+            lp += dl;
+        }
+    }
+    let o = newton_core(
+        problem,
+        tangent,
+        &last.u,
+        last.lambda,
+        &up,
+        lp,
+        Some(c),
+        newton,
+        Some(step),
+    )?;
+    Ok((o, up))
+}
+
+fn increment(a: &State, b: &State) -> (Vec<f64>, f64) {
+    (
+        b.u.iter().zip(&a.u).map(|(x, y)| x - y).collect(),
+        b.lambda - a.lambda,
+    )
+}
+
+/// Traces the equilibrium path from `(start_u, start_lambda)` (first corrected to equilibrium
+/// at fixed `λ`). The observer sees every converged point, including the start point, and can
+/// stop the trace. Never panics on numerical trouble: failures end the trace with
+/// [`Termination::NotConverged`], keeping all converged points.
+pub fn trace_path<'c, P: Problem + ?Sized>(
+    problem: &mut P,
+    start_u: &[f64],
+    start_lambda: f64,
+    mut control: PathControl<'c, P>,
+    opts: &PathOptions,
+    observer: &mut dyn FnMut(&PathPoint) -> StepDecision,
+) -> PathResult {
+    let mut res = PathResult {
+        points: Vec::new(),
+        critical_points: Vec::new(),
+        termination: Termination::MaxSteps,
+        total_iterations: 0,
+        step_cuts: 0,
+        warnings: Vec::new(),
+    };
+    let n = problem.num_dofs();
+    if start_u.len() != n {
+        res.termination = Termination::NotConverged {
+            step: 0,
+            lambda: start_lambda,
+            residual_norm: f64::NAN,
+            reason: format!(
+                "the start state has {} entries but the problem has {n} dofs",
+                start_u.len()
+            ),
+        };
+        return res;
+    }
+    let mut newton = opts.newton;
+    newton.compute_inertia = true;
+    let mut tangent = match Tangent::new(problem.pattern()) {
+        Ok(t) => t,
+        Err(e) => {
+            res.termination = Termination::NotConverged {
+                step: 0,
+                lambda: start_lambda,
+                residual_norm: f64::NAN,
+                reason: linalg_text(&e),
+            };
+            return res;
+        }
+    };
+    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
+
+    // ---- start point
+    let mut last = match newton_core(
+        problem,
+        &mut tangent,
+        start_u,
+        start_lambda,
+        start_u,
+        start_lambda,
+        None,
+        &newton,
+        Some(0),
+    ) {
+        Ok(o) => State::from_outcome(o),
+        Err(e) => {
+            res.termination = not_converged(0, &e);
+            return res;
+        }
+    };
+    res.total_iterations += last.iterations;
+    let mut branch = 0usize;
+    let min_eigen = |tangent: &Tangent, res: &mut PathResult| -> Option<f64> {
+        if !opts.compute_min_eigen || !tangent.is_factorized() {
+            return None;
+        }
+        match eigenvalues_near_zero(
+            &tangent.matrix,
+            &tangent.solver,
+            None,
+            fixed.as_deref(),
+            1,
+            opts.eigen_iterations,
+        ) {
+            Ok(e) => e.values.first().copied(),
+            Err(err) => {
+                res.warnings
+                    .push(format!("eigenvalue estimate failed: {}", linalg_text(&err)));
+                None
+            }
+        }
+    };
+    let p0 = PathPoint {
+        step: 0,
+        u: last.u.clone(),
+        lambda: last.lambda,
+        negative_pivots: last.negative,
+        iterations: last.iterations,
+        arc_length_step: 0.0,
+        energy: last.energy,
+        min_eigen_estimate: min_eigen(&tangent, &mut res),
+        branch,
+    };
+    res.points.push(p0);
+    if observer(&res.points[0]) == StepDecision::Stop {
+        res.termination = Termination::ObserverStopped;
+        return res;
+    }
+
+    let is_arc = matches!(control, PathControl::ArcLength { .. });
+    let (mut h, h_min, h_max) = match &control {
+        PathControl::ArcLength {
+            initial_step,
+            min_step,
+            max_step,
+            ..
+        } => {
+            let lo = min_step.abs().min(max_step.abs());
+            let hi = min_step.abs().max(max_step.abs());
+            (initial_step.abs().clamp(lo, hi), lo, hi)
+        }
+        _ => (1.0, 0.5f64.powi(opts.max_cuts as i32), 1.0),
+    };
+    let mut prev: Option<(Vec<f64>, f64)> = None;
+    let lam_tol = |b: f64| 1e-12 * b.abs().max(1.0);
+    let mut step = 0usize;
+    while step < opts.max_steps {
+        step += 1;
+        // ---- one step with cuts
+        let mut cuts = 0usize;
+        let mut size_used;
+        let outcome = loop {
+            size_used = h;
+            let attempt = match &mut control {
+                PathControl::Load { step: dl } => {
+                    let target = (last.lambda + h * *dl).clamp(opts.lambda_min, opts.lambda_max);
+                    size_used = target - last.lambda;
+                    let mut c = LoadControl { target };
+                    constrained_step(problem, &mut tangent, &last, &mut c, &newton, step)
+                        .map(|(o, up)| (o, Some((up, Monotone::Lambda))))
+                }
+                PathControl::Dof { dof, step: d } => {
+                    size_used = h * *d;
+                    let target = last.u.get(*dof).copied().unwrap_or(f64::NAN) + h * *d;
+                    let dof = *dof;
+                    let mut c = DofControl { dof, target };
+                    constrained_step(problem, &mut tangent, &last, &mut c, &newton, step)
+                        .map(|(o, up)| (o, Some((up, Monotone::Dof(dof)))))
+                }
+                PathControl::Custom(factory) => {
+                    let mut c = factory(&CustomStep {
+                        step,
+                        scale: h,
+                        u0: &last.u,
+                        lambda0: last.lambda,
+                    });
+                    constrained_step(problem, &mut tangent, &last, c.as_mut(), &newton, step)
+                        .map(|(o, up)| (o, Some((up, Monotone::Nothing))))
+                }
+                PathControl::ArcLength { kind, .. } => arc_length_step(
+                    problem,
+                    &mut tangent,
+                    &last,
+                    prev.as_ref(),
+                    *kind,
+                    h,
+                    opts.initial_direction,
+                    &newton,
+                    step,
+                )
+                .map(|o| (o, None)),
+            };
+            let attempt = match attempt {
+                Ok((o, Some((up, mono)))) if opts.check_jumps => {
+                    match jump_check(problem, &mut tangent, &last, &o, &up, mono, opts, step, &mut res)
+                    {
+                        None => Ok(o),
+                        Some(reason) => Err(SolveError::NotConverged {
+                            step: Some(step),
+                            iteration: o.report.iterations,
+                            lambda: o.lambda,
+                            residual_norm: o.report.residual_norm,
+                            reason,
+                        }),
+                    }
+                }
+                Ok((o, _)) => Ok(o),
+                Err(e) => Err(e),
+            };
+            match attempt {
+                Ok(o) => break Ok(o),
+                Err(e) => {
+                    tangent.invalidate();
+                    if let SolveError::NotConverged { iteration, .. } = &e {
+                        res.total_iterations += iteration;
+                    }
+                    if cuts >= opts.max_cuts || h <= h_min * (1.0 + 1e-12) {
+                        break Err(e);
+                    }
+                    cuts += 1;
+                    res.step_cuts += 1;
+                    h = (0.5 * h).max(h_min);
+                }
+            }
+        };
+        let o = match outcome {
+            Ok(o) => o,
+            Err(e) => {
+                res.termination = not_converged(step, &e);
+                if !is_arc && opts.probe_limit_points {
+                    if let Some(idx) =
+                        probe_limit(problem, &mut tangent, &last, prev.as_ref(), opts, step, &mut res)
+                    {
+                        res.termination = Termination::CriticalPoint { index: idx };
+                    }
+                }
+                return res;
+            }
+        };
+        let new = State::from_outcome(o);
+        res.total_iterations += new.iterations;
+        let point = PathPoint {
+            step,
+            u: new.u.clone(),
+            lambda: new.lambda,
+            negative_pivots: new.negative,
+            iterations: new.iterations,
+            arc_length_step: size_used,
+            energy: new.energy,
+            min_eigen_estimate: min_eigen(&tangent, &mut res),
+            branch,
+        };
+        res.points.push(point);
+        let idx = res.points.len() - 1;
+        // adapt the step size
+        if opts.adaptive {
+            let f = (opts.desired_iterations.max(1) as f64 / new.iterations.max(1) as f64)
+                .sqrt()
+                .clamp(0.5, 2.0);
+            h = (h * f).clamp(h_min, h_max);
+        }
+        // ---- critical point between idx-1 and idx
+        let mut crit_index = None;
+        if let (Some(a), Some(b)) = (last.negative, new.negative) {
+            if a != b && res.points[idx - 1].branch == branch {
+                let cp = analyze_critical(
+                    problem,
+                    &mut tangent,
+                    &last,
+                    &new,
+                    (idx - 1, idx),
+                    Detection::InertiaChange,
+                    opts,
+                    &mut res,
+                );
+                tangent.invalidate();
+                res.critical_points.push(cp);
+                crit_index = Some(res.critical_points.len() - 1);
+            }
+        }
+        let decision = observer(&res.points[idx]);
+        let increment_last = increment(&last, &new);
+        let last_du_norm = norm(&increment_last.0);
+        prev = Some(increment_last);
+        last = new;
+        if decision == StepDecision::Stop {
+            res.termination = Termination::ObserverStopped;
+            return res;
+        }
+        if let Some(ci) = crit_index {
+            if opts.stop_on_critical {
+                res.termination = Termination::CriticalPoint { index: ci };
+                return res;
+            }
+        }
+        if last.lambda >= opts.lambda_max - lam_tol(opts.lambda_max)
+            || last.lambda <= opts.lambda_min + lam_tol(opts.lambda_min)
+        {
+            res.termination = Termination::LambdaBound;
+            return res;
+        }
+        // ---- branch switching
+        if let Some(ci) = crit_index {
+            let cp = &res.critical_points[ci];
+            if opts.branch_switch && cp.kind == CriticalKind::Bifurcation && step < opts.max_steps
+            {
+                if let (Some(phi), Some(base)) = (cp.null_vectors.first(), cp.nearest_state()) {
+                    let phin = norm(phi);
+                    if phin > 0.0 && phin.is_finite() {
+                        let imax = (0..n)
+                            .max_by(|&i, &j| phi[i].abs().total_cmp(&phi[j].abs()))
+                            .unwrap_or(0);
+                        let sgn = if phi[imax] < 0.0 { -1.0 } else { 1.0 };
+                        let t: Vec<f64> = phi.iter().map(|x| sgn * x / phin).collect();
+                        let scale = if last_du_norm > 0.0 {
+                            last_du_norm
+                        } else {
+                            norm(&base.0).max(1.0)
+                        };
+                        let eta = opts.branch_switch_scale * scale;
+                        let (bu, bl) = (base.0.clone(), base.1);
+                        let mut c = HyperplaneConstraint {
+                            offset: dot(&t, &bu) + eta,
+                            normal_u: t.clone(),
+                            normal_lambda: 0.0,
+                        };
+                        let up: Vec<f64> = bu.iter().zip(&t).map(|(a, d)| a + eta * d).collect();
+                        step += 1;
+                        tangent.invalidate();
+                        match newton_core(
+                            problem,
+                            &mut tangent,
+                            &bu,
+                            bl,
+                            &up,
+                            bl,
+                            Some(&mut c),
+                            &newton,
+                            Some(step),
+                        ) {
+                            Ok(o) => {
+                                let new = State::from_outcome(o);
+                                res.total_iterations += new.iterations;
+                                branch += 1;
+                                let point = PathPoint {
+                                    step,
+                                    u: new.u.clone(),
+                                    lambda: new.lambda,
+                                    negative_pivots: new.negative,
+                                    iterations: new.iterations,
+                                    arc_length_step: eta,
+                                    energy: new.energy,
+                                    min_eigen_estimate: min_eigen(&tangent, &mut res),
+                                    branch,
+                                };
+                                res.points.push(point);
+                                let decision = observer(res.points.last().expect("just pushed"));
+                                prev = Some((
+                                    new.u.iter().zip(&bu).map(|(x, y)| x - y).collect(),
+                                    new.lambda - bl,
+                                ));
+                                last = new;
+                                if decision == StepDecision::Stop {
+                                    res.termination = Termination::ObserverStopped;
+                                    return res;
+                                }
+                            }
+                            Err(e) => {
+                                tangent.invalidate();
+                                res.warnings.push(format!(
+                                    "branch switching at critical point {ci} failed, continuing \
+                                     on the original branch: {e}"
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    res.termination = Termination::MaxSteps;
+    res
+}
+
+/// After a failed load/displacement/custom step: cylindrical arc-length probes of growing
+/// size from the last point; if one converges with a different negative count the critical
+/// point is located and recorded. Returns its index.
+fn probe_limit<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    last: &State,
+    prev: Option<&(Vec<f64>, f64)>,
+    opts: &PathOptions,
+    step: usize,
+    res: &mut PathResult,
+) -> Option<usize> {
+    let prev = prev?;
+    let ds0 = norm(&prev.0);
+    if !(ds0 > 0.0) || !ds0.is_finite() {
+        return None;
+    }
+    let idx = res.points.len() - 1;
+    let mut newton = opts.newton;
+    newton.compute_inertia = true;
+    for k in 0..8 {
+        let ds = ds0 * 2f64.powi(k);
+        tangent.invalidate();
+        let Ok(o) = arc_length_step(
+            problem,
+            tangent,
+            last,
+            Some(prev),
+            ArcLengthKind::Cylindrical,
+            ds,
+            opts.initial_direction,
+            &newton,
+            step,
+        ) else {
+            continue;
+        };
+        let probe = State::from_outcome(o);
+        res.total_iterations += probe.iterations;
+        if probe.negative.is_some() && probe.negative != last.negative && last.negative.is_some()
+        {
+            let cp = analyze_critical(
+                problem,
+                tangent,
+                last,
+                &probe,
+                (idx, idx),
+                Detection::ProbeAfterFailure,
+                opts,
+                res,
+            );
+            tangent.invalidate();
+            res.critical_points.push(cp);
+            return Some(res.critical_points.len() - 1);
+        }
+    }
+    tangent.invalidate();
+    None
+}
+
+/// Quantity that must be monotone along a step of a non-arc-length control.
+#[derive(Debug, Clone, Copy)]
+enum Monotone {
+    Lambda,
+    Dof(usize),
+    Nothing,
+}
+
+/// Snap-through jump check of a converged non-arc-length step (see module docs). Returns the
+/// reason if the step must be rejected. Leaves the tangent factorised at the new point.
+#[allow(clippy::too_many_arguments)]
+fn jump_check<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    last: &State,
+    o: &NewtonOutcome,
+    u_pred: &[f64],
+    mono: Monotone,
+    opts: &PathOptions,
+    step: usize,
+    res: &mut PathResult,
+) -> Option<String> {
+    let du: Vec<f64> = o.u.iter().zip(&last.u).map(|(a, b)| a - b).collect();
+    let dun = norm(&du);
+    let dev: f64 = o
+        .u
+        .iter()
+        .zip(u_pred)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    if !(dun > 0.0) || dev <= 0.25 * dun {
+        return None;
+    }
+    let mut newton = opts.newton;
+    newton.compute_inertia = true;
+    let mut c = ArcLengthConstraint::new(ArcLengthKind::Cylindrical, 0.5 * dun, 0.0);
+    let um: Vec<f64> = last.u.iter().zip(&du).map(|(a, d)| a + 0.5 * d).collect();
+    let lm = 0.5 * (last.lambda + o.lambda);
+    let mid = newton_core(
+        problem,
+        tangent,
+        &last.u,
+        last.lambda,
+        &um,
+        lm,
+        Some(&mut c),
+        &newton,
+        Some(step),
+    );
+    let n1 = o.report.inertia.map(|i| i.negative);
+    let verdict = match mid {
+        Err(e) => Some(format!(
+            "the corrector jumped to a distant equilibrium (no equilibrium found half way: {e})"
+        )),
+        Ok(m) => {
+            res.total_iterations += m.report.iterations;
+            let nm = m.report.inertia.map(|i| i.negative);
+            let in_range = |a: f64, b: f64, x: f64| {
+                let tol = 0.1 * (b - a).abs() + 1e-12 * a.abs().max(b.abs()).max(1e-300);
+                x >= a.min(b) - tol && x <= a.max(b) + tol
+            };
+            if nm != last.negative && nm != n1 {
+                Some(format!(
+                    "the corrector jumped to a distant equilibrium (snap-through): the equilibrium \
+                     half way has {nm:?} negative eigenvalues, the end points {:?} and {n1:?}",
+                    last.negative
+                ))
+            } else {
+                let ok = match mono {
+                    Monotone::Lambda => in_range(last.lambda, o.lambda, m.lambda),
+                    Monotone::Dof(d) => in_range(last.u[d], o.u[d], m.u[d]),
+                    Monotone::Nothing => true,
+                };
+                if ok {
+                    None
+                } else {
+                    Some(
+                        "the corrector jumped to a distant equilibrium (snap-through): the \
+                         controlled quantity is not monotone along the step"
+                            .into(),
+                    )
+                }
+            }
+        }
+    };
+    if verdict.is_none() && tangent.assemble(problem, &o.u, o.lambda).is_err() {
+        tangent.invalidate();
+    }
+    verdict
+}

@@ -1,0 +1,176 @@
+//! The discrete equilibrium problem and the factorised tangent used by all solvers.
+
+use std::sync::Arc;
+
+use manta_linalg::{
+    inertia_low_rank_updated, solve_low_rank_updated, Inertia, LdltSolver, LinalgError,
+    LowRankTerm, SparsityPattern, SymmetricMatrix,
+};
+
+use crate::error::ProblemError;
+
+/// A discrete equilibrium problem in `n` unknowns `u` with a scalar load parameter `lambda`.
+///
+/// * residual `r(u, λ) = ∂Π/∂u` (internal minus external forces). Constrained DOFs are already
+///   eliminated by the problem: their residual entries are 0 and their tangent rows/columns are
+///   identity;
+/// * load vector `q(u, λ) = -∂r/∂λ` (may depend on `u`: follower/pressure loads, prescribed
+///   displacements scaled by `λ`);
+/// * tangent `K = ∂r/∂u` (symmetric), optionally plus a few dense rank-one terms
+///   `Σ c_k g_k g_kᵀ` (isothermal gas cavities): the full tangent is `K + Σ c_k g_k g_kᵀ`.
+pub trait Problem {
+    /// Number of unknowns `n`.
+    fn num_dofs(&self) -> usize;
+    /// Sparsity pattern of the sparse part of the tangent (upper triangle, CSC).
+    fn pattern(&self) -> Arc<SparsityPattern>;
+    /// Fills `r` and `q` (len n) and returns the total potential `Π(u, λ)` if the problem has
+    /// one (`None` otherwise).
+    fn residual(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        q: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError>;
+    /// Fills tangent values (upper CSC in pattern order, len nnz) and the low-rank list
+    /// (cleared by the caller).
+    fn tangent(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        values: &mut [f64],
+        low_rank: &mut Vec<LowRankTerm>,
+    ) -> Result<(), ProblemError>;
+    /// Mask of DOFs fixed by the problem (for norms / eigen estimates). Default: none fixed.
+    fn fixed_dofs(&self) -> Option<&[bool]> {
+        None
+    }
+    /// Scale for the force convergence test (e.g. norm of the reference load); default 1.
+    fn force_scale(&self) -> f64 {
+        1.0
+    }
+}
+
+/// Failure while assembling or factorising the tangent.
+#[derive(Debug)]
+pub(crate) enum TangentFailure {
+    Problem(ProblemError),
+    Linear(LinalgError),
+}
+
+impl std::fmt::Display for TangentFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TangentFailure::Problem(e) => write!(f, "tangent evaluation failed: {e}"),
+            TangentFailure::Linear(e) => write!(f, "{}", crate::error::linalg_text(e)),
+        }
+    }
+}
+
+/// The tangent `K + Σ c g gᵀ` of a problem at one state, factorised once (symbolic analysis is
+/// done once in [`Tangent::new`]).
+pub(crate) struct Tangent {
+    pub(crate) matrix: SymmetricMatrix,
+    pub(crate) solver: LdltSolver,
+    pub(crate) low_rank: Vec<LowRankTerm>,
+    factorized: bool,
+}
+
+impl Tangent {
+    pub(crate) fn new(pattern: Arc<SparsityPattern>) -> Result<Self, LinalgError> {
+        let solver = LdltSolver::new(&pattern)?;
+        Ok(Self {
+            matrix: SymmetricMatrix::zeros(pattern),
+            solver,
+            low_rank: Vec::new(),
+            factorized: false,
+        })
+    }
+
+    /// Assembles the tangent at `(u, λ)` and factorises it.
+    pub(crate) fn assemble<P: Problem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        u: &[f64],
+        lambda: f64,
+    ) -> Result<(), TangentFailure> {
+        self.factorized = false;
+        self.low_rank.clear();
+        self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
+        problem
+            .tangent(u, lambda, &mut self.matrix.values, &mut self.low_rank)
+            .map_err(TangentFailure::Problem)?;
+        if let Some(i) = self.matrix.values.iter().position(|v| !v.is_finite()) {
+            return Err(TangentFailure::Linear(LinalgError::NotFinite {
+                what: "tangent value",
+                index: i,
+            }));
+        }
+        self.solver
+            .factorize(&self.matrix.values)
+            .map_err(TangentFailure::Linear)?;
+        self.factorized = true;
+        Ok(())
+    }
+
+    pub(crate) fn is_factorized(&self) -> bool {
+        self.factorized
+    }
+
+    pub(crate) fn invalidate(&mut self) {
+        self.factorized = false;
+    }
+
+    /// Solves `(K + Σ c g gᵀ) x = b` in place.
+    pub(crate) fn solve(&self, rhs: &mut [f64]) -> Result<(), LinalgError> {
+        if self.low_rank.is_empty() {
+            self.solver.solve_in_place(rhs)?;
+        } else {
+            solve_low_rank_updated(&self.solver, &self.low_rank, rhs)?;
+        }
+        if let Some(i) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(LinalgError::NotFinite {
+                what: "solution of the tangent system",
+                index: i,
+            });
+        }
+        Ok(())
+    }
+
+    /// Inertia of the full tangent `K + Σ c g gᵀ` (Sylvester's law via the LDLᵀ pivots and
+    /// the low-rank correction).
+    pub(crate) fn inertia(&self) -> Result<Inertia, LinalgError> {
+        if self.low_rank.is_empty() {
+            self.solver.inertia().ok_or(LinalgError::NotFinite {
+                what: "inertia (matrix not factorised)",
+                index: 0,
+            })
+        } else {
+            inertia_low_rank_updated(&self.solver, &self.low_rank)
+        }
+    }
+}
+
+// ---- small dense vector helpers -------------------------------------------------------------
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(crate) fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Euclidean norm over the free (not fixed) DOFs.
+pub(crate) fn free_norm(a: &[f64], fixed: Option<&[bool]>) -> f64 {
+    match fixed {
+        Some(f) => a
+            .iter()
+            .zip(f)
+            .filter(|(_, &fx)| !fx)
+            .map(|(x, _)| x * x)
+            .sum::<f64>()
+            .sqrt(),
+        None => norm(a),
+    }
+}
