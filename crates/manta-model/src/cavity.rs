@@ -9,11 +9,18 @@
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CavityControl {
     /// Pressure `lambda * reference_pressure` (MPa) when `scaled`, else constant.
-    Pressure { reference_pressure: f64, scaled: bool },
+    Pressure {
+        reference_pressure: f64,
+        scaled: bool,
+    },
     /// Isothermal ideal gas sealed at `sealed_pressure` (absolute, MPa) and the volume of the
     /// reference state (or `sealed_volume` when given), plus an ambient pressure acting outside:
     /// `p(V) = p_s V_s / V`, potential `-p_s V_s ln V + p_amb V`.
-    IsothermalGas { sealed_pressure: f64, sealed_volume: Option<f64>, ambient_pressure: f64 },
+    IsothermalGas {
+        sealed_pressure: f64,
+        sealed_volume: Option<f64>,
+        ambient_pressure: f64,
+    },
 }
 
 /// A cavity: the surface triangles (node triples, oriented with the normal pointing OUT of the gas)
@@ -26,7 +33,11 @@ pub struct Cavity {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// Enclosed volume for current nodal positions.
@@ -43,7 +54,12 @@ pub fn volume(positions: &[[f64; 3]], triangles: &[[usize; 3]]) -> f64 {
 }
 
 /// Adds `scale * dV/dx` into `out` (3 per node).
-pub fn add_volume_gradient(positions: &[[f64; 3]], triangles: &[[usize; 3]], scale: f64, out: &mut [f64]) {
+pub fn add_volume_gradient(
+    positions: &[[f64; 3]],
+    triangles: &[[usize; 3]],
+    scale: f64,
+    out: &mut [f64],
+) {
     let s = scale / 6.0;
     for t in triangles {
         for k in 0..3 {
@@ -69,7 +85,11 @@ pub fn for_each_volume_hessian_block(
             let (i, j, opposite) = (t[k], t[(k + 1) % 3], positions[t[(k + 2) % 3]]);
             // d2V/dx_k dx_{k+1} = -1/6 [x_{k+2}]x
             let x = opposite;
-            let blk = [[0.0, s * x[2], -s * x[1]], [-s * x[2], 0.0, s * x[0]], [s * x[1], -s * x[0], 0.0]];
+            let blk = [
+                [0.0, s * x[2], -s * x[1]],
+                [-s * x[2], 0.0, s * x[0]],
+                [s * x[1], -s * x[0], 0.0],
+            ];
             let mut tr = [[0.0; 3]; 3];
             for p in 0..3 {
                 for q in 0..3 {
@@ -87,7 +107,12 @@ mod tests {
     use super::*;
 
     fn tetra() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
-        let x = vec![[0.1, 0.2, -0.1], [1.3, 0.1, 0.2], [0.2, 1.1, 0.0], [0.3, 0.2, 0.9]];
+        let x = vec![
+            [0.1, 0.2, -0.1],
+            [1.3, 0.1, 0.2],
+            [0.2, 1.1, 0.0],
+            [0.3, 0.2, 0.9],
+        ];
         // outward orientation
         let t = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
         (x, t)
@@ -102,7 +127,10 @@ mod tests {
         let c = cross(e1, e2);
         let exact = (c[0] * e3[0] + c[1] * e3[1] + c[2] * e3[2]) / 6.0;
         assert!((v - exact).abs() < 1e-14, "{v} vs {exact}");
-        let moved: Vec<[f64; 3]> = x.iter().map(|p| [p[0] + 5.0, p[1] - 3.0, p[2] + 1.0]).collect();
+        let moved: Vec<[f64; 3]> = x
+            .iter()
+            .map(|p| [p[0] + 5.0, p[1] - 3.0, p[2] + 1.0])
+            .collect();
         assert!((volume(&moved, &t) - v).abs() < 1e-12);
     }
 

@@ -5,7 +5,11 @@
 pub enum ModelError {
     /// A user value outside its allowed range.
     #[error("invalid {field} = {value}: expected {allowed}")]
-    Invalid { field: String, value: String, allowed: String },
+    Invalid {
+        field: String,
+        value: String,
+        allowed: String,
+    },
     #[error("mesh: {0}")]
     Mesh(String),
     #[error("material: {0}")]
@@ -18,6 +22,10 @@ pub enum ModelError {
 
 impl ModelError {
     pub fn invalid(field: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        ModelError::Invalid { field: field.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+        ModelError::Invalid {
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
     }
 }

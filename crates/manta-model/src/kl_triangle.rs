@@ -69,7 +69,11 @@ pub struct EnergySplit {
 type Mat3 = [[f64; 3]; 3];
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -136,7 +140,9 @@ impl KlTriangle {
         for (k, blocks) in op.iter().enumerate() {
             for c in 0..3 {
                 for i in 0..3 {
-                    g[c][i] += blocks[c][i][0] * x[k][0] + blocks[c][i][1] * x[k][1] + blocks[c][i][2] * x[k][2];
+                    g[c][i] += blocks[c][i][0] * x[k][0]
+                        + blocks[c][i][1] * x[k][1]
+                        + blocks[c][i][2] * x[k][2];
                 }
             }
         }
@@ -148,7 +154,9 @@ impl KlTriangle {
         let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
         let r = dot(z, z).sqrt();
         if !(r.is_finite() && r > 0.0) {
-            return Err(ModelError::Element("degenerate (collapsed) triangle in the deformed state".into()));
+            return Err(ModelError::Element(
+                "degenerate (collapsed) triangle in the deformed state".into(),
+            ));
         }
         Ok(([z[0] / r, z[1] / r, z[2] / r], r))
     }
@@ -171,7 +179,11 @@ impl KlTriangle {
                 }
             }
         }
-        let e = [0.5 * (dot(f[0], f[0]) - 1.0), 0.5 * (dot(f[1], f[1]) - 1.0), dot(f[0], f[1])];
+        let e = [
+            0.5 * (dot(f[0], f[0]) - 1.0),
+            0.5 * (dot(f[1], f[1]) - 1.0),
+            dot(f[0], f[1]),
+        ];
         (e, f)
     }
 
@@ -181,11 +193,18 @@ impl KlTriangle {
         let wm = self.material.membrane(e)?.energy;
         let kappa = {
             let b = self.second_form(x)?;
-            [b[0] - self.b_ref[0], b[1] - self.b_ref[1], b[2] - self.b_ref[2]]
+            [
+                b[0] - self.b_ref[0],
+                b[1] - self.b_ref[1],
+                b[2] - self.b_ref[2],
+            ]
         };
         let wb = crate::material::linear_state(&self.material.linear_tangent(), kappa).energy;
         let t = self.thickness;
-        Ok(EnergySplit { membrane: self.area * t * wm, bending: self.area * t * t * t / 12.0 * wb })
+        Ok(EnergySplit {
+            membrane: self.area * t * wm,
+            bending: self.area * t * t * t / 12.0 * wb,
+        })
     }
 
     /// Energy, gradient (3 per local node) and Hessian (row-major, full) at positions `x`.
@@ -213,7 +232,10 @@ impl KlTriangle {
         }
         for k in 0..3 {
             for i in 0..3 {
-                out.gradient[3 * k + i] += wm * (st.stress[0] * de[k][0][i] + st.stress[1] * de[k][1][i] + st.stress[2] * de[k][2][i]);
+                out.gradient[3 * k + i] += wm
+                    * (st.stress[0] * de[k][0][i]
+                        + st.stress[1] * de[k][1][i]
+                        + st.stress[2] * de[k][2][i]);
             }
         }
 
@@ -223,10 +245,16 @@ impl KlTriangle {
         let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
         let r = dot(z, z).sqrt();
         if !(r.is_finite() && r > 0.0) {
-            return Err(ModelError::Element("degenerate (collapsed) triangle in the deformed state".into()));
+            return Err(ModelError::Element(
+                "degenerate (collapsed) triangle in the deformed state".into(),
+            ));
         }
         let n = [z[0] / r, z[1] / r, z[2] / r];
-        let kappa = [dot(n, g[0]) - self.b_ref[0], dot(n, g[1]) - self.b_ref[1], dot(n, g[2]) - self.b_ref[2]];
+        let kappa = [
+            dot(n, g[0]) - self.b_ref[0],
+            dot(n, g[1]) - self.b_ref[1],
+            dot(n, g[2]) - self.b_ref[2],
+        ];
         let cb = self.material.linear_tangent();
         let wb = a0 * t * t * t / 12.0;
         let mut dbend = [[0.0; 3]; 3];
@@ -285,14 +313,16 @@ impl KlTriangle {
                 }
                 if k < 3 {
                     for i in 0..3 {
-                        db[k][c][i] += jk[k][0][i] * g[c][0] + jk[k][1][i] * g[c][1] + jk[k][2][i] * g[c][2];
+                        db[k][c][i] +=
+                            jk[k][0][i] * g[c][0] + jk[k][1][i] * g[c][1] + jk[k][2][i] * g[c][2];
                     }
                 }
             }
         }
         for k in 0..nl {
             for i in 0..3 {
-                out.gradient[3 * k + i] += m[0] * db[k][0][i] + m[1] * db[k][1][i] + m[2] * db[k][2][i];
+                out.gradient[3 * k + i] +=
+                    m[0] * db[k][0][i] + m[1] * db[k][1][i] + m[2] * db[k][2][i];
             }
         }
 
@@ -305,7 +335,9 @@ impl KlTriangle {
             for k in 0..3 {
                 let gj = self.grad_n[j];
                 let gk = self.grad_n[k];
-                let geo = st.stress[0] * gj[0] * gk[0] + st.stress[1] * gj[1] * gk[1] + st.stress[2] * (gj[0] * gk[1] + gj[1] * gk[0]);
+                let geo = st.stress[0] * gj[0] * gk[0]
+                    + st.stress[1] * gj[1] * gk[1]
+                    + st.stress[2] * (gj[0] * gk[1] + gj[1] * gk[0]);
                 for p in 0..3 {
                     for q in 0..3 {
                         let mut v = 0.0;
@@ -328,7 +360,9 @@ impl KlTriangle {
         for k in 0..nl {
             for c in 0..3 {
                 for i in 0..3 {
-                    ddb[k][c][i] = dbend[c][0] * db[k][0][i] + dbend[c][1] * db[k][1][i] + dbend[c][2] * db[k][2][i];
+                    ddb[k][c][i] = dbend[c][0] * db[k][0][i]
+                        + dbend[c][1] * db[k][1][i]
+                        + dbend[c][2] * db[k][2][i];
                 }
             }
         }
@@ -337,7 +371,9 @@ impl KlTriangle {
                 let row = (3 * j + p) * nd;
                 for k in 0..nl {
                     for q in 0..3 {
-                        h[row + 3 * k + q] += db[j][0][p] * ddb[k][0][q] + db[j][1][p] * ddb[k][1][q] + db[j][2][p] * ddb[k][2][q];
+                        h[row + 3 * k + q] += db[j][0][p] * ddb[k][0][q]
+                            + db[j][1][p] * ddb[k][1][q]
+                            + db[j][2][p] * ddb[k][2][q];
                     }
                 }
             }
@@ -363,7 +399,8 @@ impl KlTriangle {
         for i in 0..3 {
             for j in 0..3 {
                 let delta = if i == j { 1.0 } else { 0.0 };
-                hzz[i][j] = (-v[i] * n[j] - n[i] * v[j] - vn * delta + 3.0 * vn * n[i] * n[j]) / (r * r);
+                hzz[i][j] =
+                    (-v[i] * n[j] - n[i] * v[j] - vn * delta + 3.0 * vn * n[i] * n[j]) / (r * r);
             }
         }
         // C = -[w]x enters the bilinear part of z = e1 x e2: H01 = C, H02 = -C, H12 = C.
@@ -436,7 +473,10 @@ mod tests {
     pub(crate) struct Lcg(u64);
     impl Lcg {
         pub(crate) fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
         }
     }
@@ -460,7 +500,11 @@ mod tests {
                     a,
                     b,
                     alpha: [t[0] * nu[0], t[1] * nu[1], t[0] * nu[1] + t[1] * nu[0]],
-                    beta: [l * nu[0] * nu[0], l * nu[1] * nu[1], 2.0 * l * nu[0] * nu[1]],
+                    beta: [
+                        l * nu[0] * nu[0],
+                        l * nu[1] * nu[1],
+                        2.0 * l * nu[0] * nu[1],
+                    ],
                     weights,
                     projector,
                 }
@@ -480,14 +524,30 @@ mod tests {
     fn energy(el: &KlTriangle, x: &[[f64; 3]]) -> f64 {
         let mut e = 0.0;
         let mut g = vec![0.0; 3 * x.len()];
-        el.evaluate(x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: None }).unwrap();
+        el.evaluate(
+            x,
+            ElementOutput {
+                energy: &mut e,
+                gradient: &mut g,
+                hessian: None,
+            },
+        )
+        .unwrap();
         e
     }
 
     fn gradient(el: &KlTriangle, x: &[[f64; 3]]) -> Vec<f64> {
         let mut e = 0.0;
         let mut g = vec![0.0; 3 * x.len()];
-        el.evaluate(x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: None }).unwrap();
+        el.evaluate(
+            x,
+            ElementOutput {
+                energy: &mut e,
+                gradient: &mut g,
+                hessian: None,
+            },
+        )
+        .unwrap();
         g
     }
 
@@ -496,8 +556,14 @@ mod tests {
     fn gradient_and_hessian_match_finite_differences() {
         let mut rng = Lcg(7);
         for material in [
-            Material::StVenantKirchhoff { youngs: 10.0, poisson: 0.3 },
-            Material::NeoHookean { youngs: 10.0, poisson: 0.45 },
+            Material::StVenantKirchhoff {
+                youngs: 10.0,
+                poisson: 0.3,
+            },
+            Material::NeoHookean {
+                youngs: 10.0,
+                poisson: 0.45,
+            },
             Material::IncompressibleNeoHookean { shear_modulus: 3.0 },
         ] {
             for _trial in 0..3 {
@@ -506,15 +572,31 @@ mod tests {
                 let base = [[0.0, 0.0, 0.0], [1.1, 0.1, 0.05], [0.3, 0.9, -0.1]];
                 let x: Vec<[f64; 3]> = (0..nl)
                     .map(|k| {
-                        let b = if k < 3 { base[k] } else { [rng.next(), rng.next(), rng.next()] };
-                        [b[0] + 0.3 * rng.next(), b[1] + 0.3 * rng.next(), b[2] + 0.3 * rng.next()]
+                        let b = if k < 3 {
+                            base[k]
+                        } else {
+                            [rng.next(), rng.next(), rng.next()]
+                        };
+                        [
+                            b[0] + 0.3 * rng.next(),
+                            b[1] + 0.3 * rng.next(),
+                            b[2] + 0.3 * rng.next(),
+                        ]
                     })
                     .collect();
                 let nd = 3 * nl;
                 let mut e = 0.0;
                 let mut g = vec![0.0; nd];
                 let mut h = vec![0.0; nd * nd];
-                el.evaluate(&x, ElementOutput { energy: &mut e, gradient: &mut g, hessian: Some(&mut h) }).unwrap();
+                el.evaluate(
+                    &x,
+                    ElementOutput {
+                        energy: &mut e,
+                        gradient: &mut g,
+                        hessian: Some(&mut h),
+                    },
+                )
+                .unwrap();
                 let step = 1e-5;
                 let gmax = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
                 let hmax = h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -537,7 +619,10 @@ mod tests {
                 assert!(worst_h < 1e-6, "{material:?}: Hessian error {worst_h:e}");
                 for r in 0..nd {
                     for c in 0..nd {
-                        assert!((h[r * nd + c] - h[c * nd + r]).abs() <= 1e-12 * hmax, "Hessian not symmetric");
+                        assert!(
+                            (h[r * nd + c] - h[c * nd + r]).abs() <= 1e-12 * hmax,
+                            "Hessian not symmetric"
+                        );
                     }
                 }
             }

@@ -4,19 +4,36 @@
 #[derive(Clone, Debug)]
 pub enum Load {
     /// Force (N) at a node in a fixed direction.
-    NodalForce { node: usize, force: [f64; 3], scaled: bool },
+    NodalForce {
+        node: usize,
+        force: [f64; 3],
+        scaled: bool,
+    },
     /// Uniform dead traction per unit reference area (N/mm^2) on the listed elements (all when
     /// `None`), lumped a third to each vertex — e.g. a self-weight given per unit area.
-    AreaLoad { traction: [f64; 3], elements: Option<Vec<usize>>, scaled: bool },
+    AreaLoad {
+        traction: [f64; 3],
+        elements: Option<Vec<usize>>,
+        scaled: bool,
+    },
     /// Gravity: acceleration (mm/s^2) acting on density * thickness * area, lumped to vertices.
-    Gravity { acceleration: [f64; 3], scaled: bool },
+    Gravity {
+        acceleration: [f64; 3],
+        scaled: bool,
+    },
     /// Follower moment (N mm) about a fixed axis, applied through the rotation of the end of
     /// node rows: `Pi = -M sum_r w_r theta_r` with `theta_r` the continuous angle of the row's end
     /// tangent in the plane `(axes.0, axes.1)`, measured from `axes.0` towards `axes.1`,
     /// extrapolated to the end node from the last two chords (`1.5 theta_1 - 0.5 theta_2`, exact
     /// for constant curvature). Rows run from the supported end to the loaded end; the angle is
     /// unwrapped along the whole row so it may exceed pi.
-    RowMoment { rows: Vec<Vec<usize>>, weights: Vec<f64>, moment: f64, axes: (usize, usize), scaled: bool },
+    RowMoment {
+        rows: Vec<Vec<usize>>,
+        weights: Vec<f64>,
+        moment: f64,
+        axes: (usize, usize),
+        scaled: bool,
+    },
 }
 
 impl Load {
@@ -37,12 +54,19 @@ pub fn planar_angle(d: [f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]) {
     let g = [-d[1] / r2, d[0] / r2];
     let r4 = r2 * r2;
     let h01 = (d[1] * d[1] - d[0] * d[0]) / r4;
-    let h = [[2.0 * d[0] * d[1] / r4, h01], [h01, -2.0 * d[0] * d[1] / r4]];
+    let h = [
+        [2.0 * d[0] * d[1] / r4, h01],
+        [h01, -2.0 * d[0] * d[1] / r4],
+    ];
     (theta, g, h)
 }
 
 /// Continuous angle of the last chord of a row in the plane `axes`, unwrapped chord by chord.
-pub fn unwrapped_end_angles(positions: &[[f64; 3]], row: &[usize], axes: (usize, usize)) -> (f64, f64) {
+pub fn unwrapped_end_angles(
+    positions: &[[f64; 3]],
+    row: &[usize],
+    axes: (usize, usize),
+) -> (f64, f64) {
     let chord = |k: usize| {
         let (p, q) = (positions[row[k]], positions[row[k + 1]]);
         [q[axes.0] - p[axes.0], q[axes.1] - p[axes.1]]

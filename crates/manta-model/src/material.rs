@@ -46,7 +46,11 @@ impl Material {
             Material::StVenantKirchhoff { youngs, poisson } => {
                 check_e(youngs)?;
                 if !(poisson.is_finite() && poisson > -1.0 && poisson < 1.0) {
-                    return Err(ModelError::invalid("poisson", poisson, "-1 < nu < 1 for plane stress"));
+                    return Err(ModelError::invalid(
+                        "poisson",
+                        poisson,
+                        "-1 < nu < 1 for plane stress",
+                    ));
                 }
                 Ok(())
             }
@@ -65,7 +69,11 @@ impl Material {
                 if shear_modulus.is_finite() && shear_modulus > 0.0 {
                     Ok(())
                 } else {
-                    Err(ModelError::invalid("shear_modulus", shear_modulus, "a finite modulus > 0 MPa"))
+                    Err(ModelError::invalid(
+                        "shear_modulus",
+                        shear_modulus,
+                        "a finite modulus > 0 MPa",
+                    ))
                 }
             }
         }
@@ -74,10 +82,14 @@ impl Material {
     /// Plane-stress Lamé constants `(lambda_s, mu)` of the small-strain limit.
     pub fn plane_stress_lame(&self) -> (f64, f64) {
         match *self {
-            Material::StVenantKirchhoff { youngs, poisson } | Material::NeoHookean { youngs, poisson } => {
-                (youngs * poisson / (1.0 - poisson * poisson), youngs / (2.0 * (1.0 + poisson)))
+            Material::StVenantKirchhoff { youngs, poisson }
+            | Material::NeoHookean { youngs, poisson } => (
+                youngs * poisson / (1.0 - poisson * poisson),
+                youngs / (2.0 * (1.0 + poisson)),
+            ),
+            Material::IncompressibleNeoHookean { shear_modulus } => {
+                (2.0 * shear_modulus, shear_modulus)
             }
-            Material::IncompressibleNeoHookean { shear_modulus } => (2.0 * shear_modulus, shear_modulus),
         }
     }
 
@@ -97,7 +109,9 @@ impl Material {
                 let lambda = youngs * poisson / ((1.0 + poisson) * (1.0 - 2.0 * poisson));
                 neo_hookean_plane_stress(mu, lambda, e)
             }
-            Material::IncompressibleNeoHookean { shear_modulus } => incompressible_neo_hookean(shear_modulus, e),
+            Material::IncompressibleNeoHookean { shear_modulus } => {
+                incompressible_neo_hookean(shear_modulus, e)
+            }
         }
     }
 }
@@ -111,7 +125,11 @@ pub fn linear_state(c: &[[f64; 3]; 3], e: [f64; 3]) -> StressState {
         }
     }
     let energy = 0.5 * (s[0] * e[0] + s[1] * e[1] + s[2] * e[2]);
-    StressState { energy, stress: s, tangent: *c }
+    StressState {
+        energy,
+        stress: s,
+        tangent: *c,
+    }
 }
 
 /// Right Cauchy–Green tensor `C = I + 2E` as `(C11, C22, C12)`, its determinant and inverse.
@@ -169,13 +187,21 @@ fn neo_hookean_plane_stress(mu: f64, lambda: f64, e: [f64; 3]) -> Result<StressS
             tangent[i][j] = lambda * kf * inv[i] * inv[j] + phi * t[i][j];
         }
     }
-    Ok(StressState { energy, stress, tangent })
+    Ok(StressState {
+        energy,
+        stress,
+        tangent,
+    })
 }
 
 fn incompressible_neo_hookean(mu: f64, e: [f64; 3]) -> Result<StressState, ModelError> {
     let (c, det, inv) = cauchy_green(e)?;
     let energy = 0.5 * mu * (c[0] + c[1] + 1.0 / det - 3.0);
-    let stress = [mu * (1.0 - inv[0] / det), mu * (1.0 - inv[1] / det), -mu * inv[2] / det];
+    let stress = [
+        mu * (1.0 - inv[0] / det),
+        mu * (1.0 - inv[1] / det),
+        -mu * inv[2] / det,
+    ];
     let t = inverse_derivative(inv);
     let mut tangent = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -183,7 +209,11 @@ fn incompressible_neo_hookean(mu: f64, e: [f64; 3]) -> Result<StressState, Model
             tangent[i][j] = -mu * t[i][j] / det + 2.0 * mu * inv[i] * inv[j] / det;
         }
     }
-    Ok(StressState { energy, stress, tangent })
+    Ok(StressState {
+        energy,
+        stress,
+        tangent,
+    })
 }
 
 #[cfg(test)]
@@ -192,9 +222,18 @@ mod tests {
 
     fn materials() -> Vec<Material> {
         vec![
-            Material::StVenantKirchhoff { youngs: 26.0, poisson: 0.45 },
-            Material::NeoHookean { youngs: 26.0, poisson: 0.45 },
-            Material::NeoHookean { youngs: 3.0, poisson: 0.499 },
+            Material::StVenantKirchhoff {
+                youngs: 26.0,
+                poisson: 0.45,
+            },
+            Material::NeoHookean {
+                youngs: 26.0,
+                poisson: 0.45,
+            },
+            Material::NeoHookean {
+                youngs: 3.0,
+                poisson: 0.499,
+            },
             Material::IncompressibleNeoHookean { shear_modulus: 1.7 },
         ]
     }
@@ -202,7 +241,12 @@ mod tests {
     /// Stress and tangent against central differences of the energy and stress at large strains.
     #[test]
     fn stress_and_tangent_match_finite_differences() {
-        let strains = [[0.3, -0.1, 0.25], [-0.2, 0.5, -0.4], [1.2, 0.8, 0.3], [0.0, 0.0, 0.0]];
+        let strains = [
+            [0.3, -0.1, 0.25],
+            [-0.2, 0.5, -0.4],
+            [1.2, 0.8, 0.3],
+            [0.0, 0.0, 0.0],
+        ];
         for mat in materials() {
             for e in strains {
                 let s = mat.membrane(e).unwrap();
@@ -215,11 +259,19 @@ mod tests {
                     let (sp, sm) = (mat.membrane(ep).unwrap(), mat.membrane(em).unwrap());
                     let fd = (sp.energy - sm.energy) / (2.0 * h);
                     let scale = 1.0 + s.stress[j].abs();
-                    assert!((fd - s.stress[j]).abs() < 1e-7 * scale, "{mat:?} S{j}: {fd} vs {}", s.stress[j]);
+                    assert!(
+                        (fd - s.stress[j]).abs() < 1e-7 * scale,
+                        "{mat:?} S{j}: {fd} vs {}",
+                        s.stress[j]
+                    );
                     for i in 0..3 {
                         let fd = (sp.stress[i] - sm.stress[i]) / (2.0 * h);
                         let scale = 1.0 + s.tangent[i][j].abs();
-                        assert!((fd - s.tangent[i][j]).abs() < 1e-6 * scale, "{mat:?} C{i}{j}: {fd} vs {}", s.tangent[i][j]);
+                        assert!(
+                            (fd - s.tangent[i][j]).abs() < 1e-6 * scale,
+                            "{mat:?} C{i}{j}: {fd} vs {}",
+                            s.tangent[i][j]
+                        );
                     }
                 }
             }
@@ -235,7 +287,10 @@ mod tests {
             for i in 0..3 {
                 assert!(s.stress[i].abs() < 1e-12);
                 for j in 0..3 {
-                    assert!((s.tangent[i][j] - c[i][j]).abs() < 1e-9 * (1.0 + c[i][j].abs()), "{mat:?}");
+                    assert!(
+                        (s.tangent[i][j] - c[i][j]).abs() < 1e-9 * (1.0 + c[i][j].abs()),
+                        "{mat:?}"
+                    );
                 }
             }
         }
@@ -248,15 +303,30 @@ mod tests {
         let l: f64 = 1.7;
         // equibiaxial: C11 = C22 = l^2, S = mu (1 - 1/l^6)
         let e = [0.5 * (l * l - 1.0), 0.5 * (l * l - 1.0), 0.0];
-        let s = Material::IncompressibleNeoHookean { shear_modulus: mu }.membrane(e).unwrap();
+        let s = Material::IncompressibleNeoHookean { shear_modulus: mu }
+            .membrane(e)
+            .unwrap();
         assert!((s.stress[0] - mu * (1.0 - l.powi(-6))).abs() < 1e-12);
     }
 
     #[test]
     fn inverted_strain_is_an_error_not_a_panic() {
-        let m = Material::NeoHookean { youngs: 1.0, poisson: 0.3 };
+        let m = Material::NeoHookean {
+            youngs: 1.0,
+            poisson: 0.3,
+        };
         assert!(m.membrane([-0.6, 0.0, 0.0]).is_err());
-        assert!(Material::StVenantKirchhoff { youngs: -1.0, poisson: 0.3 }.validate().is_err());
-        assert!(Material::NeoHookean { youngs: 1.0, poisson: 0.5 }.validate().is_err());
+        assert!(Material::StVenantKirchhoff {
+            youngs: -1.0,
+            poisson: 0.3
+        }
+        .validate()
+        .is_err());
+        assert!(Material::NeoHookean {
+            youngs: 1.0,
+            poisson: 0.5
+        }
+        .validate()
+        .is_err());
     }
 }

@@ -12,7 +12,9 @@ use manta_linalg::{Assembler, LocalContribution, LowRankTerm, SparsityPattern, S
 use manta_mesh::{Topology, TriMesh};
 use manta_solvers::{Problem, ProblemError};
 
-use crate::cavity::{add_volume_gradient, for_each_volume_hessian_block, volume, Cavity, CavityControl};
+use crate::cavity::{
+    add_volume_gradient, for_each_volume_hessian_block, volume, Cavity, CavityControl,
+};
 use crate::kl_triangle::{ElementOutput, KlTriangle};
 use crate::loads::{planar_angle, unwrapped_end_angles, Load};
 use crate::material::Material;
@@ -54,7 +56,11 @@ impl ShellSpec {
     }
 
     /// Fixes the listed components of every node matching `pred`.
-    pub fn fix_nodes_where(&mut self, pred: impl Fn([f64; 3]) -> bool, components: &[usize]) -> usize {
+    pub fn fix_nodes_where(
+        &mut self,
+        pred: impl Fn([f64; 3]) -> bool,
+        components: &[usize],
+    ) -> usize {
         let nodes = self.mesh.nodes_where(pred);
         for &n in &nodes {
             for &c in components {
@@ -65,8 +71,14 @@ impl ShellSpec {
     }
 
     /// Adds an edge rule for boundary edges whose both end points satisfy `pred`.
-    pub fn edges_where(&mut self, pred: impl Fn([f64; 3]) -> bool + Send + Sync + 'static, condition: EdgeCondition) {
-        self.edge_rules.push(Box::new(move |a, b| (pred(a) && pred(b)).then_some(condition)));
+    pub fn edges_where(
+        &mut self,
+        pred: impl Fn([f64; 3]) -> bool + Send + Sync + 'static,
+        condition: EdgeCondition,
+    ) {
+        self.edge_rules.push(Box::new(move |a, b| {
+            (pred(a) && pred(b)).then_some(condition)
+        }));
     }
 }
 
@@ -107,7 +119,11 @@ fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, M
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         m if m == n => Ok(values.to_vec()),
-        m => Err(ModelError::invalid(field, format!("{m} values"), &format!("1 or {n} (one per element)"))),
+        m => Err(ModelError::invalid(
+            field,
+            format!("{m} values"),
+            &format!("1 or {n} (one per element)"),
+        )),
     }
 }
 
@@ -130,24 +146,40 @@ impl ShellModel {
             m.validate()?;
         }
         if !(spec.density.is_finite() && spec.density >= 0.0) {
-            return Err(ModelError::invalid("density", spec.density, "a finite value >= 0 tonne/mm^3"));
+            return Err(ModelError::invalid(
+                "density",
+                spec.density,
+                "a finite value >= 0 tonne/mm^3",
+            ));
         }
         let topology = Topology::new(&mesh).map_err(|e| ModelError::Mesh(e.to_string()))?;
         let rules = &spec.edge_rules;
         let condition = |edge: usize| {
             let [a, b] = topology.edges[edge];
-            rules.iter().find_map(|r| r(mesh.nodes[a], mesh.nodes[b])).unwrap_or(EdgeCondition::Free)
+            rules
+                .iter()
+                .find_map(|r| r(mesh.nodes[a], mesh.nodes[b]))
+                .unwrap_or(EdgeCondition::Free)
         };
-        let (elements, stencil_stats) = build_elements(&mesh, &topology, &thickness, &material, &condition)?;
+        let (elements, stencil_stats) =
+            build_elements(&mesh, &topology, &thickness, &material, &condition)?;
 
         let mut fixed = vec![false; 3 * nn];
         let mut prescribed = vec![0.0; 3 * nn];
         for &(node, comp, value) in &spec.constraints {
             if node >= nn || comp > 2 {
-                return Err(ModelError::invalid("constraint", format!("node {node} component {comp}"), "an existing node and component 0..=2"));
+                return Err(ModelError::invalid(
+                    "constraint",
+                    format!("node {node} component {comp}"),
+                    "an existing node and component 0..=2",
+                ));
             }
             if !value.is_finite() {
-                return Err(ModelError::invalid("prescribed displacement", value, "a finite value (mm)"));
+                return Err(ModelError::invalid(
+                    "prescribed displacement",
+                    value,
+                    "a finite value (mm)",
+                ));
             }
             fixed[3 * node + comp] = true;
             prescribed[3 * node + comp] = value;
@@ -160,10 +192,17 @@ impl ShellModel {
         for (c, cavity) in spec.cavities.iter().enumerate() {
             for &t in &cavity.triangles {
                 if t.iter().any(|&n| n >= nn) {
-                    return Err(ModelError::invalid("cavity triangle", format!("{t:?}"), "existing node numbers"));
+                    return Err(ModelError::invalid(
+                        "cavity triangle",
+                        format!("{t:?}"),
+                        "existing node numbers",
+                    ));
                 }
                 lists.push(t.to_vec());
-                extras.push(Extra::CavityTriangle { cavity: c, triangle: t });
+                extras.push(Extra::CavityTriangle {
+                    cavity: c,
+                    triangle: t,
+                });
             }
         }
         for (l, load) in spec.loads.iter().enumerate() {
@@ -171,13 +210,26 @@ impl ShellModel {
                 Load::NodalForce { node, .. } if *node >= nn => {
                     return Err(ModelError::invalid("force node", node, "an existing node"))
                 }
-                Load::RowMoment { rows, weights, axes, .. } => {
+                Load::RowMoment {
+                    rows,
+                    weights,
+                    axes,
+                    ..
+                } => {
                     if rows.len() != weights.len() || axes.0 > 2 || axes.1 > 2 || axes.0 == axes.1 {
-                        return Err(ModelError::invalid("row moment", format!("{} rows, {} weights", rows.len(), weights.len()), "one weight per row, two distinct axes"));
+                        return Err(ModelError::invalid(
+                            "row moment",
+                            format!("{} rows, {} weights", rows.len(), weights.len()),
+                            "one weight per row, two distinct axes",
+                        ));
                     }
                     for (r, row) in rows.iter().enumerate() {
                         if row.len() < 3 || row.iter().any(|&n| n >= nn) {
-                            return Err(ModelError::invalid("row moment row", r, "rows of at least 3 existing nodes"));
+                            return Err(ModelError::invalid(
+                                "row moment row",
+                                r,
+                                "rows of at least 3 existing nodes",
+                            ));
                         }
                         lists.push(row[row.len() - 3..].to_vec());
                         extras.push(Extra::RowMomentEnd { load: l, row: r });
@@ -189,7 +241,11 @@ impl ShellModel {
         let assembler = Assembler::new(nn, 3, lists);
 
         let mut model = ShellModel {
-            reference_volumes: spec.cavities.iter().map(|c| volume(&mesh.nodes, &c.triangles)).collect(),
+            reference_volumes: spec
+                .cavities
+                .iter()
+                .map(|c| volume(&mesh.nodes, &c.triangles))
+                .collect(),
             mesh,
             topology,
             elements,
@@ -223,7 +279,9 @@ impl ShellModel {
                         target[3 * node + i] += force[i];
                     }
                 }
-                Load::AreaLoad { traction, elements, .. } => {
+                Load::AreaLoad {
+                    traction, elements, ..
+                } => {
                     let all: Vec<usize> = (0..self.mesh.triangles.len()).collect();
                     for &e in elements.as_ref().unwrap_or(&all) {
                         let a = self.mesh.triangle_area(e) / 3.0;
@@ -258,25 +316,41 @@ impl ShellModel {
             let mut g = vec![0.0; self.f_scaled.len()];
             add_volume_gradient(&self.mesh.nodes, &c.triangles, 1.0, &mut g);
             let p = match c.control {
-                CavityControl::Pressure { reference_pressure, .. } => reference_pressure.abs(),
-                CavityControl::IsothermalGas { sealed_pressure, ambient_pressure, .. } => {
-                    sealed_pressure.abs().max(ambient_pressure.abs())
-                }
+                CavityControl::Pressure {
+                    reference_pressure, ..
+                } => reference_pressure.abs(),
+                CavityControl::IsothermalGas {
+                    sealed_pressure,
+                    ambient_pressure,
+                    ..
+                } => sealed_pressure.abs().max(ambient_pressure.abs()),
             };
             s += p * norm(&g);
         }
         for load in &self.loads {
-            if let Load::RowMoment { rows, weights, moment, .. } = load {
+            if let Load::RowMoment {
+                rows,
+                weights,
+                moment,
+                ..
+            } = load
+            {
                 for (row, w) in rows.iter().zip(weights) {
-                    let (a, b) = (self.mesh.nodes[row[row.len() - 2]], self.mesh.nodes[row[row.len() - 1]]);
-                    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+                    let (a, b) = (
+                        self.mesh.nodes[row[row.len() - 2]],
+                        self.mesh.nodes[row[row.len() - 1]],
+                    );
+                    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2))
+                        .sqrt();
                     s += (moment * w).abs() / l;
                 }
             }
         }
         if self.any_prescribed {
             let u = vec![0.0; self.f_scaled.len()];
-            let kv = self.hessian_times(&u, 0.0, &self.prescribed.clone()).map_err(|e| ModelError::Element(e.to_string()))?;
+            let kv = self
+                .hessian_times(&u, 0.0, &self.prescribed.clone())
+                .map_err(|e| ModelError::Element(e.to_string()))?;
             s += norm(&kv);
         }
         Ok(if s > 0.0 && s.is_finite() { s } else { 1.0 })
@@ -296,7 +370,11 @@ impl ShellModel {
                 let mut p = *x;
                 for i in 0..3 {
                     let d = 3 * n + i;
-                    p[i] += if self.fixed[d] { lambda * self.prescribed[d] } else { u[d] };
+                    p[i] += if self.fixed[d] {
+                        lambda * self.prescribed[d]
+                    } else {
+                        u[d]
+                    };
                 }
                 p
             })
@@ -305,31 +383,53 @@ impl ShellModel {
 
     /// Displacements with fixed DOFs set to `lambda * ubar`.
     pub fn full_displacement(&self, u: &[f64], lambda: f64) -> Vec<f64> {
-        u.iter().enumerate().map(|(d, &v)| if self.fixed[d] { lambda * self.prescribed[d] } else { v }).collect()
+        u.iter()
+            .enumerate()
+            .map(|(d, &v)| {
+                if self.fixed[d] {
+                    lambda * self.prescribed[d]
+                } else {
+                    v
+                }
+            })
+            .collect()
     }
 
     /// Volume and wall pressure of every cavity.
     pub fn cavity_states(&self, u: &[f64], lambda: f64) -> Vec<CavityState> {
         let x = self.positions(u, lambda);
-        self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect()
+        self.cavities
+            .iter()
+            .map(|c| self.cavity_state(c, &x, lambda))
+            .collect()
     }
 
     fn cavity_state(&self, cavity: &Cavity, x: &[[f64; 3]], lambda: f64) -> CavityState {
         let v = volume(x, &cavity.triangles);
         let pressure = match cavity.control {
-            CavityControl::Pressure { reference_pressure, scaled } => {
+            CavityControl::Pressure {
+                reference_pressure,
+                scaled,
+            } => {
                 if scaled {
                     lambda * reference_pressure
                 } else {
                     reference_pressure
                 }
             }
-            CavityControl::IsothermalGas { sealed_pressure, sealed_volume, ambient_pressure } => {
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ambient_pressure,
+            } => {
                 let vs = sealed_volume.unwrap_or(volume(&self.mesh.nodes, &cavity.triangles));
                 sealed_pressure * vs / v - ambient_pressure
             }
         };
-        CavityState { volume: v, pressure }
+        CavityState {
+            volume: v,
+            pressure,
+        }
     }
 
     /// Volume of cavity `c` and its gradient with respect to the free DOFs (fixed entries zero).
@@ -404,12 +504,24 @@ impl ShellModel {
     }
 
     /// `H(u) v` for the full (unconstrained) Hessian of the potential.
-    pub fn hessian_times(&self, u: &[f64], lambda: f64, v: &[f64]) -> Result<Vec<f64>, ProblemError> {
+    pub fn hessian_times(
+        &self,
+        u: &[f64],
+        lambda: f64,
+        v: &[f64],
+    ) -> Result<Vec<f64>, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect();
+        let states: Vec<CavityState> = self
+            .cavities
+            .iter()
+            .map(|c| self.cavity_state(c, &x, lambda))
+            .collect();
         let mut out = vec![0.0; v.len()];
         self.assembler.assemble(&mut out, None, |e, local| {
-            let mut tmp = LocalContribution { nodes: local.nodes.clone(), ..Default::default() };
+            let mut tmp = LocalContribution {
+                nodes: local.nodes.clone(),
+                ..Default::default()
+            };
             let nd = 3 * local.nodes.len();
             tmp.gradient = vec![0.0; nd];
             tmp.hessian = vec![0.0; nd * nd];
@@ -440,7 +552,11 @@ impl ShellModel {
 
     fn gas_rank_one_coefficient(&self, c: usize, state: &CavityState) -> Option<f64> {
         match self.cavities[c].control {
-            CavityControl::IsothermalGas { sealed_pressure, sealed_volume, .. } => {
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ..
+            } => {
                 let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
                 Some(sealed_pressure * vs / (state.volume * state.volume))
             }
@@ -461,9 +577,20 @@ impl ShellModel {
         if e < ns {
             let el = &self.elements[e];
             let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
-            let hessian = if local.want_hessian { Some(&mut local.hessian[..]) } else { None };
+            let hessian = if local.want_hessian {
+                Some(&mut local.hessian[..])
+            } else {
+                None
+            };
             return el
-                .evaluate(&xl, ElementOutput { energy: &mut local.energy, gradient: &mut local.gradient, hessian })
+                .evaluate(
+                    &xl,
+                    ElementOutput {
+                        energy: &mut local.energy,
+                        gradient: &mut local.gradient,
+                        hessian,
+                    },
+                )
                 .map_err(|err| ProblemError::msg(format!("element {e}: {err}")));
         }
         match &self.extras[e - ns] {
@@ -486,7 +613,14 @@ impl ShellModel {
                 Ok(())
             }
             Extra::RowMomentEnd { load, row } => {
-                let Load::RowMoment { rows, weights, moment, axes, scaled } = &self.loads[*load] else {
+                let Load::RowMoment {
+                    rows,
+                    weights,
+                    moment,
+                    axes,
+                    scaled,
+                } = &self.loads[*load]
+                else {
                     unreachable!("row moment extra points at a row moment load")
                 };
                 let factor = if *scaled { lambda } else { 1.0 };
@@ -538,11 +672,19 @@ impl ShellModel {
         low_rank: &mut Vec<LowRankTerm>,
     ) -> Result<f64, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = self.cavities.iter().map(|c| self.cavity_state(c, &x, lambda)).collect();
+        let states: Vec<CavityState> = self
+            .cavities
+            .iter()
+            .map(|c| self.cavity_state(c, &x, lambda))
+            .collect();
         if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
-            return Err(ProblemError::msg(format!("cavity {bad} volume is not finite")));
+            return Err(ProblemError::msg(format!(
+                "cavity {bad} volume is not finite"
+            )));
         }
-        let mut energy = self.assembler.assemble(r, values, |e, local| self.kernel(e, &x, lambda, &states, local))?;
+        let mut energy = self.assembler.assemble(r, values, |e, local| {
+            self.kernel(e, &x, lambda, &states, local)
+        })?;
         let ud = self.full_displacement(u, lambda);
         for d in 0..r.len() {
             let f = lambda * self.f_scaled[d] + self.f_dead[d];
@@ -553,10 +695,15 @@ impl ShellModel {
             let s = states[c];
             match cavity.control {
                 CavityControl::Pressure { .. } => energy += s.pressure * self.reference_volumes[c],
-                CavityControl::IsothermalGas { sealed_pressure, sealed_volume, ambient_pressure } => {
+                CavityControl::IsothermalGas {
+                    sealed_pressure,
+                    sealed_volume,
+                    ambient_pressure,
+                } => {
                     let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
                     // the per-triangle kernels added -p V; replace by the true gas potential
-                    energy += s.pressure * s.volume - sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume;
+                    energy += s.pressure * s.volume - sealed_pressure * vs * s.volume.ln()
+                        + ambient_pressure * s.volume;
                 }
             }
             if let Some(coef) = self.gas_rank_one_coefficient(c, &s) {
@@ -567,7 +714,10 @@ impl ShellModel {
                         *gd = 0.0;
                     }
                 }
-                low_rank.push(LowRankTerm { coefficient: coef, vector: g });
+                low_rank.push(LowRankTerm {
+                    coefficient: coef,
+                    vector: g,
+                });
             }
         }
         Ok(energy)
@@ -578,17 +728,29 @@ impl ShellModel {
         let x = self.positions(u, lambda);
         let mut q = self.f_scaled.clone();
         for cavity in &self.cavities {
-            if let CavityControl::Pressure { reference_pressure, scaled: true } = cavity.control {
+            if let CavityControl::Pressure {
+                reference_pressure,
+                scaled: true,
+            } = cavity.control
+            {
                 add_volume_gradient(&x, &cavity.triangles, reference_pressure, &mut q);
             }
         }
         for load in &self.loads {
-            if let Load::RowMoment { rows, weights, moment, axes, scaled: true } = load {
+            if let Load::RowMoment {
+                rows,
+                weights,
+                moment,
+                axes,
+                scaled: true,
+            } = load
+            {
                 for (row, w) in rows.iter().zip(weights) {
                     let n = row.len();
                     for (a, b, wt) in [(n - 2, n - 1, 1.5), (n - 3, n - 2, -0.5)] {
                         let (p, qq) = (x[row[a]], x[row[b]]);
-                        let (_, g, _) = planar_angle([qq[axes.0] - p[axes.0], qq[axes.1] - p[axes.1]]);
+                        let (_, g, _) =
+                            planar_angle([qq[axes.0] - p[axes.0], qq[axes.1] - p[axes.1]]);
                         for (i, &ax) in [axes.0, axes.1].iter().enumerate() {
                             q[3 * row[b] + ax] += moment * w * wt * g[i];
                             q[3 * row[a] + ax] -= moment * w * wt * g[i];
@@ -621,7 +783,13 @@ impl Problem for ShellModel {
         self.assembler.pattern().clone()
     }
 
-    fn residual(&mut self, u: &[f64], lambda: f64, r: &mut [f64], q: &mut [f64]) -> Result<Option<f64>, ProblemError> {
+    fn residual(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        q: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError> {
         let energy = self.evaluate(u, lambda, r, None, &mut Vec::new())?;
         for (d, rd) in r.iter_mut().enumerate() {
             if self.fixed[d] {
@@ -632,7 +800,13 @@ impl Problem for ShellModel {
         Ok(Some(energy))
     }
 
-    fn tangent(&mut self, u: &[f64], lambda: f64, values: &mut [f64], low_rank: &mut Vec<LowRankTerm>) -> Result<(), ProblemError> {
+    fn tangent(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        values: &mut [f64],
+        low_rank: &mut Vec<LowRankTerm>,
+    ) -> Result<(), ProblemError> {
         let mut r = vec![0.0; self.num_dofs()];
         self.evaluate(u, lambda, &mut r, Some(values), low_rank)?;
         let pattern = self.assembler.pattern();

@@ -3,8 +3,8 @@
 //!
 //! Interior edge `(a, b)` between triangles `T0` and `T1`: a quadratic
 //! `phi(s, n) = c0 + c1 s + c2 n + c3 s^2 + c4 s n + c5 n^2` is fitted by least squares, in the
-//! edge's mean tangent plane (origin at the mid-point, `n` pointing from `T0` into `T1`), to all
-//! nodes of the triangles around `a` and `b`. The conormal derivative `d_nu = c2` is linear in the
+//! edge's mean tangent plane (origin at the mid-point, `n` pointing from `T0` into `T1`), to the
+//! nodes of `T0`, `T1` and the four triangles across their other edges. The conormal derivative `d_nu = c2` is linear in the
 //! nodal positions, exact for quadratic fields on any mesh, and the same vector for both triangles
 //! (with opposite sign), which makes the element curvatures telescope. Where the fit is
 //! ill-conditioned the average of the two linear-triangle gradients (the classical BST/EBST
@@ -42,7 +42,11 @@ pub struct StencilStats {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -75,7 +79,9 @@ impl TriangleFrame {
         let twice_area = dot(z, z).sqrt();
         let edge = sub(x[1], x[0]);
         if !(twice_area.is_finite() && twice_area > 1e-14 * dot(edge, edge)) {
-            return Err(ModelError::Mesh("degenerate triangle in the reference mesh".into()));
+            return Err(ModelError::Mesh(
+                "degenerate triangle in the reference mesh".into(),
+            ));
         }
         let normal = scale(z, 1.0 / twice_area);
         let e1 = normalize(edge);
@@ -85,14 +91,22 @@ impl TriangleFrame {
             let d = sub(x[k], x[0]);
             p[k] = [dot(d, e1), dot(d, e2)];
         }
-        let a2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+        let a2 =
+            (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
         let mut grad_n = [[0.0; 2]; 3];
         for i in 0..3 {
             let j = (i + 1) % 3;
             let k = (i + 2) % 3;
             grad_n[i] = [(p[j][1] - p[k][1]) / a2, (p[k][0] - p[j][0]) / a2];
         }
-        Ok(TriangleFrame { e1, e2, normal, area: 0.5 * twice_area, p, grad_n })
+        Ok(TriangleFrame {
+            e1,
+            e2,
+            normal,
+            area: 0.5 * twice_area,
+            p,
+            grad_n,
+        })
     }
 
     /// Edge `i` (opposite vertex `i`): local end points, length, 2D unit tangent and outward conormal.
@@ -190,7 +204,36 @@ fn quadratic_derivative_weights(
         }
         y[i] = v / l[i][i];
     }
-    Some(rows.iter().map(|r| (0..6).map(|i| r[i] * y[i]).sum::<f64>() / length).collect())
+    Some(
+        rows.iter()
+            .map(|r| (0..6).map(|i| r[i] * y[i]).sum::<f64>() / length)
+            .collect(),
+    )
+}
+
+/// Fitting stencil of an interior edge: the two triangles of the edge and the triangles across
+/// their other four edges (8 nodes in the interior; nodes within one edge of the edge's end
+/// points). Falls back to [`edge_neighbourhood`] when fewer than 7 nodes are found.
+fn edge_diamond(mesh: &TriMesh, topo: &Topology, edge: usize) -> Vec<usize> {
+    let mut nodes: Vec<usize> = Vec::with_capacity(8);
+    for t in topo.edge_triangles[edge].iter().flatten() {
+        nodes.extend(mesh.triangles[*t]);
+        for k in 0..3 {
+            if topo.triangle_edges[*t][k] == edge {
+                continue;
+            }
+            if let Some(nb) = topo.triangle_neighbors[*t][k] {
+                nodes.extend(mesh.triangles[nb]);
+            }
+        }
+    }
+    nodes.sort_unstable();
+    nodes.dedup();
+    if nodes.len() < 7 {
+        let [a, b] = topo.edges[edge];
+        return edge_neighbourhood(mesh, topo, a, b);
+    }
+    nodes
 }
 
 /// Nodes of all triangles touching either node of the edge, sorted.
@@ -234,7 +277,7 @@ fn interior_edge_weights(
         if dot(sub(c1, origin), n_axis) < 0.0 {
             n_axis = scale(n_axis, -1.0);
         }
-        let nodes = edge_neighbourhood(mesh, topo, a, b);
+        let nodes = edge_diamond(mesh, topo, e);
         let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
         match quadratic_derivative_weights(&points, origin, s_axis, n_axis, length) {
             Some(w) => {
@@ -246,7 +289,10 @@ fn interior_edge_weights(
                 // 1/2 (F0 nu0 - F1 nu1): nu0 points into T1, nu1 into T0.
                 let mut w: Vec<(usize, f64)> = Vec::new();
                 for (t, sign) in [(t0, 0.5), (t1, -0.5)] {
-                    let k = topo.triangle_edges[t].iter().position(|&x| x == e).expect("edge of its triangle");
+                    let k = topo.triangle_edges[t]
+                        .iter()
+                        .position(|&x| x == e)
+                        .expect("edge of its triangle");
                     let (_, _, _, _, nu) = frames[t].edge(k);
                     let cw = frames[t].conormal_weights(nu);
                     for v in 0..3 {
@@ -263,12 +309,23 @@ fn interior_edge_weights(
 fn centroid(mesh: &TriMesh, t: usize) -> [f64; 3] {
     let [a, b, c] = mesh.triangles[t];
     let (xa, xb, xc) = (mesh.nodes[a], mesh.nodes[b], mesh.nodes[c]);
-    [(xa[0] + xb[0] + xc[0]) / 3.0, (xa[1] + xb[1] + xc[1]) / 3.0, (xa[2] + xb[2] + xc[2]) / 3.0]
+    [
+        (xa[0] + xb[0] + xc[0]) / 3.0,
+        (xa[1] + xb[1] + xc[1]) / 3.0,
+        (xa[2] + xb[2] + xc[2]) / 3.0,
+    ]
 }
 
 /// Reference conormal of the smooth surface at a boundary edge (unit, orthogonal to the edge),
 /// from a one-sided quadratic fit; the element's own conormal when the fit is ill-conditioned.
-fn boundary_conormal(mesh: &TriMesh, topo: &Topology, frame: &TriangleFrame, a: usize, b: usize, nu: [f64; 2]) -> [f64; 3] {
+fn boundary_conormal(
+    mesh: &TriMesh,
+    topo: &Topology,
+    frame: &TriangleFrame,
+    a: usize,
+    b: usize,
+    nu: [f64; 2],
+) -> [f64; 3] {
     let xa = mesh.nodes[a];
     let xb = mesh.nodes[b];
     let origin = scale([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5);
@@ -320,10 +377,21 @@ pub fn build_elements(
     for (e, tri) in mesh.triangles.iter().enumerate() {
         let frame = &frames[e];
         // Global stencils first, then localise.
-        let mut global: Vec<(usize, usize, [f64; 3], [f64; 3], Vec<(usize, f64)>, Option<[f64; 3]>)> = Vec::new();
+        let mut global: Vec<(
+            usize,
+            usize,
+            [f64; 3],
+            [f64; 3],
+            Vec<(usize, f64)>,
+            Option<[f64; 3]>,
+        )> = Vec::new();
         for i in 0..3 {
             let (a, b, l, t, nu) = frame.edge(i);
-            let alpha = [t[0] * nu[0] / frame.area, t[1] * nu[1] / frame.area, (t[0] * nu[1] + t[1] * nu[0]) / frame.area];
+            let alpha = [
+                t[0] * nu[0] / frame.area,
+                t[1] * nu[1] / frame.area,
+                (t[0] * nu[1] + t[1] * nu[0]) / frame.area,
+            ];
             let beta = [
                 l * nu[0] * nu[0] / frame.area,
                 l * nu[1] * nu[1] / frame.area,
@@ -332,7 +400,11 @@ pub fn build_elements(
             let edge = topo.triangle_edges[e][i];
             let (weights, projector) = match &interior[edge] {
                 Some(w) => {
-                    let sign = if topo.edge_triangles[edge][0] == Some(e) { 1.0 } else { -1.0 };
+                    let sign = if topo.edge_triangles[edge][0] == Some(e) {
+                        1.0
+                    } else {
+                        -1.0
+                    };
                     (w.iter().map(|&(n, wk)| (n, sign * wk)).collect(), None)
                 }
                 None => {
@@ -341,11 +413,17 @@ pub fn build_elements(
                     let w: Vec<(usize, f64)> = (0..3).map(|v| (tri[v], cw[v])).collect();
                     let projector = match edge_condition(edge) {
                         EdgeCondition::Free => None,
-                        EdgeCondition::Clamped => Some(boundary_conormal(mesh, topo, frame, tri[a], tri[b], nu)),
+                        EdgeCondition::Clamped => {
+                            Some(boundary_conormal(mesh, topo, frame, tri[a], tri[b], nu))
+                        }
                         EdgeCondition::Symmetry { normal } => {
                             let len = dot(normal, normal).sqrt();
                             if !(len.is_finite() && len > 0.0) {
-                                return Err(ModelError::invalid("symmetry normal", len, "a non-zero vector"));
+                                return Err(ModelError::invalid(
+                                    "symmetry normal",
+                                    len,
+                                    "a non-zero vector",
+                                ));
                             }
                             Some(scale(normal, 1.0 / len))
                         }
@@ -364,7 +442,12 @@ pub fn build_elements(
         others.sort_unstable();
         others.dedup();
         nodes.extend(others);
-        let local = |n: usize| nodes.iter().position(|&m| m == n).expect("stencil node listed");
+        let local = |n: usize| {
+            nodes
+                .iter()
+                .position(|&m| m == n)
+                .expect("stencil node listed")
+        };
         let edges: Vec<EdgeStencil> = global
             .iter()
             .map(|(a, b, alpha, beta, w, p)| EdgeStencil {

@@ -5,21 +5,38 @@ use manta_mesh::{mesh_planar, rectangle_polygon, PlanarDomain, Topology, TriMesh
 use manta_model::{build_elements, EdgeCondition, ElementOutput, KlTriangle, Material};
 
 fn irregular_square(h: f64) -> TriMesh {
-    let domain = PlanarDomain { outer: rectangle_polygon(0.0, 0.0, 1.0, 1.0), holes: vec![], constraints: vec![] };
+    let domain = PlanarDomain {
+        outer: rectangle_polygon(0.0, 0.0, 1.0, 1.0),
+        holes: vec![],
+        constraints: vec![],
+    };
     let size = move |p: [f64; 2]| h * (1.0 + 0.6 * p[0] * p[1]);
     mesh_planar(&domain, &size, 100_000).unwrap()
 }
 
 /// A curved reference surface: the square lifted onto a saddle-like shell.
 fn curved(mesh: &TriMesh) -> TriMesh {
-    mesh.map(|p| [p[0], p[1], 0.3 * p[0] * p[0] - 0.2 * p[1] * p[1] + 0.1 * p[0] * p[1]])
+    mesh.map(|p| {
+        [
+            p[0],
+            p[1],
+            0.3 * p[0] * p[0] - 0.2 * p[1] * p[1] + 0.1 * p[0] * p[1],
+        ]
+    })
 }
 
 fn elements(mesh: &TriMesh) -> Vec<KlTriangle> {
     let topo = Topology::new(mesh).unwrap();
     let nt = mesh.triangles.len();
-    let mat = Material::NeoHookean { youngs: 100.0, poisson: 0.3 };
-    build_elements(mesh, &topo, &vec![0.05; nt], &vec![mat; nt], &|_| EdgeCondition::Free).unwrap().0
+    let mat = Material::NeoHookean {
+        youngs: 100.0,
+        poisson: 0.3,
+    };
+    build_elements(mesh, &topo, &vec![0.05; nt], &vec![mat; nt], &|_| {
+        EdgeCondition::Free
+    })
+    .unwrap()
+    .0
 }
 
 fn total(els: &[KlTriangle], x: &[[f64; 3]]) -> (f64, Vec<f64>) {
@@ -29,7 +46,15 @@ fn total(els: &[KlTriangle], x: &[[f64; 3]]) -> (f64, Vec<f64>) {
         let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
         let mut e = 0.0;
         let mut ge = vec![0.0; 3 * xl.len()];
-        el.evaluate(&xl, ElementOutput { energy: &mut e, gradient: &mut ge, hessian: None }).unwrap();
+        el.evaluate(
+            &xl,
+            ElementOutput {
+                energy: &mut e,
+                gradient: &mut ge,
+                hessian: None,
+            },
+        )
+        .unwrap();
         energy += e;
         for (k, &n) in el.nodes.iter().enumerate() {
             for i in 0..3 {
@@ -69,17 +94,33 @@ fn energy_is_objective_and_rigid_motions_are_force_free() {
     let deformed: Vec<[f64; 3]> = mesh
         .nodes
         .iter()
-        .map(|p| [p[0] * 1.1 + 0.05 * p[1], p[1] * 0.95, p[2] + 0.2 * (3.0 * p[0]).sin() * p[1]])
+        .map(|p| {
+            [
+                p[0] * 1.1 + 0.05 * p[1],
+                p[1] * 0.95,
+                p[2] + 0.2 * (3.0 * p[0]).sin() * p[1],
+            ]
+        })
         .collect();
     let (e0, _) = total(&els, &deformed);
     let r = rotation([0.3, -1.0, 0.7], 2.1);
-    let moved: Vec<[f64; 3]> = deformed.iter().map(|&p| apply(&r, p, [3.0, -1.0, 2.0])).collect();
+    let moved: Vec<[f64; 3]> = deformed
+        .iter()
+        .map(|&p| apply(&r, p, [3.0, -1.0, 2.0]))
+        .collect();
     let (e1, _) = total(&els, &moved);
     let rel = (e1 - e0).abs() / e0;
     println!("objectivity: energy {e0:.6e}, relative change under rotation {rel:.2e}");
-    assert!(rel < 1e-10, "energy changed by {rel:e} under a rigid motion");
+    assert!(
+        rel < 1e-10,
+        "energy changed by {rel:e} under a rigid motion"
+    );
 
-    let rigid: Vec<[f64; 3]> = mesh.nodes.iter().map(|&p| apply(&r, p, [1.0, 2.0, -0.5])).collect();
+    let rigid: Vec<[f64; 3]> = mesh
+        .nodes
+        .iter()
+        .map(|&p| apply(&r, p, [1.0, 2.0, -0.5]))
+        .collect();
     let (er, gr) = total(&els, &rigid);
     let gmax = gr.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     println!("rigid motion of the reference: energy {er:.2e}, max force {gmax:.2e}");
@@ -89,7 +130,9 @@ fn energy_is_objective_and_rigid_motions_are_force_free() {
 /// Nodes within `rings` edges of the boundary.
 fn boundary_rings(mesh: &TriMesh, rings: usize) -> Vec<bool> {
     let topo = Topology::new(mesh).unwrap();
-    let mut mark: Vec<bool> = (0..mesh.nodes.len()).map(|n| topo.is_boundary_node(n)).collect();
+    let mut mark: Vec<bool> = (0..mesh.nodes.len())
+        .map(|n| topo.is_boundary_node(n))
+        .collect();
     for _ in 0..rings {
         let prev = mark.clone();
         for n in 0..mesh.nodes.len() {
@@ -104,7 +147,12 @@ fn boundary_rings(mesh: &TriMesh, rings: usize) -> Vec<bool> {
 }
 
 /// Solves the linear problem K u = -g with the outer nodes prescribed (dense, small meshes).
-fn solve_with_prescribed(els: &[KlTriangle], x_target: &[[f64; 3]], x_start: &[[f64; 3]], fixed_node: &[bool]) -> Vec<[f64; 3]> {
+fn solve_with_prescribed(
+    els: &[KlTriangle],
+    x_target: &[[f64; 3]],
+    x_start: &[[f64; 3]],
+    fixed_node: &[bool],
+) -> Vec<[f64; 3]> {
     let n = x_start.len();
     let nd = 3 * n;
     let mut x = x_start.to_vec();
@@ -120,7 +168,15 @@ fn solve_with_prescribed(els: &[KlTriangle], x_target: &[[f64; 3]], x_start: &[[
             let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&m| x[m]).collect();
             let m = 3 * xl.len();
             let (mut e, mut ge, mut he) = (0.0, vec![0.0; m], vec![0.0; m * m]);
-            el.evaluate(&xl, ElementOutput { energy: &mut e, gradient: &mut ge, hessian: Some(&mut he) }).unwrap();
+            el.evaluate(
+                &xl,
+                ElementOutput {
+                    energy: &mut e,
+                    gradient: &mut ge,
+                    hessian: Some(&mut he),
+                },
+            )
+            .unwrap();
             for a in 0..m {
                 let ga = 3 * el.nodes[a / 3] + a % 3;
                 g[ga] += ge[a];
@@ -151,11 +207,22 @@ fn solve_with_prescribed(els: &[KlTriangle], x_target: &[[f64; 3]], x_start: &[[
 fn membrane_patch_test_reproduces_constant_strain_exactly() {
     let mesh = irregular_square(0.2);
     let els = elements(&mesh);
-    let target: Vec<[f64; 3]> = mesh.nodes.iter().map(|p| [1.02 * p[0] + 0.01 * p[1], -0.015 * p[0] + 0.99 * p[1], 0.0]).collect();
+    let target: Vec<[f64; 3]> = mesh
+        .nodes
+        .iter()
+        .map(|p| [1.02 * p[0] + 0.01 * p[1], -0.015 * p[0] + 0.99 * p[1], 0.0])
+        .collect();
     let fixed = boundary_rings(&mesh, 0);
     let x = solve_with_prescribed(&els, &target, &mesh.nodes, &fixed);
-    let err = x.iter().zip(&target).map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
-    println!("membrane patch test: max nodal error {err:.2e} on {} nodes", mesh.nodes.len());
+    let err = x
+        .iter()
+        .zip(&target)
+        .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    println!(
+        "membrane patch test: max nodal error {err:.2e} on {} nodes",
+        mesh.nodes.len()
+    );
     assert!(err < 1e-10);
 }
 
@@ -169,14 +236,32 @@ fn bending_patch_test_reproduces_constant_curvature_on_irregular_mesh() {
     let target: Vec<[f64; 3]> = mesh.nodes.iter().map(|&p| [p[0], p[1], w(p)]).collect();
     let fixed = boundary_rings(&mesh, 2);
     let free = fixed.iter().filter(|f| !**f).count();
-    assert!(free > 20, "mesh too coarse for the patch test: {free} free nodes");
+    assert!(
+        free > 20,
+        "mesh too coarse for the patch test: {free} free nodes"
+    );
     let x = solve_with_prescribed(&els, &target, &mesh.nodes, &fixed);
-    let err = x.iter().zip(&target).map(|(a, b)| (a[2] - b[2]).abs()).fold(0.0, f64::max) / eps;
+    let err = x
+        .iter()
+        .zip(&target)
+        .map(|(a, b)| (a[2] - b[2]).abs())
+        .fold(0.0, f64::max)
+        / eps;
     println!("bending patch test: max relative deflection error {err:.2e} ({free} free nodes)");
     assert!(err < 1e-6, "constant curvature not reproduced: {err:e}");
 
     // Each element's curvature of the exact field is the exact curvature.
-    let x_exact: Vec<[f64; 3]> = mesh.nodes.iter().map(|&p| [p[0], p[1], 0.02 * (0.5 * p[0] * p[0] + 0.3 * p[0] * p[1] - 0.25 * p[1] * p[1])]).collect();
+    let x_exact: Vec<[f64; 3]> = mesh
+        .nodes
+        .iter()
+        .map(|&p| {
+            [
+                p[0],
+                p[1],
+                0.02 * (0.5 * p[0] * p[0] + 0.3 * p[0] * p[1] - 0.25 * p[1] * p[1]),
+            ]
+        })
+        .collect();
     let interior = boundary_rings(&mesh, 0);
     let mut worst = 0.0_f64;
     for (e, el) in els.iter().enumerate() {
@@ -191,7 +276,9 @@ fn bending_patch_test_reproduces_constant_curvature_on_irregular_mesh() {
         let det_exact = kxx * kyy - kxy * kxy;
         let (b11, b22, b12) = (b[0], b[1], 0.5 * b[2]);
         // invariants are frame independent (normal ~ z, small slopes: compare to 1e-3)
-        worst = worst.max(((b11 + b22) - trace_exact).abs() / 0.02).max(((b11 * b22 - b12 * b12) - det_exact).abs() / 4e-4);
+        worst = worst
+            .max(((b11 + b22) - trace_exact).abs() / 0.02)
+            .max(((b11 * b22 - b12 * b12) - det_exact).abs() / 4e-4);
     }
     println!("element curvature invariants vs exact: worst relative error {worst:.2e}");
     assert!(worst < 2e-3, "{worst}");

@@ -132,7 +132,7 @@ impl<P: Problem + ?Sized> StepConstraint<P> for ArcLengthConstraint {
         let a1 = dot(b, b) + w;
         let a2 = 2.0 * dot(b, &dua) + 2.0 * w * dl;
         let a3 = dot(&dua, &dua) + w * dl * dl - self.ds * self.ds;
-        if !(a1 > 0.0) || !a1.is_finite() || !a2.is_finite() || !a3.is_finite() {
+        if a1.is_nan() || a1 <= 0.0 || !a1.is_finite() || !a2.is_finite() || !a3.is_finite() {
             return None;
         }
         let disc = a2 * a2 - 4.0 * a1 * a3;

@@ -24,12 +24,12 @@
 //! `ρ = √(Σ_j (φ_j·q)² / ‖φ_j‖²) / ‖q‖` is computed. `ρ ≥ limit_point_threshold` is a limit
 //! point (the load does work on the buckling mode), otherwise a bifurcation (the mode is
 //! orthogonal to the load, e.g. symmetry breaking). `Unknown` if the eigen estimate failed or
-//! `q = 0`. Caveat: the eigen estimate is of the sparse `K` alone; low-rank terms are ignored.
-
-use manta_linalg::eigenvalues_near_zero;
+//! `q = 0`. The eigen estimates are of the full tangent including low-rank terms
+//! (inverse subspace iteration with Woodbury solves when such terms exist).
 
 use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
 use crate::constraint::LoadControl;
+use crate::eigen::full_tangent_eigen;
 use crate::error::linalg_text;
 use crate::newton::newton_core;
 use crate::path::{PathOptions, PathResult, State};
@@ -120,9 +120,8 @@ fn eigen_at<P: Problem + ?Sized>(
         warnings.push(format!("critical point: eigen estimate skipped: {e}"));
         return None;
     }
-    match eigenvalues_near_zero(
-        &tangent.matrix,
-        &tangent.solver,
+    match full_tangent_eigen(
+        tangent,
         None,
         fixed,
         opts.eigen_count.max(1),
@@ -250,12 +249,11 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
         _ => 0.5,
     };
     let lambda_estimate = lo.lambda + t * (hi.lambda - lo.lambda);
-    let u_estimate: Vec<f64> = lo
-        .u
-        .iter()
-        .zip(&hi.u)
-        .map(|(a, b)| a + t * (b - a))
-        .collect();
+    let u_estimate: Vec<f64> =
+        lo.u.iter()
+            .zip(&hi.u)
+            .map(|(a, b)| a + t * (b - a))
+            .collect();
     let use_hi = match (mu_lo, mu_hi) {
         (Some(a), Some(b)) => b.abs() < a.abs(),
         (None, Some(_)) => true,

@@ -70,9 +70,9 @@ pub(crate) fn linalg_text(e: &LinalgError) -> String {
              pivot {relative_pivot:.3e}); the structure is unsupported, a mechanism exists or \
              the point is exactly critical"
         ),
-        LinalgError::NotFinite { what, index } => format!(
-            "the tangent stiffness contains a non-finite value ({what} at index {index})"
-        ),
+        LinalgError::NotFinite { what, index } => {
+            format!("the tangent stiffness contains a non-finite value ({what} at index {index})")
+        }
         other => format!("linear algebra failure of the tangent: {other}"),
     }
 }

@@ -12,6 +12,7 @@
 pub mod arc_length;
 pub mod constraint;
 pub mod critical;
+mod eigen;
 pub mod error;
 pub mod line_search;
 pub mod newton;
@@ -20,7 +21,9 @@ pub mod problem;
 pub mod stability;
 
 pub use arc_length::{ArcLengthConstraint, ArcLengthKind};
-pub use constraint::{ConstraintValue, DofControl, HyperplaneConstraint, LoadControl, StepConstraint};
+pub use constraint::{
+    ConstraintValue, DofControl, HyperplaneConstraint, LoadControl, StepConstraint,
+};
 pub use critical::{CriticalKind, CriticalPoint, Detection};
 pub use error::{ProblemError, SolveError};
 pub use line_search::LineSearchOptions;

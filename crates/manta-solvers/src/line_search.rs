@@ -65,7 +65,7 @@ pub(crate) fn line_search<T>(
         None => true,
         Some((p1, _)) => !p1.is_finite() || p1.abs() > target,
     };
-    if !opts.enabled || !needs || !(phi0.abs() > 0.0) || !phi0.is_finite() {
+    if !opts.enabled || !needs || phi0 == 0.0 || !phi0.is_finite() {
         return full.map(|(_, t)| LineSearchResult {
             s: 1.0,
             payload: t,

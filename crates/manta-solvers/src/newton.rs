@@ -211,16 +211,24 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
         let force_tol = opts.rtol * force_scale.max(lq).max(1e-300);
         let force_ok = rnorm <= force_tol || rnorm <= opts.atol;
         let cval: Option<ConstraintValue> = match constraint.as_deref_mut() {
-            Some(c) => Some(
-                c.evaluate(problem, &u, lambda, u0, lambda0)
-                    .map_err(|e| fail(iter, lambda, rnorm, format!("constraint evaluation failed: {e}")))?,
-            ),
+            Some(c) => Some(c.evaluate(problem, &u, lambda, u0, lambda0).map_err(|e| {
+                fail(
+                    iter,
+                    lambda,
+                    rnorm,
+                    format!("constraint evaluation failed: {e}"),
+                )
+            })?),
             None => None,
         };
         let cons_ok = match &cval {
             None => true,
             Some(c) => {
-                let scale = if c.d_du.is_empty() { 0.0 } else { norm(&c.d_du) } * norm(&u)
+                let scale = if c.d_du.is_empty() {
+                    0.0
+                } else {
+                    norm(&c.d_du)
+                } * norm(&u)
                     + c.d_dlambda.abs() * lambda.abs();
                 c.value.is_finite() && c.value.abs() <= opts.constraint_tol * scale.max(1e-300)
             }
@@ -296,7 +304,12 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
                 }
             };
             if !dl.is_finite() {
-                return Err(fail(iter, lambda, rnorm, "non-finite load correction".into()));
+                return Err(fail(
+                    iter,
+                    lambda,
+                    rnorm,
+                    "non-finite load correction".into(),
+                ));
             }
             for i in 0..n {
                 du[i] = a[i] + dl * b[i];

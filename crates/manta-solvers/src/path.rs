@@ -18,11 +18,23 @@
 //! * **Stability**: the negative pivot count of the full tangent (with low-rank terms) is
 //!   recorded at every converged point; a change between consecutive points of the same branch
 //!   is a critical point, located and classified by [`crate::critical`].
-//! * Under load, displacement or custom control a step that fails at the smallest size is
-//!   followed (option `probe_limit_points`) by a probe with cylindrical arc-length steps from the
-//!   last point; if the probe crosses a change of the negative count the critical point is
+//! * Under load or custom control a step that fails at the smallest size is followed (option
+//!   `probe_limit_points`) by a probe with cylindrical arc-length steps of 1, 2, 4, 8, 16 times
+//!   the last increment norm from the last point; if a probe crosses a change of the negative
+//!   count (displacement control is not probed: its turning points are not visible in the
+//!   inertia of `K`) the critical point is
 //!   located and the trace stops with [`Termination::CriticalPoint`] (e.g. pressure control at
 //!   a limit point).
+//! * **Branch switching** (option `branch_switch`): after a critical point classified as a
+//!   bifurcation, with the unit null vector `φ` (sign chosen so that its largest-magnitude
+//!   component is positive) at the bracket equilibrium `x_c` nearest singularity, the bordered
+//!   Newton is solved with the constraint `φ·(u - u_c) = η`, `η = branch_switch_scale ·
+//!   ‖Δu_last‖` (predictor `u_c + η φ`, `λ_c`). The converged point starts a new branch
+//!   (`PathPoint::branch + 1`; inertia changes across branches are not critical points) and
+//!   the trace continues with the same control, the previous increment being `x - x_c`
+//!   (so arc-length keeps moving away from the fundamental path).
+//! * **Stops**: the observer sees every point; then `stop_on_critical`, then
+//!   `lambda_min/lambda_max` are checked.
 //! * **Jump check** (option `check_jumps`, load/displacement/custom control): if the corrector
 //!   moved far from the predictor (`‖u1 - u_pred‖ > 0.25 ‖u1 - u0‖`), the equilibrium half way
 //!   (`‖u - u0‖ = ½‖u1 - u0‖`, cylinder centred at the last point) is solved. The step is
@@ -31,11 +43,10 @@
 //!   for displacement control) at the midpoint is outside the range of the step (±10 %): the
 //!   control variable must be monotone along an accepted step.
 
-use manta_linalg::eigenvalues_near_zero;
-
 use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
 use crate::constraint::{DofControl, HyperplaneConstraint, LoadControl, StepConstraint};
 use crate::critical::{analyze_critical, CriticalKind, CriticalPoint, Detection};
+use crate::eigen::full_tangent_eigen;
 use crate::error::{linalg_text, SolveError};
 use crate::newton::{newton_core, NewtonOptions, NewtonOutcome};
 use crate::problem::{dot, norm, Problem, Tangent};
@@ -121,13 +132,14 @@ pub struct PathOptions {
     pub eigen_count: usize,
     /// Iterations of the eigen estimator (default 50).
     pub eigen_iterations: usize,
-    /// Probe for a limit point when load/displacement/custom control fails (default true).
+    /// Probe for a limit point when load/custom control fails (default true).
     pub probe_limit_points: bool,
     /// Switch to the bifurcated branch at bifurcations (default false).
     pub branch_switch: bool,
     /// Branch-switch amplitude: `η = scale · ‖Δu_last‖` along the unit null vector (default 0.5).
     pub branch_switch_scale: f64,
-    /// Estimate the eigenvalue of `K` nearest zero at every point (costly; default false).
+    /// Estimate the eigenvalue of the tangent nearest zero at every point (costly; default
+    /// false).
     pub compute_min_eigen: bool,
     /// Reject load/displacement/custom steps whose corrector jumped to a distant equilibrium
     /// (snap-through), see [`trace_path`] (default true).
@@ -350,7 +362,12 @@ pub(crate) fn arc_length_step<P: Problem + ?Sized>(
     }
     c.predictor_du = b.iter().map(|x| dl * x).collect();
     c.predictor_dlambda = dl;
-    let up: Vec<f64> = last.u.iter().zip(&c.predictor_du).map(|(a, d)| a + d).collect();
+    let up: Vec<f64> = last
+        .u
+        .iter()
+        .zip(&c.predictor_du)
+        .map(|(a, d)| a + d)
+        .collect();
     newton_core(
         problem,
         tangent,
@@ -477,14 +494,7 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         if !opts.compute_min_eigen || !tangent.is_factorized() {
             return None;
         }
-        match eigenvalues_near_zero(
-            &tangent.matrix,
-            &tangent.solver,
-            None,
-            fixed.as_deref(),
-            1,
-            opts.eigen_iterations,
-        ) {
+        match full_tangent_eigen(tangent, None, fixed.as_deref(), 1, opts.eigen_iterations) {
             Ok(e) => e.values.first().copied(),
             Err(err) => {
                 res.warnings
@@ -510,7 +520,6 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         return res;
     }
 
-    let is_arc = matches!(control, PathControl::ArcLength { .. });
     let (mut h, h_min, h_max) = match &control {
         PathControl::ArcLength {
             initial_step,
@@ -575,8 +584,17 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
             };
             let attempt = match attempt {
                 Ok((o, Some((up, mono)))) if opts.check_jumps => {
-                    match jump_check(problem, &mut tangent, &last, &o, &up, mono, opts, step, &mut res)
-                    {
+                    match jump_check(
+                        problem,
+                        &mut tangent,
+                        &last,
+                        &o,
+                        &up,
+                        mono,
+                        opts,
+                        step,
+                        &mut res,
+                    ) {
                         None => Ok(o),
                         Some(reason) => Err(SolveError::NotConverged {
                             step: Some(step),
@@ -610,10 +628,17 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
             Ok(o) => o,
             Err(e) => {
                 res.termination = not_converged(step, &e);
-                if !is_arc && opts.probe_limit_points {
-                    if let Some(idx) =
-                        probe_limit(problem, &mut tangent, &last, prev.as_ref(), opts, step, &mut res)
-                    {
+                let probe_ok = matches!(control, PathControl::Load { .. } | PathControl::Custom(_));
+                if probe_ok && opts.probe_limit_points {
+                    if let Some(idx) = probe_limit(
+                        problem,
+                        &mut tangent,
+                        &last,
+                        prev.as_ref(),
+                        opts,
+                        step,
+                        &mut res,
+                    ) {
                         res.termination = Termination::CriticalPoint { index: idx };
                     }
                 }
@@ -685,8 +710,7 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         // ---- branch switching
         if let Some(ci) = crit_index {
             let cp = &res.critical_points[ci];
-            if opts.branch_switch && cp.kind == CriticalKind::Bifurcation && step < opts.max_steps
-            {
+            if opts.branch_switch && cp.kind == CriticalKind::Bifurcation && step < opts.max_steps {
                 if let (Some(phi), Some(base)) = (cp.null_vectors.first(), cp.nearest_state()) {
                     let phin = norm(phi);
                     if phin > 0.0 && phin.is_finite() {
@@ -737,7 +761,8 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
                                     branch,
                                 };
                                 res.points.push(point);
-                                let decision = observer(res.points.last().expect("just pushed"));
+                                let last_idx = res.points.len() - 1;
+                                let decision = observer(&res.points[last_idx]);
                                 prev = Some((
                                     new.u.iter().zip(&bu).map(|(x, y)| x - y).collect(),
                                     new.lambda - bl,
@@ -765,7 +790,7 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
     res
 }
 
-/// After a failed load/displacement/custom step: cylindrical arc-length probes of growing
+/// After a failed load/custom step: cylindrical arc-length probes of growing
 /// size from the last point; if one converges with a different negative count the critical
 /// point is located and recorded. Returns its index.
 fn probe_limit<P: Problem + ?Sized>(
@@ -779,13 +804,13 @@ fn probe_limit<P: Problem + ?Sized>(
 ) -> Option<usize> {
     let prev = prev?;
     let ds0 = norm(&prev.0);
-    if !(ds0 > 0.0) || !ds0.is_finite() {
+    if ds0.is_nan() || ds0 <= 0.0 || !ds0.is_finite() {
         return None;
     }
     let idx = res.points.len() - 1;
     let mut newton = opts.newton;
     newton.compute_inertia = true;
-    for k in 0..8 {
+    for k in 0..5 {
         let ds = ds0 * 2f64.powi(k);
         tangent.invalidate();
         let Ok(o) = arc_length_step(
@@ -803,8 +828,7 @@ fn probe_limit<P: Problem + ?Sized>(
         };
         let probe = State::from_outcome(o);
         res.total_iterations += probe.iterations;
-        if probe.negative.is_some() && probe.negative != last.negative && last.negative.is_some()
-        {
+        if probe.negative.is_some() && probe.negative != last.negative && last.negative.is_some() {
             let cp = analyze_critical(
                 problem,
                 tangent,
@@ -848,14 +872,13 @@ fn jump_check<P: Problem + ?Sized>(
 ) -> Option<String> {
     let du: Vec<f64> = o.u.iter().zip(&last.u).map(|(a, b)| a - b).collect();
     let dun = norm(&du);
-    let dev: f64 = o
-        .u
-        .iter()
-        .zip(u_pred)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt();
-    if !(dun > 0.0) || dev <= 0.25 * dun {
+    let dev: f64 =
+        o.u.iter()
+            .zip(u_pred)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+    if dun.is_nan() || dun <= 0.0 || dev <= 0.25 * dun {
         return None;
     }
     let mut newton = opts.newton;

@@ -5,12 +5,11 @@
 //! negative, zero and positive eigenvalues of `K_t`. The equilibrium is certified **stable**
 //! (a strict local minimum of `Π` for fixed `λ`) iff `negative == 0 && zero == 0`.
 //! The residual `‖r_free‖` is reported as an equilibrium check, and a few eigenvalues of `K`
-//! nearest zero (with residuals) are estimated. They are eigenvalues of `K` itself
-//! (`K φ = μ φ`) unless a mass diagonal `M` is given (`K φ = μ M φ`); low-rank terms are not
-//! included in the eigen estimates (they are in the inertia).
+//! nearest zero (with residuals) are estimated. They are eigenvalues of the full tangent itself
+//! (`K_t φ = μ φ`, not of a mass-weighted problem) unless a mass diagonal `M` is given
+//! (`K_t φ = μ M φ`); low-rank terms are included (see `crate::eigen`).
 
-use manta_linalg::eigenvalues_near_zero;
-
+use crate::eigen::full_tangent_eigen;
 use crate::error::SolveError;
 use crate::problem::{free_norm, norm, Problem, Tangent};
 
@@ -66,7 +65,7 @@ pub struct StabilityCertificate {
     pub eigenvectors: Vec<Vec<f64>>,
     /// Whether the eigen estimates are mass weighted.
     pub mass_weighted: bool,
-    /// Number of low-rank tangent terms (included in the inertia only).
+    /// Number of low-rank tangent terms (included in inertia and eigen estimates).
     pub low_rank_terms: usize,
     /// Total potential, if provided by the problem.
     pub energy: Option<f64>,
@@ -86,17 +85,22 @@ pub fn stability_certificate<P: Problem + ?Sized>(
 ) -> Result<StabilityCertificate, SolveError> {
     let n = problem.num_dofs();
     if u.len() != n {
-        return Err(SolveError::Linear(manta_linalg::LinalgError::DimensionMismatch {
-            expected: n,
-            got: u.len(),
-        }));
+        return Err(SolveError::Linear(
+            manta_linalg::LinalgError::DimensionMismatch {
+                expected: n,
+                got: u.len(),
+            },
+        ));
     }
     let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
     let mut r = vec![0.0; n];
     let mut q = vec![0.0; n];
     let energy = problem.residual(u, lambda, &mut r, &mut q)?;
     let residual_norm = free_norm(&r, fixed.as_deref());
-    let scale = problem.force_scale().max(lambda.abs() * norm(&q)).max(1e-300);
+    let scale = problem
+        .force_scale()
+        .max(lambda.abs() * norm(&q))
+        .max(1e-300);
     let relative_residual = residual_norm / scale;
 
     let mut tangent = Tangent::new(problem.pattern())?;
@@ -108,9 +112,8 @@ pub fn stability_certificate<P: Problem + ?Sized>(
     let (mut eigenvalues, mut eigen_residuals, mut eigenvectors) = (vec![], vec![], vec![]);
     let mut eigen_error = None;
     if opts.eigen_count > 0 {
-        match eigenvalues_near_zero(
-            &tangent.matrix,
-            &tangent.solver,
+        match full_tangent_eigen(
+            &tangent,
             opts.mass_diagonal.as_deref(),
             fixed.as_deref(),
             opts.eigen_count,
@@ -147,6 +150,6 @@ pub fn stability_certificate<P: Problem + ?Sized>(
         mass_weighted: opts.mass_diagonal.is_some(),
         low_rank_terms: tangent.low_rank.len(),
         energy,
-    eigen_error,
+        eigen_error,
     })
 }

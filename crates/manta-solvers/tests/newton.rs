@@ -1,6 +1,6 @@
 mod common;
 
-use common::{Dense, Springs, Toy, Truss};
+use common::{Dense, GasSprings, Springs, Toy, Truss};
 use manta_solvers::{
     newton_corrector, newton_solve, ConstraintValue, DofControl, HyperplaneConstraint,
     NewtonOptions, Problem, ProblemError, SolveError, StepConstraint,
@@ -47,7 +47,10 @@ fn newton_converges_quadratically_on_nonlinear_springs() {
             checked += 1;
         }
     }
-    assert!(checked >= 2, "too few asymptotic iterations to check: {h:?}");
+    assert!(
+        checked >= 2,
+        "too few asymptotic iterations to check: {h:?}"
+    );
     // ratios shrink
     let ratios: Vec<f64> = h.windows(2).map(|w| w[1] / w[0]).collect();
     let n = ratios.len();
@@ -131,8 +134,14 @@ fn custom_constraints_in_bordered_newton() {
     let mut u = vec![0.0, 0.0];
     let mut lambda = 0.0;
     let mut c = SumConstraint { target: 1.1 };
-    newton_solve(&mut p, &mut u, &mut lambda, Some(&mut c), &NewtonOptions::default())
-        .expect("converges");
+    newton_solve(
+        &mut p,
+        &mut u,
+        &mut lambda,
+        Some(&mut c),
+        &NewtonOptions::default(),
+    )
+    .expect("converges");
     assert!((u[0] + u[1] - 1.1).abs() < 1e-10);
     let (r, _, _) = p.toy.eval(&u, lambda).unwrap();
     assert!(r.iter().all(|x| x.abs() < 1e-8), "residual {r:?}");
@@ -145,7 +154,14 @@ fn custom_constraints_in_bordered_newton() {
         normal_lambda: 0.0,
         offset: 1.1,
     };
-    newton_solve(&mut p, &mut u2, &mut l2, Some(&mut h), &NewtonOptions::default()).unwrap();
+    newton_solve(
+        &mut p,
+        &mut u2,
+        &mut l2,
+        Some(&mut h),
+        &NewtonOptions::default(),
+    )
+    .unwrap();
     assert!((l2 - lambda).abs() < 1e-9 && (u2[0] - u[0]).abs() < 1e-9);
 
     // nonlinear constraint (needs several bordered iterations)
@@ -207,7 +223,9 @@ fn line_search_rescues_failed_evaluation() {
         }
         fn eval(&self, u: &[f64], l: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
             if u[0].abs() > 3.0 {
-                return Err(ProblemError::Message("element inverted at element 0".into()));
+                return Err(ProblemError::Message(
+                    "element inverted at element 0".into(),
+                ));
             }
             Ok((vec![u[0].atan() - l], vec![1.0], 0.0))
         }
@@ -230,4 +248,34 @@ fn line_search_rescues_failed_evaluation() {
     let r = newton_solve(&mut p, &mut u, &mut lambda, None, &opts);
     assert!(matches!(r, Err(SolveError::NotConverged { .. })), "{r:?}");
     assert_eq!(u, vec![2.5]);
+}
+
+#[test]
+fn low_rank_tangent_terms_keep_quadratic_convergence() {
+    let s = 0.5f64.sqrt();
+    let mut p = Dense::new(GasSprings {
+        springs: Springs {
+            k1: 10.0,
+            k2: 5.0,
+            c: 20.0,
+            f: [1.0, 2.0],
+        },
+        cg: 30.0,
+        g: [s, s],
+    });
+    let mut u = vec![0.0, 0.0];
+    let mut lambda = 3.0;
+    let mut opts = NewtonOptions::default();
+    opts.line_search.enabled = false;
+    let rep = newton_solve(&mut p, &mut u, &mut lambda, None, &opts).expect("converges");
+    let (r, _, _) = p.toy.eval(&u, lambda).unwrap();
+    assert!(r.iter().all(|x| x.abs() < 1e-8), "residual {r:?}");
+    let h = &rep.residual_history;
+    // without the Woodbury correction convergence would be linear with ratio ~0.8
+    assert!(rep.iterations <= 8, "{h:?}");
+    for w in h.windows(2) {
+        if w[0] < 1.0 && w[1] > 1e-13 {
+            assert!(w[1] / (w[0] * w[0]) < 10.0, "not quadratic: {h:?}");
+        }
+    }
 }

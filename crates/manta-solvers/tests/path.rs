@@ -160,7 +160,10 @@ fn check_arc_length_truss(kind: ArcLengthKind) {
     );
     if std::env::var("DEBUG_PATH").is_ok() {
         for pt in &res.points {
-            eprintln!("{:4} w {:10.5} λ {:10.6} neg {:?} it {} ds {:.4}", pt.step, pt.u[0], pt.lambda, pt.negative_pivots, pt.iterations, pt.arc_length_step);
+            eprintln!(
+                "{:4} w {:10.5} λ {:10.6} neg {:?} it {} ds {:.4}",
+                pt.step, pt.u[0], pt.lambda, pt.negative_pivots, pt.iterations, pt.arc_length_step
+            );
         }
         eprintln!("{:#?}\n{:?}", res.critical_points, res.warnings);
     }
@@ -189,7 +192,12 @@ fn check_arc_length_truss(kind: ArcLengthKind) {
     assert!(res.points.iter().any(|pt| (pt.u[0] - 2.0 * h).abs() < 1.0));
     assert!(res.points.iter().any(|pt| pt.lambda < 0.9 * lam2));
     // both limit points found and located
-    assert_eq!(res.critical_points.len(), 2, "{kind:?}: {:?}", res.critical_points);
+    assert_eq!(
+        res.critical_points.len(),
+        2,
+        "{kind:?}: {:?}",
+        res.critical_points
+    );
     let c1 = &res.critical_points[0];
     let c2 = &res.critical_points[1];
     for (c, lam, w, nb, na) in [(c1, lam1, w1, 0, 1), (c2, lam2, w2, 1, 0)] {
@@ -244,7 +252,11 @@ fn truss_arc_length_backwards_with_initial_direction() {
         &mut go,
     );
     assert_eq!(res.termination, Termination::MaxSteps);
-    assert!(res.points.iter().skip(1).all(|p| p.lambda < 0.0 && p.u[0] < 0.0));
+    assert!(res
+        .points
+        .iter()
+        .skip(1)
+        .all(|p| p.lambda < 0.0 && p.u[0] < 0.0));
 }
 
 fn snap_back_truss() -> Truss {
@@ -286,7 +298,11 @@ fn snap_back_traced_by_arc_length_not_by_displacement_control() {
         .map(|w| w[1].u[0] - w[0].u[0])
         .fold(0.0, f64::max);
     let failed = matches!(res_dof.termination, Termination::NotConverged { .. });
-    assert!(failed || max_dw > 5.0, "{:?} max dw {max_dw}", res_dof.termination);
+    assert!(
+        failed || max_dw > 5.0,
+        "{:?} max dw {max_dw}",
+        res_dof.termination
+    );
     // no displacement-controlled point on the snap-back segment (dv/dw < 0)
     let on_snap_back = res_dof
         .points
@@ -337,7 +353,8 @@ fn snap_back_traced_by_arc_length_not_by_displacement_control() {
     assert!(res
         .critical_points
         .iter()
-        .any(|c| c.kind == CriticalKind::LimitPoint && (c.lambda_estimate - lam1).abs() < 1e-3 * lam1));
+        .any(|c| c.kind == CriticalKind::LimitPoint
+            && (c.lambda_estimate - lam1).abs() < 1e-3 * lam1));
 }
 
 fn pitchfork() -> Pitchfork {
@@ -368,7 +385,11 @@ fn pitchfork_detected_and_classified_as_bifurcation() {
     assert_eq!(c.kind, CriticalKind::Bifurcation, "{c:?}");
     assert_eq!(c.detected_by, Detection::InertiaChange);
     assert_eq!((c.negative_before, c.negative_after), (0, 1));
-    assert!((c.lambda_estimate - 1.0).abs() < 0.01, "{}", c.lambda_estimate);
+    assert!(
+        (c.lambda_estimate - 1.0).abs() < 0.01,
+        "{}",
+        c.lambda_estimate
+    );
     assert!(c.null_vector_load_projection.unwrap() < 1e-8);
     let phi = &c.null_vectors[0];
     assert!(phi[1].abs() > 0.999 * (phi[0].hypot(phi[1])));
@@ -531,4 +552,66 @@ fn lambda_bound_and_observer_stop() {
     );
     assert_eq!(res.termination, Termination::ObserverStopped);
     assert_eq!(res.points.len(), 3);
+}
+
+/// "Volume" V(w) = w + 0.02 w², gradient 1 + 0.04 w (a nonlinear custom constraint, like a
+/// syringe-controlled cavity volume).
+struct VolumeControl {
+    target: f64,
+}
+
+impl<P: manta_solvers::Problem + ?Sized> StepConstraint<P> for VolumeControl {
+    fn evaluate(
+        &mut self,
+        _problem: &mut P,
+        u: &[f64],
+        _lambda: f64,
+        _u0: &[f64],
+        _lambda0: f64,
+    ) -> Result<manta_solvers::ConstraintValue, manta_solvers::ProblemError> {
+        let w = u[0];
+        Ok(manta_solvers::ConstraintValue {
+            value: w + 0.02 * w * w - self.target,
+            d_du: vec![1.0 + 0.04 * w],
+            d_dlambda: 0.0,
+        })
+    }
+}
+
+#[test]
+fn volume_control_passes_the_load_limit_point() {
+    let t = truss();
+    let (w1, lam1) = t.first_limit();
+    let mut p = Dense::new(t);
+    let factory = Box::new(|cs: &CustomStep<'_>| {
+        let w = cs.u0[0];
+        Box::new(VolumeControl {
+            target: w + 0.02 * w * w + 1.0 * cs.scale,
+        }) as Box<dyn StepConstraint<Dense<Truss>>>
+    });
+    let res = trace_path(
+        &mut p,
+        &[0.0],
+        0.0,
+        PathControl::Custom(factory),
+        &PathOptions {
+            max_steps: 12,
+            ..Default::default()
+        },
+        &mut go,
+    );
+    assert_eq!(
+        res.termination,
+        Termination::MaxSteps,
+        "{:?}",
+        res.termination
+    );
+    for pt in &res.points {
+        assert!((pt.lambda - t.lambda_of_w(pt.u[0])).abs() < 1e-6 * lam1);
+    }
+    assert!(res.points.last().unwrap().u[0] > w1);
+    assert_eq!(res.critical_points.len(), 1);
+    let c = &res.critical_points[0];
+    assert_eq!(c.kind, CriticalKind::LimitPoint);
+    assert!((c.lambda_estimate - lam1).abs() < 1e-3 * lam1);
 }

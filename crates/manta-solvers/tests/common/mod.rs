@@ -12,6 +12,10 @@ pub trait Toy {
     /// (r, q, Π)
     fn eval(&self, u: &[f64], lambda: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError>;
     fn hessian(&self, u: &[f64], lambda: f64) -> Vec<Vec<f64>>;
+    /// Dense rank-one tangent terms (c, g) NOT included in `hessian` (but in `eval`).
+    fn low_rank(&self, _u: &[f64], _lambda: f64) -> Vec<(f64, Vec<f64>)> {
+        Vec::new()
+    }
 }
 
 pub struct Dense<T: Toy> {
@@ -63,15 +67,21 @@ impl<T: Toy> Problem for Dense<T> {
         u: &[f64],
         lambda: f64,
         values: &mut [f64],
-        _low_rank: &mut Vec<LowRankTerm>,
+        low_rank: &mut Vec<LowRankTerm>,
     ) -> Result<(), ProblemError> {
         self.tangent_calls += 1;
+        for (coefficient, vector) in self.toy.low_rank(u, lambda) {
+            low_rank.push(LowRankTerm {
+                coefficient,
+                vector,
+            });
+        }
         let h = self.toy.hessian(u, lambda);
         let n = self.toy.n();
-        for c in 0..n {
-            for r in 0..=c {
+        for (r, row) in h.iter().enumerate().take(n) {
+            for (c, &v) in row.iter().enumerate().skip(r) {
                 if let Some(p) = self.pattern.position(r, c) {
-                    values[p] = h[r][c];
+                    values[p] = v;
                 }
             }
         }
@@ -98,7 +108,9 @@ impl Toy for Springs {
         let s0 = self.k1 * x0 + self.c * x0.powi(3);
         let s1 = self.k2 * d + self.c * d.powi(3);
         let r = vec![s0 - s1 - l * self.f[0], s1 - l * self.f[1]];
-        let e = 0.5 * self.k1 * x0 * x0 + 0.25 * self.c * x0.powi(4) + 0.5 * self.k2 * d * d
+        let e = 0.5 * self.k1 * x0 * x0
+            + 0.25 * self.c * x0.powi(4)
+            + 0.5 * self.k2 * d * d
             + 0.25 * self.c * d.powi(4)
             - l * (self.f[0] * u[0] + self.f[1] * u[1]);
         Ok((r, self.f.to_vec(), e))
@@ -234,8 +246,8 @@ impl Toy for Pitchfork {
             self.k * x - l - 0.5 * y * y,
             (self.a - x) * y + self.b * y.powi(3),
         ];
-        let e = 0.5 * self.k * x * x - l * x + 0.5 * (self.a - x) * y * y
-            + 0.25 * self.b * y.powi(4);
+        let e =
+            0.5 * self.k * x * x - l * x + 0.5 * (self.a - x) * y * y + 0.25 * self.b * y.powi(4);
         Ok((r, vec![1.0, 0.0], e))
     }
     fn hessian(&self, u: &[f64], _l: f64) -> Vec<Vec<f64>> {
@@ -266,5 +278,33 @@ impl Toy for Tanh {
     }
     fn hessian(&self, u: &[f64], _l: f64) -> Vec<Vec<f64>> {
         vec![vec![self.k / u[0].cosh().powi(2)]]
+    }
+}
+
+/// Springs plus a "gas cavity" rank-one term ½ cg (g·u)² whose stiffness cg g gᵀ is passed as a
+/// low-rank tangent term only.
+pub struct GasSprings {
+    pub springs: Springs,
+    pub cg: f64,
+    pub g: [f64; 2],
+}
+
+impl Toy for GasSprings {
+    fn n(&self) -> usize {
+        2
+    }
+    fn eval(&self, u: &[f64], l: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
+        let (mut r, q, mut e) = self.springs.eval(u, l)?;
+        let gu = self.g[0] * u[0] + self.g[1] * u[1];
+        r[0] += self.cg * gu * self.g[0];
+        r[1] += self.cg * gu * self.g[1];
+        e += 0.5 * self.cg * gu * gu;
+        Ok((r, q, e))
+    }
+    fn hessian(&self, u: &[f64], l: f64) -> Vec<Vec<f64>> {
+        self.springs.hessian(u, l)
+    }
+    fn low_rank(&self, _u: &[f64], _l: f64) -> Vec<(f64, Vec<f64>)> {
+        vec![(self.cg, self.g.to_vec())]
     }
 }

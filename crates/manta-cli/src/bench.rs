@@ -1,0 +1,623 @@
+//! Performance benchmark: cost of one full Newton iteration of a realistic shell problem,
+//! split into residual assembly, tangent assembly, numeric LDLᵀ factorisation and solve.
+//!
+//! Model: a clamped shallow spherical cap over the square `[-L/2, L/2]²` (L = 1000 mm,
+//! R = 2500 mm, t = 5 mm, St.Venant–Kirchhoff E = 70 GPa, ν = 0.3) under uniform pressure,
+//! meshed with the unstructured CDT mesher so that `3 * nodes` hits the requested DOF count.
+//! The timed state is genuinely deformed: the linear (first Newton step) solution scaled so that
+//! the largest deflection equals the thickness, with the load factor scaled alike.
+//!
+//! "One Newton iteration" is exactly what `manta_solvers::newton_core` pays per correction:
+//! residual + tangent assembly (values zeroed, filled, finiteness check, as in `Tangent::assemble`)
+//! + numeric factorisation + solve + vector update. Every phase is timed with
+//!   [`std::time::Instant`]; the median over `repeats` runs is reported.
+//!
+//! A breakdown of the assembly (element kernel vs. scatter vs. model overhead) is measured at
+//! every size, using the public element kernel ([`KlTriangle::evaluate`](manta_model::KlTriangle))
+//! and a second [`Assembler`] with a no-op kernel.
+
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use manta_linalg::{Assembler, LdltSolver, LowRankTerm};
+use manta_mesh::{mesh_planar, rectangle_polygon, PlanarDomain, TriMesh};
+use manta_model::{EdgeCondition, ElementOutput, Load, Material, ShellModel, ShellSpec};
+use manta_solvers::Problem;
+use serde::Serialize;
+
+/// Default DOF targets.
+pub const DEFAULT_TARGETS: [usize; 3] = [15_000, 60_000, 240_000];
+/// Default number of repeats (median reported).
+pub const DEFAULT_REPEATS: usize = 3;
+
+const SIDE: f64 = 1000.0; // mm
+const RADIUS: f64 = 2500.0; // mm
+const THICKNESS: f64 = 5.0; // mm
+const YOUNGS: f64 = 70_000.0; // MPa
+const POISSON: f64 = 0.3;
+const PRESSURE: f64 = 0.01; // MPa (only the direction matters: the state is rescaled)
+/// The sequential-vs-parallel factorisation comparison is run for targets up to this size.
+const COMPARE_PAR_UP_TO: usize = 70_000;
+
+/// Where the assembly time goes (seconds, medians; all "parallel" figures use the rayon /
+/// thread pool of the machine).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct AssemblyBreakdown {
+    /// Threads used for the parallel figures.
+    pub threads: usize,
+    /// Mean / max number of nodes per element stencil.
+    pub mean_element_nodes: f64,
+    pub max_element_nodes: usize,
+    /// Number of colours of the assembler's element colouring (= parallel phases).
+    pub colors: usize,
+    /// Element kernel only (gather + `KlTriangle::evaluate`), energy + gradient, parallel.
+    pub kernel_gradient_s: f64,
+    /// Element kernel only, energy + gradient + Hessian, parallel.
+    pub kernel_hessian_s: f64,
+    /// Same as `kernel_hessian_s` on one thread.
+    pub kernel_hessian_serial_s: f64,
+    /// `Assembler::assemble` without values and a no-op kernel: colour loop, local buffer
+    /// set-up and gradient scatter.
+    pub scatter_gradient_s: f64,
+    /// `Assembler::assemble` with values and a no-op kernel: plus Hessian buffer zeroing and
+    /// the Hessian scatter into the global values.
+    pub scatter_hessian_s: f64,
+    /// Of which: zeroing the local Hessian buffers alone (ndof_e² per element), parallel.
+    pub local_hessian_zeroing_s: f64,
+    /// Residual total minus kernel_gradient and scatter_gradient: serial model overhead
+    /// (positions, full displacement, load vector, fixed-DOF zeroing, error mapping).
+    pub residual_overhead_s: f64,
+    /// Tangent total minus kernel_hessian and scatter_hessian: serial overhead (values zero,
+    /// identity rows for the fixed DOFs, finiteness check, positions...).
+    pub tangent_overhead_s: f64,
+    /// Of which: the fixed-DOF identity-row pass over all nnz (replica of `ShellModel::tangent`).
+    pub fixed_dof_pass_s: f64,
+}
+
+/// One benchmark row (one mesh size). Times in seconds (medians over the repeats).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct BenchRow {
+    pub target_dofs: usize,
+    /// Unknowns of the system (3 per node, fixed DOFs included as identity rows).
+    pub dofs: usize,
+    pub free_dofs: usize,
+    pub nodes: usize,
+    pub triangles: usize,
+    /// Stored upper-triangle entries of the tangent.
+    pub nnz: usize,
+    /// Stored factor values (8 bytes each).
+    pub factor_entries: usize,
+    pub supernodal: bool,
+    pub mesh_s: f64,
+    pub model_build_s: f64,
+    /// Largest deflection at the timed state (mm, = thickness by construction).
+    pub max_deflection_mm: f64,
+    /// Relative free residual at the timed state (nonzero: the state is not an equilibrium).
+    pub relative_residual: f64,
+    pub assembly_residual_s: f64,
+    pub assembly_tangent_s: f64,
+    pub symbolic_s: f64,
+    /// Numeric factorisation with the solver default (`set_parallel(true)`, as the solvers use).
+    pub factorization_s: f64,
+    pub solve_s: f64,
+    pub vector_update_s: f64,
+    /// Residual + tangent + factorisation + solve + update, timed as one block.
+    pub newton_iteration_s: f64,
+    pub ratio_newton_over_factorization: f64,
+    /// Which factorisation mode the Newton timing used.
+    pub parallel_factorization: bool,
+    /// Sequential / parallel factorisation (only for targets <= 70k DOFs).
+    pub factorization_seq_s: Option<f64>,
+    pub factorization_par_s: Option<f64>,
+    pub breakdown: AssemblyBreakdown,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let out = f();
+    (out, t.elapsed().as_secs_f64())
+}
+
+fn planar_mesh(h: f64, max_nodes: usize) -> Result<TriMesh> {
+    let domain = PlanarDomain {
+        outer: rectangle_polygon(-0.5 * SIDE, -0.5 * SIDE, SIDE, SIDE),
+        holes: vec![],
+        constraints: vec![],
+    };
+    mesh_planar(&domain, &|_| h, max_nodes).with_context(|| format!("meshing with h = {h} mm"))
+}
+
+/// Unstructured planar mesh with `nodes ≈ target_nodes` (within 3 % if the mesher allows),
+/// found by rescaling the size `h ∝ sqrt(area / nodes)`.
+fn mesh_for_nodes(target_nodes: usize) -> Result<TriMesh> {
+    let budget = 4 * target_nodes + 1000;
+    // first guess for an equilateral mesh: nodes ≈ 2 A / (sqrt(3) h²)
+    let mut h = (2.0 * SIDE * SIDE / (3f64.sqrt() * target_nodes as f64)).sqrt();
+    let mut best: Option<TriMesh> = None;
+    for _ in 0..5 {
+        let mesh = planar_mesh(h, budget)?;
+        let n = mesh.nodes.len();
+        let err = n as f64 / target_nodes as f64 - 1.0;
+        let better = best
+            .as_ref()
+            .is_none_or(|b| (b.nodes.len() as f64 / target_nodes as f64 - 1.0).abs() > err.abs());
+        if better {
+            best = Some(mesh);
+        }
+        if err.abs() <= 0.03 {
+            break;
+        }
+        h *= (n as f64 / target_nodes as f64).sqrt();
+    }
+    best.context("no mesh")
+}
+
+/// Shallow spherical cap `z = sqrt(R² - x² - y²) - R`.
+fn cap(p: [f64; 3]) -> [f64; 3] {
+    let r2 = p[0] * p[0] + p[1] * p[1];
+    [p[0], p[1], (RADIUS * RADIUS - r2).sqrt() - RADIUS]
+}
+
+fn on_boundary(p: [f64; 3]) -> bool {
+    let tol = 1e-6 * SIDE;
+    (p[0].abs() - 0.5 * SIDE).abs() < tol || (p[1].abs() - 0.5 * SIDE).abs() < tol
+}
+
+fn build_model(mesh: TriMesh) -> Result<ShellModel> {
+    let material = Material::StVenantKirchhoff {
+        youngs: YOUNGS,
+        poisson: POISSON,
+    };
+    let mut spec = ShellSpec::new(mesh, THICKNESS, material);
+    spec.fix_nodes_where(on_boundary, &[0, 1, 2]);
+    spec.edges_where(on_boundary, EdgeCondition::Clamped);
+    spec.loads.push(Load::AreaLoad {
+        traction: [0.0, 0.0, -PRESSURE],
+        elements: None,
+        scaled: true,
+    });
+    Ok(ShellModel::new(spec)?)
+}
+
+/// Tangent assembly exactly as `Tangent::assemble` does it (zero, fill, finiteness check).
+fn assemble_tangent(
+    model: &mut ShellModel,
+    u: &[f64],
+    lambda: f64,
+    values: &mut [f64],
+    low_rank: &mut Vec<LowRankTerm>,
+) -> Result<()> {
+    low_rank.clear();
+    values.iter_mut().for_each(|v| *v = 0.0);
+    model.tangent(u, lambda, values, low_rank)?;
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        bail!("tangent value {i} is not finite");
+    }
+    if !low_rank.is_empty() {
+        bail!("unexpected low-rank tangent terms");
+    }
+    Ok(())
+}
+
+/// Runs `f(chunk)` over `0..n` split into `threads` contiguous chunks on scoped threads.
+fn par_chunks(n: usize, threads: usize, f: impl Fn(std::ops::Range<usize>) + Sync) {
+    let chunk = n.div_ceil(threads.max(1));
+    std::thread::scope(|s| {
+        for t in 0..threads.max(1) {
+            let range = (t * chunk).min(n)..((t + 1) * chunk).min(n);
+            let f = &f;
+            s.spawn(move || f(range));
+        }
+    });
+}
+
+/// Element-kernel-only evaluation (gather + evaluate, no scatter) over all elements.
+fn kernel_only(model: &ShellModel, x: &[[f64; 3]], hessian: bool, threads: usize) -> f64 {
+    let sink = std::sync::Mutex::new(0.0f64);
+    par_chunks(model.elements.len(), threads, |range| {
+        let mut g = Vec::new();
+        let mut h = Vec::new();
+        let mut xl = Vec::new();
+        let mut acc = 0.0;
+        for e in range {
+            let el = &model.elements[e];
+            let nd = 3 * el.nodes.len();
+            xl.clear();
+            xl.extend(el.nodes.iter().map(|&n| x[n]));
+            g.clear();
+            g.resize(nd, 0.0);
+            let mut energy = 0.0;
+            let hess = if hessian {
+                h.clear();
+                h.resize(nd * nd, 0.0);
+                Some(&mut h[..])
+            } else {
+                None
+            };
+            el.evaluate(
+                &xl,
+                ElementOutput {
+                    energy: &mut energy,
+                    gradient: &mut g,
+                    hessian: hess,
+                },
+            )
+            .expect("element evaluation succeeded in the model");
+            acc += energy + g[0] + if hessian { h[0] } else { 0.0 };
+        }
+        *sink.lock().unwrap_or_else(|p| p.into_inner()) += acc;
+    });
+    let v = sink.into_inner().unwrap_or_else(|p| p.into_inner());
+    std::hint::black_box(v)
+}
+
+fn breakdown(
+    model: &ShellModel,
+    u: &[f64],
+    lambda: f64,
+    repeats: usize,
+    residual_s: f64,
+    tangent_s: f64,
+) -> Result<AssemblyBreakdown> {
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let x = model.positions(u, lambda);
+    let nn = model.num_nodes();
+    let lists: Vec<Vec<usize>> = model.elements.iter().map(|e| e.nodes.clone()).collect();
+    let nodes_total: usize = lists.iter().map(|l| l.len()).sum();
+    let max_nodes = lists.iter().map(|l| l.len()).max().unwrap_or(0);
+    let mean_nodes = nodes_total as f64 / lists.len().max(1) as f64;
+    let hess_len_total: usize = lists.iter().map(|l| 9 * l.len() * l.len()).sum();
+    let assembler = Assembler::new(nn, 3, lists);
+    let colors = assembler.num_colors();
+    let n = 3 * nn;
+    let mut grad = vec![0.0; n];
+    let mut values = vec![0.0; assembler.pattern().nnz()];
+    let (mut kg, mut kh, mut khs, mut sg, mut sh, mut z, mut fx) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for _ in 0..repeats {
+        kg.push(timed(|| kernel_only(model, &x, false, threads)).1);
+        kh.push(timed(|| kernel_only(model, &x, true, threads)).1);
+        khs.push(timed(|| kernel_only(model, &x, true, 1)).1);
+        sg.push(timed(|| assembler.assemble(&mut grad, None, |_, _| Ok::<(), ()>(()))).1);
+        sh.push(
+            timed(|| assembler.assemble(&mut grad, Some(&mut values), |_, _| Ok::<(), ()>(()))).1,
+        );
+        // local Hessian buffer zeroing alone (what the assembler does per element)
+        z.push(
+            timed(|| {
+                let per_thread = hess_len_total.div_ceil(threads);
+                par_chunks(threads, threads, |_| {
+                    let mut buf: Vec<f64> = Vec::new();
+                    let mut done = 0usize;
+                    while done < per_thread {
+                        let len = (9 * max_nodes * max_nodes).min(per_thread - done);
+                        buf.clear();
+                        buf.resize(len, 0.0);
+                        std::hint::black_box(&buf);
+                        done += len;
+                    }
+                });
+            })
+            .1,
+        );
+        // fixed-DOF identity-row pass of ShellModel::tangent (replica)
+        fx.push(
+            timed(|| {
+                let pattern = assembler.pattern();
+                let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+                for col in 0..model.fixed.len() {
+                    for p in col_ptr[col]..col_ptr[col + 1] {
+                        let row = row_idx[p];
+                        if model.fixed[col] || model.fixed[row] {
+                            values[p] = if row == col { 1.0 } else { 0.0 };
+                        }
+                    }
+                }
+                std::hint::black_box(&values);
+            })
+            .1,
+        );
+    }
+    let kernel_gradient_s = median(kg);
+    let kernel_hessian_s = median(kh);
+    let scatter_gradient_s = median(sg);
+    let scatter_hessian_s = median(sh);
+    Ok(AssemblyBreakdown {
+        threads,
+        mean_element_nodes: mean_nodes,
+        max_element_nodes: max_nodes,
+        colors,
+        kernel_gradient_s,
+        kernel_hessian_s,
+        kernel_hessian_serial_s: median(khs),
+        scatter_gradient_s,
+        scatter_hessian_s,
+        local_hessian_zeroing_s: median(z),
+        residual_overhead_s: residual_s - kernel_gradient_s - scatter_gradient_s,
+        tangent_overhead_s: tangent_s - kernel_hessian_s - scatter_hessian_s,
+        fixed_dof_pass_s: median(fx),
+    })
+}
+
+fn free_norm(v: &[f64], fixed: &[bool]) -> f64 {
+    v.iter()
+        .zip(fixed)
+        .filter(|(_, &f)| !f)
+        .map(|(x, _)| x * x)
+        .sum::<f64>()
+        .sqrt()
+}
+
+fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<BenchRow> {
+    let repeats = repeats.max(1);
+    let mut row = BenchRow {
+        target_dofs,
+        ..Default::default()
+    };
+    let target_nodes = target_dofs.div_ceil(3);
+    let (mesh, mesh_s) = timed(|| mesh_for_nodes(target_nodes));
+    let mesh = mesh?.map(cap);
+    row.mesh_s = mesh_s;
+    row.nodes = mesh.nodes.len();
+    row.triangles = mesh.triangles.len();
+    let (model, build_s) = timed(|| build_model(mesh));
+    let mut model = model?;
+    row.model_build_s = build_s;
+    let n = model.num_dofs();
+    row.dofs = n;
+    row.free_dofs = model.fixed.iter().filter(|f| !**f).count();
+    let pattern = model.pattern();
+    row.nnz = pattern.nnz();
+    log(&format!(
+        "[bench] target {target_dofs}: {} nodes, {} triangles, {} dofs, nnz {} (mesh {:.1}s, model {:.1}s)",
+        row.nodes, row.triangles, n, row.nnz, mesh_s, build_s
+    ));
+
+    // ---- symbolic analysis (AMD + elimination tree), once per pattern
+    let mut sym = Vec::new();
+    let mut solver = None;
+    for _ in 0..repeats {
+        drop(solver.take());
+        let (s, t) = timed(|| LdltSolver::new(&pattern));
+        sym.push(t);
+        solver = Some(s?);
+    }
+    let mut solver = solver.context("symbolic analysis")?;
+    row.symbolic_s = median(sym);
+    row.factor_entries = solver.factor_len();
+    row.supernodal = solver.is_supernodal();
+    solver.set_parallel(true);
+    row.parallel_factorization = true;
+
+    // ---- deformed state: linear solution (first Newton step from u = 0) scaled to w_max = t
+    let mut values = vec![0.0; row.nnz];
+    let mut low_rank = Vec::new();
+    let mut r = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let zero = vec![0.0; n];
+    assemble_tangent(&mut model, &zero, 1.0, &mut values, &mut low_rank)?;
+    solver
+        .factorize(&values)
+        .context("factorising the linear stiffness")?;
+    model.residual(&zero, 1.0, &mut r, &mut q)?;
+    let mut u_lin: Vec<f64> = r.iter().map(|v| -v).collect();
+    solver.solve_in_place(&mut u_lin)?;
+    let w_max = (0..model.num_nodes())
+        .map(|k| u_lin[3 * k + 2].abs())
+        .fold(0.0, f64::max);
+    if !(w_max.is_finite() && w_max > 0.0) {
+        bail!("linear solution has no deflection");
+    }
+    let s = THICKNESS / w_max;
+    let u: Vec<f64> = u_lin.iter().map(|v| s * v).collect();
+    let lambda = s;
+    row.max_deflection_mm = THICKNESS;
+    model.residual(&u, lambda, &mut r, &mut q)?;
+    row.relative_residual = free_norm(&r, &model.fixed) / model.force_scale().max(1e-300) / lambda;
+    drop(u_lin);
+
+    // ---- timed Newton iterations at (u, lambda)
+    let (mut t_res, mut t_tan, mut t_fac, mut t_sol, mut t_upd, mut t_all) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut du = vec![0.0; n];
+    let mut u_new = vec![0.0; n];
+    for rep in 0..repeats {
+        let start = Instant::now();
+        let t0 = Instant::now();
+        model.residual(&u, lambda, &mut r, &mut q)?;
+        let t1 = Instant::now();
+        assemble_tangent(&mut model, &u, lambda, &mut values, &mut low_rank)?;
+        let t2 = Instant::now();
+        solver
+            .factorize(&values)
+            .context("factorising the tangent at the deformed state")?;
+        let t3 = Instant::now();
+        du.iter_mut().zip(&r).for_each(|(d, x)| *d = -x);
+        solver.solve_in_place(&mut du)?;
+        let t4 = Instant::now();
+        let phi0: f64 = du.iter().zip(&r).map(|(a, b)| a * b).sum();
+        u_new
+            .iter_mut()
+            .zip(u.iter().zip(&du))
+            .for_each(|(o, (a, b))| *o = a + b);
+        std::hint::black_box((&u_new, phi0));
+        let t5 = Instant::now();
+        t_all.push(start.elapsed().as_secs_f64());
+        t_res.push((t1 - t0).as_secs_f64());
+        t_tan.push((t2 - t1).as_secs_f64());
+        t_fac.push((t3 - t2).as_secs_f64());
+        t_sol.push((t4 - t3).as_secs_f64());
+        t_upd.push((t5 - t4).as_secs_f64());
+        log(&format!(
+            "[bench]   rep {rep}: residual {:.3}s tangent {:.3}s factor {:.3}s solve {:.3}s -> newton {:.3}s",
+            t_res[rep], t_tan[rep], t_fac[rep], t_sol[rep], t_all[rep]
+        ));
+    }
+    row.assembly_residual_s = median(t_res);
+    row.assembly_tangent_s = median(t_tan);
+    row.factorization_s = median(t_fac);
+    row.solve_s = median(t_sol);
+    row.vector_update_s = median(t_upd);
+    row.newton_iteration_s = median(t_all);
+    row.ratio_newton_over_factorization = row.newton_iteration_s / row.factorization_s;
+
+    // ---- faer sequential vs parallel numeric factorisation
+    if target_dofs <= COMPARE_PAR_UP_TO {
+        for parallel in [false, true] {
+            solver.set_parallel(parallel);
+            let mut ts = Vec::new();
+            for _ in 0..repeats {
+                ts.push(timed(|| solver.factorize(&values)).1);
+            }
+            let m = median(ts);
+            if parallel {
+                row.factorization_par_s = Some(m);
+            } else {
+                row.factorization_seq_s = Some(m);
+            }
+        }
+        solver.set_parallel(true);
+    }
+    drop(solver);
+
+    // ---- assembly breakdown
+    row.breakdown = breakdown(
+        &model,
+        &u,
+        lambda,
+        repeats,
+        row.assembly_residual_s,
+        row.assembly_tangent_s,
+    )?;
+    Ok(row)
+}
+
+/// Plain-text table of the rows.
+pub fn format_table(rows: &[BenchRow]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>8} {:>7} {:>7} {:>10} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}",
+        "dofs",
+        "nodes",
+        "tris",
+        "nnz",
+        "factor_nnz",
+        "resid_s",
+        "tangent_s",
+        "symbol_s",
+        "factor_s",
+        "solve_s",
+        "newton_s",
+        "ratio"
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:>8} {:>7} {:>7} {:>10} {:>11} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.4} {:>9.3} {:>7.2}",
+            r.dofs,
+            r.nodes,
+            r.triangles,
+            r.nnz,
+            r.factor_entries,
+            r.assembly_residual_s,
+            r.assembly_tangent_s,
+            r.symbolic_s,
+            r.factorization_s,
+            r.solve_s,
+            r.newton_iteration_s,
+            r.ratio_newton_over_factorization
+        );
+    }
+    let _ = writeln!(
+        s,
+        "(newton = residual + tangent + factor + solve + update, timed as one block; factorisation {}; median of repeats)",
+        if rows.iter().all(|r| r.parallel_factorization) { "faer parallel (solver default)" } else { "mixed" }
+    );
+    let _ = writeln!(s, "\nfaer numeric factorisation, sequential vs parallel:");
+    for r in rows {
+        if let (Some(a), Some(b)) = (r.factorization_seq_s, r.factorization_par_s) {
+            let _ = writeln!(
+                s,
+                "{:>8} dofs: seq {:.3} s, par {:.3} s (speed-up {:.2}x)",
+                r.dofs,
+                a,
+                b,
+                a / b
+            );
+        }
+    }
+    let _ = writeln!(s, "\nassembly breakdown (s; kernel = gather + KlTriangle::evaluate, scatter = Assembler with a no-op kernel):");
+    let _ = writeln!(
+        s,
+        "{:>8} {:>5} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "dofs",
+        "thr",
+        "nodes/e",
+        "colors",
+        "k_grad",
+        "k_hess",
+        "k_hess1",
+        "sc_grad",
+        "sc_hess",
+        "zero_loc",
+        "res_ovh",
+        "tan_ovh",
+        "fixpass"
+    );
+    for r in rows {
+        let b = &r.breakdown;
+        let _ = writeln!(
+            s,
+            "{:>8} {:>5} {:>7.1} {:>6} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
+            r.dofs,
+            b.threads,
+            b.mean_element_nodes,
+            b.colors,
+            b.kernel_gradient_s,
+            b.kernel_hessian_s,
+            b.kernel_hessian_serial_s,
+            b.scatter_gradient_s,
+            b.scatter_hessian_s,
+            b.local_hessian_zeroing_s,
+            b.residual_overhead_s,
+            b.tangent_overhead_s,
+            b.fixed_dof_pass_s
+        );
+    }
+    s
+}
+
+/// Runs the benchmark for every target DOF count (`repeats` timed runs each, median reported)
+/// and prints a plain-text table (or a JSON array with `json`) to stdout; progress goes to stderr.
+pub fn run(target_dofs: &[usize], repeats: usize, json: bool) -> Result<Vec<BenchRow>> {
+    let log = |m: &str| eprintln!("{m}");
+    let mut rows = Vec::with_capacity(target_dofs.len());
+    for &t in target_dofs {
+        if t < 30 {
+            bail!("target DOF count {t} is too small");
+        }
+        rows.push(bench_one(t, repeats, &log)?);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        print!("{}", format_table(&rows));
+    }
+    Ok(rows)
+}

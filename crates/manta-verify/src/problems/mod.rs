@@ -1,0 +1,7 @@
+//! One module per verification problem.
+
+pub mod cantilever;
+pub mod hemisphere;
+pub mod hinged_roof;
+pub mod pinched_cylinder;
+pub mod scordelis_lo;
