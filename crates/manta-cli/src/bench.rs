@@ -72,6 +72,12 @@ pub struct AssemblyBreakdown {
     pub tangent_overhead_s: f64,
     /// Of which: the fixed-DOF identity-row pass over all nnz (replica of `ShellModel::tangent`).
     pub fixed_dof_pass_s: f64,
+    /// Replica of the model's tangent assembly from public pieces: a second `Assembler` (same
+    /// element lists, colour order) whose kernel gathers positions and calls `KlTriangle::evaluate`.
+    pub tangent_replica_s: f64,
+    /// `ShellModel::residual` / `ShellModel::tangent` inside a one-thread rayon pool.
+    pub residual_one_thread_s: f64,
+    pub tangent_one_thread_s: f64,
 }
 
 /// One benchmark row (one mesh size). Times in seconds (medians over the repeats).
@@ -264,7 +270,7 @@ fn kernel_only(model: &ShellModel, x: &[[f64; 3]], hessian: bool, threads: usize
 }
 
 fn breakdown(
-    model: &ShellModel,
+    model: &mut ShellModel,
     u: &[f64],
     lambda: f64,
     repeats: usize,
@@ -288,7 +294,37 @@ fn breakdown(
     let mut values = vec![0.0; assembler.pattern().nnz()];
     let (mut kg, mut kh, mut khs, mut sg, mut sh, mut z, mut fx) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let (mut rep, mut r1, mut t1) = (vec![], vec![], vec![]);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let mut r = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let mut low_rank = Vec::new();
     for _ in 0..repeats {
+        rep.push(
+            timed(|| {
+                assembler.assemble(&mut grad, Some(&mut values), |e, local| {
+                    let el = &model.elements[e];
+                    let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&k| x[k]).collect();
+                    let hessian = Some(&mut local.hessian[..]);
+                    el.evaluate(
+                        &xl,
+                        ElementOutput {
+                            energy: &mut local.energy,
+                            gradient: &mut local.gradient,
+                            hessian,
+                        },
+                    )
+                })
+            })
+            .1,
+        );
+        r1.push(timed(|| one.install(|| model.residual(u, lambda, &mut r, &mut q))).1);
+        t1.push(
+            timed(|| {
+                one.install(|| assemble_tangent(model, u, lambda, &mut values, &mut low_rank))
+            })
+            .1,
+        );
         kg.push(timed(|| kernel_only(model, &x, false, threads)).1);
         kh.push(timed(|| kernel_only(model, &x, true, threads)).1);
         khs.push(timed(|| kernel_only(model, &x, true, 1)).1);
@@ -350,6 +386,9 @@ fn breakdown(
         residual_overhead_s: residual_s - kernel_gradient_s - scatter_gradient_s,
         tangent_overhead_s: tangent_s - kernel_hessian_s - scatter_hessian_s,
         fixed_dof_pass_s: median(fx),
+        tangent_replica_s: median(rep),
+        residual_one_thread_s: median(r1),
+        tangent_one_thread_s: median(t1),
     })
 }
 
@@ -496,7 +535,7 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
 
     // ---- assembly breakdown
     row.breakdown = breakdown(
-        &model,
+        &mut model,
         &u,
         lambda,
         repeats,
@@ -580,6 +619,12 @@ pub fn format_table(rows: &[BenchRow]) -> String {
         "tan_ovh",
         "fixpass"
     );
+    let mut s2 = String::new();
+    let _ = writeln!(
+        s2,
+        "{:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "dofs", "resid_s", "resid1_s", "tangent_s", "tangent1_s", "replica_s"
+    );
     for r in rows {
         let b = &r.breakdown;
         let _ = writeln!(
@@ -599,7 +644,19 @@ pub fn format_table(rows: &[BenchRow]) -> String {
             b.tangent_overhead_s,
             b.fixed_dof_pass_s
         );
+        let _ = writeln!(
+            s2,
+            "{:>8} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3}",
+            r.dofs,
+            r.assembly_residual_s,
+            b.residual_one_thread_s,
+            r.assembly_tangent_s,
+            b.tangent_one_thread_s,
+            b.tangent_replica_s
+        );
     }
+    let _ = writeln!(s, "\nassembly threads (1 = one-thread rayon pool; replica = own Assembler + public kernel, parallel):");
+    s.push_str(&s2);
     s
 }
 

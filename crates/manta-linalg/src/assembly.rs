@@ -38,6 +38,9 @@ impl SharedMut {
     }
 }
 
+/// Colours with fewer elements than this are assembled on the calling thread.
+const PARALLEL_MIN_COLOR: usize = 512;
+
 /// Deterministic parallel finite-element assembler. Built once per mesh; refills values
 /// without re-sorting.
 ///
@@ -228,67 +231,75 @@ impl Assembler {
 
         for c in 0..self.num_colors() {
             let elems = &self.color_elems[self.color_ptr[c]..self.color_ptr[c + 1]];
-            elems
-                .par_iter()
-                .for_each_init(LocalContribution::default, |local, &e| {
-                    let e = e as usize;
-                    let nodes = &self.element_nodes[e];
-                    let ndof = nodes.len() * d;
-                    local.nodes.clear();
-                    local.nodes.extend_from_slice(nodes);
-                    local.energy = 0.0;
-                    local.gradient.clear();
-                    local.gradient.resize(ndof, 0.0);
-                    local.hessian.clear();
-                    local.hessian.resize(ndof * ndof, 0.0);
-                    local.want_hessian = want_hessian;
-                    if let Err(err) = kernel(e, local) {
-                        let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
-                        if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
-                            *guard = Some((e, err));
-                        }
-                        return;
+            let body = |local: &mut LocalContribution, &e: &u32| {
+                let e = e as usize;
+                let nodes = &self.element_nodes[e];
+                let ndof = nodes.len() * d;
+                local.nodes.clear();
+                local.nodes.extend_from_slice(nodes);
+                local.energy = 0.0;
+                local.gradient.clear();
+                local.gradient.resize(ndof, 0.0);
+                local.hessian.clear();
+                local.hessian.resize(ndof * ndof, 0.0);
+                local.want_hessian = want_hessian;
+                if let Err(err) = kernel(e, local) {
+                    let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                    if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
+                        *guard = Some((e, err));
                     }
-                    assert!(
-                        local.gradient.len() == ndof && local.hessian.len() == ndof * ndof,
-                        "kernel must not resize the local buffers"
-                    );
-                    // SAFETY: elements of one colour share no node, so the gradient entries,
-                    // energy slot and (node-pair block) value entries written here are disjoint
-                    // from those written by any concurrently processed element; all indices are
-                    // in bounds by construction of the pattern and offsets.
-                    unsafe {
-                        *energy_ptr.get().add(e) = local.energy;
-                        for (p, &a) in nodes.iter().enumerate() {
-                            for i in 0..d {
-                                *grad_ptr.get().add(a * d + i) += local.gradient[p * d + i];
-                            }
+                    return;
+                }
+                assert!(
+                    local.gradient.len() == ndof && local.hessian.len() == ndof * ndof,
+                    "kernel must not resize the local buffers"
+                );
+                // SAFETY: elements of one colour share no node, so the gradient entries,
+                // energy slot and (node-pair block) value entries written here are disjoint
+                // from those written by any concurrently processed element; all indices are
+                // in bounds by construction of the pattern and offsets.
+                unsafe {
+                    *energy_ptr.get().add(e) = local.energy;
+                    for (p, &a) in nodes.iter().enumerate() {
+                        for i in 0..d {
+                            *grad_ptr.get().add(a * d + i) += local.gradient[p * d + i];
                         }
-                        if want_hessian {
-                            let offs = &self.offsets[self.off_ptr[e]..self.off_ptr[e + 1]];
-                            let h = &local.hessian;
-                            let mut t = 0usize;
-                            for p in 0..nodes.len() {
-                                for q in p..nodes.len() {
-                                    let k = offs[t] as usize;
-                                    t += 1;
-                                    let (a, b) = (nodes[p], nodes[q]);
-                                    // global block (row node, col node) with row node <= col node,
-                                    // and the matching local node indices (lr, lc).
-                                    let (cn, lr, lc) = if a <= b { (b, p, q) } else { (a, q, p) };
-                                    for j in 0..d {
-                                        let base = col_ptr[cn * d + j] + k * d;
-                                        let imax = if p == q { j + 1 } else { d };
-                                        for i in 0..imax {
-                                            *vals_ptr.get().add(base + i) +=
-                                                h[(lr * d + i) * ndof + lc * d + j];
-                                        }
+                    }
+                    if want_hessian {
+                        let offs = &self.offsets[self.off_ptr[e]..self.off_ptr[e + 1]];
+                        let h = &local.hessian;
+                        let mut t = 0usize;
+                        for p in 0..nodes.len() {
+                            for q in p..nodes.len() {
+                                let k = offs[t] as usize;
+                                t += 1;
+                                let (a, b) = (nodes[p], nodes[q]);
+                                // global block (row node, col node) with row node <= col node,
+                                // and the matching local node indices (lr, lc).
+                                let (cn, lr, lc) = if a <= b { (b, p, q) } else { (a, q, p) };
+                                for j in 0..d {
+                                    let base = col_ptr[cn * d + j] + k * d;
+                                    let imax = if p == q { j + 1 } else { d };
+                                    for i in 0..imax {
+                                        *vals_ptr.get().add(base + i) +=
+                                            h[(lr * d + i) * ndof + lc * d + j];
                                     }
                                 }
                             }
                         }
                     }
-                });
+                }
+            };
+            // Small colours are not worth a fork-join; the sum order per entry is the same.
+            if elems.len() >= PARALLEL_MIN_COLOR {
+                elems
+                    .par_iter()
+                    .with_min_len(16)
+                    .for_each_init(LocalContribution::default, body);
+            } else {
+                let mut local = LocalContribution::default();
+                elems.iter().for_each(|e| body(&mut local, e));
+            }
         }
         if let Some((_, err)) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
             return Err(err);

@@ -50,6 +50,43 @@ pub struct KlTriangle {
     pub edges: [EdgeStencil; 3],
     /// Reference value of `b` (Voigt), so the reference state is stress free.
     pub b_ref: [f64; 3],
+    /// Compact form of the curvature operator, see [`CurvatureOperator`].
+    pub operator: CurvatureOperator,
+}
+
+/// `G_c = sum_k M_kc x_k` with `M_kc = s_kc I + sum_(projected terms of k) a_c u u^T`: scalar
+/// weights per local node and Voigt component, plus the few projected (boundary) terms.
+#[derive(Clone, Debug, Default)]
+pub struct CurvatureOperator {
+    pub scalar: Vec<[f64; 3]>,
+    /// `(local node, coefficients per Voigt component, unit direction u)`.
+    pub projected: Vec<(usize, [f64; 3], [f64; 3])>,
+}
+
+impl CurvatureOperator {
+    /// Builds the operator of the three edge stencils of an element with `num_nodes` local nodes.
+    pub fn from_edges(edges: &[EdgeStencil; 3], num_nodes: usize) -> Self {
+        let mut scalar = vec![[0.0; 3]; num_nodes];
+        let mut projected = Vec::new();
+        for edge in edges {
+            for c in 0..3 {
+                scalar[edge.b][c] += edge.alpha[c];
+                scalar[edge.a][c] -= edge.alpha[c];
+            }
+            for &(k, w) in &edge.weights {
+                let coef = [edge.beta[0] * w, edge.beta[1] * w, edge.beta[2] * w];
+                match edge.projector {
+                    None => {
+                        for c in 0..3 {
+                            scalar[k][c] += coef[c];
+                        }
+                    }
+                    Some(u) => projected.push((k, coef, u)),
+                }
+            }
+        }
+        CurvatureOperator { scalar, projected }
+    }
 }
 
 /// Energy, gradient and (optionally) Hessian of one element.
@@ -105,44 +142,43 @@ fn transpose(a: &Mat3) -> Mat3 {
 }
 
 impl KlTriangle {
-    /// The linear map `G_c = sum_k M[k][c] x_k` (3x3 blocks), for every local node `k`, Voigt `c`.
-    pub fn curvature_operator(&self) -> Vec<[Mat3; 3]> {
-        let mut m = vec![[[[0.0; 3]; 3]; 3]; self.nodes.len()];
-        let add_scaled = |blk: &mut Mat3, s: f64, proj: Option<[f64; 3]>| match proj {
-            None => {
-                for d in 0..3 {
-                    blk[d][d] += s;
-                }
-            }
-            Some(u) => {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        blk[i][j] += s * u[i] * u[j];
-                    }
-                }
-            }
-        };
-        for edge in &self.edges {
-            for c in 0..3 {
-                add_scaled(&mut m[edge.b][c], edge.alpha[c], None);
-                add_scaled(&mut m[edge.a][c], -edge.alpha[c], None);
-                for &(k, w) in &edge.weights {
-                    add_scaled(&mut m[k][c], edge.beta[c] * w, edge.projector);
-                }
-            }
+    /// Builds an element from its reference data (the compact curvature operator is derived).
+    pub fn new(
+        nodes: Vec<usize>,
+        grad_n: [[f64; 2]; 3],
+        area: f64,
+        thickness: f64,
+        material: Material,
+        edges: [EdgeStencil; 3],
+    ) -> Self {
+        let operator = CurvatureOperator::from_edges(&edges, nodes.len());
+        KlTriangle {
+            nodes,
+            grad_n,
+            area,
+            thickness,
+            material,
+            edges,
+            b_ref: [0.0; 3],
+            operator,
         }
-        m
     }
 
     /// `G` (Voigt, three 3-vectors) at positions `x` (local order).
-    pub fn curvature_vectors(&self, x: &[[f64; 3]], op: &[[Mat3; 3]]) -> [[f64; 3]; 3] {
+    pub fn curvature_vectors(&self, x: &[[f64; 3]]) -> [[f64; 3]; 3] {
         let mut g = [[0.0; 3]; 3];
-        for (k, blocks) in op.iter().enumerate() {
+        for (xk, s) in x.iter().zip(&self.operator.scalar) {
             for c in 0..3 {
                 for i in 0..3 {
-                    g[c][i] += blocks[c][i][0] * x[k][0]
-                        + blocks[c][i][1] * x[k][1]
-                        + blocks[c][i][2] * x[k][2];
+                    g[c][i] += s[c] * xk[i];
+                }
+            }
+        }
+        for &(k, coef, u) in &self.operator.projected {
+            let ux = dot(u, x[k]);
+            for c in 0..3 {
+                for i in 0..3 {
+                    g[c][i] += coef[c] * ux * u[i];
                 }
             }
         }
@@ -163,8 +199,7 @@ impl KlTriangle {
 
     /// Reference second fundamental form (Voigt) at reference positions `x_ref`.
     pub fn second_form(&self, x: &[[f64; 3]]) -> Result<[f64; 3], ModelError> {
-        let op = self.curvature_operator();
-        let g = self.curvature_vectors(x, &op);
+        let g = self.curvature_vectors(x);
         let (n, _) = Self::unit_normal(x)?;
         Ok([dot(n, g[0]), dot(n, g[1]), dot(n, g[2])])
     }
@@ -240,8 +275,7 @@ impl KlTriangle {
         }
 
         // ---------------- bending
-        let op = self.curvature_operator();
-        let g = self.curvature_vectors(x, &op);
+        let g = self.curvature_vectors(x);
         let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
         let r = dot(z, z).sqrt();
         if !(r.is_finite() && r > 0.0) {
@@ -305,12 +339,23 @@ impl KlTriangle {
         };
         // db_c/dx_k = M_kc^T n + [k<3] J_k^T G_c, stored as db[k][c][i]
         let mut db = vec![[[0.0; 3]; 3]; nl];
+        for (k, sk) in self.operator.scalar.iter().enumerate() {
+            for c in 0..3 {
+                for i in 0..3 {
+                    db[k][c][i] = sk[c] * n[i];
+                }
+            }
+        }
+        for &(k, coef, u) in &self.operator.projected {
+            let un = dot(u, n);
+            for c in 0..3 {
+                for i in 0..3 {
+                    db[k][c][i] += coef[c] * un * u[i];
+                }
+            }
+        }
         for k in 0..nl {
             for c in 0..3 {
-                let mk = &op[k][c];
-                for i in 0..3 {
-                    db[k][c][i] = mk[0][i] * n[0] + mk[1][i] * n[1] + mk[2][i] * n[2];
-                }
                 if k < 3 {
                     for i in 0..3 {
                         db[k][c][i] +=
@@ -441,17 +486,24 @@ impl KlTriangle {
             }
         }
         // (2) cross terms J_j^T Q_k + Q_j^T J_k with Q_k = sum_c m_c M_kc
-        for k in 0..nl {
-            let mut qk = [[0.0; 3]; 3];
-            for c in 0..3 {
-                for p in 0..3 {
-                    for q in 0..3 {
-                        qk[p][q] += m[c] * op[k][c][p][q];
-                    }
+        let mut q_blocks = vec![[[0.0; 3]; 3]; nl];
+        for (k, sk) in self.operator.scalar.iter().enumerate() {
+            let sm = m[0] * sk[0] + m[1] * sk[1] + m[2] * sk[2];
+            for d in 0..3 {
+                q_blocks[k][d][d] = sm;
+            }
+        }
+        for &(k, coef, u) in &self.operator.projected {
+            let cm = m[0] * coef[0] + m[1] * coef[1] + m[2] * coef[2];
+            for p in 0..3 {
+                for q in 0..3 {
+                    q_blocks[k][p][q] += cm * u[p] * u[q];
                 }
             }
+        }
+        for (k, qk) in q_blocks.iter().enumerate() {
             for j in 0..3 {
-                let blk = matmul(&transpose(&jk[j]), &qk); // rows: x_j comps, cols: x_k comps
+                let blk = matmul(&transpose(&jk[j]), qk); // rows: x_j comps, cols: x_k comps
                 for p in 0..3 {
                     for q in 0..3 {
                         h[(3 * j + p) * nd + 3 * k + q] += blk[p][q];
@@ -510,15 +562,16 @@ mod tests {
                 }
             })
             .collect();
-        KlTriangle {
-            nodes: (0..nl).collect(),
-            grad_n: frame.grad_n,
-            area: frame.area,
-            thickness: 0.3,
+        let mut el = KlTriangle::new(
+            (0..nl).collect(),
+            frame.grad_n,
+            frame.area,
+            0.3,
             material,
-            edges: [edges[0].clone(), edges[1].clone(), edges[2].clone()],
-            b_ref: [0.2 * rng.next(), 0.2 * rng.next(), 0.2 * rng.next()],
-        }
+            [edges[0].clone(), edges[1].clone(), edges[2].clone()],
+        );
+        el.b_ref = [0.2 * rng.next(), 0.2 * rng.next(), 0.2 * rng.next()];
+        el
     }
 
     fn energy(el: &KlTriangle, x: &[[f64; 3]]) -> f64 {

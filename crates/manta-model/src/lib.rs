@@ -17,3 +17,5 @@ pub mod model;
 pub use cavity::{Cavity, CavityControl};
 pub use loads::Load;
 pub use model::{CavityState, ShellModel, ShellSpec};
+pub mod volume_control;
+pub use volume_control::VolumeControl;

@@ -460,15 +460,14 @@ pub fn build_elements(
             })
             .collect();
         stats.max_element_nodes = stats.max_element_nodes.max(nodes.len());
-        let mut element = KlTriangle {
-            grad_n: frame.grad_n,
-            area: frame.area,
-            thickness: thickness[e],
-            material: material[e],
-            edges: [edges[0].clone(), edges[1].clone(), edges[2].clone()],
-            b_ref: [0.0; 3],
+        let mut element = KlTriangle::new(
             nodes,
-        };
+            frame.grad_n,
+            frame.area,
+            thickness[e],
+            material[e],
+            [edges[0].clone(), edges[1].clone(), edges[2].clone()],
+        );
         let x_ref: Vec<[f64; 3]> = element.nodes.iter().map(|&n| mesh.nodes[n]).collect();
         element.b_ref = element.second_form(&x_ref)?;
         elements.push(element);

@@ -20,7 +20,12 @@
 pub struct LineSearchOptions {
     /// Enable the line search.
     pub enabled: bool,
-    /// Accept a step once `|φ(s)| ≤ ratio · |φ(0)|` (default 0.8).
+    /// Accept a step once `|φ(s)| ≤ ratio · |φ(0)|`. Default `+∞`: the full Newton step is
+    /// kept whenever it can be evaluated, and the search only backtracks from steps that
+    /// invert elements. Geometrically stiffening shells overshoot hugely on the first
+    /// iterations and plain Newton recovers in a few steps, while `ratio = 0.8` (the
+    /// classical choice) was measured to stall there (a cantilever under end shear: 6
+    /// iterations without, no convergence in 12 with it).
     pub ratio: f64,
     /// Smallest step length (default 0.1).
     pub min_step: f64,
@@ -34,7 +39,7 @@ impl Default for LineSearchOptions {
     fn default() -> Self {
         Self {
             enabled: true,
-            ratio: 0.8,
+            ratio: f64::INFINITY,
             min_step: 0.1,
             max_step: 1.0,
             max_evaluations: 6,

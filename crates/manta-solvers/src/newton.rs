@@ -8,7 +8,8 @@
 //!
 //! **Convergence** at an iterate requires all of
 //!
-//! * force: `‖r_free‖ ≤ rtol · max(force_scale, ‖λ q‖, 1e-300)` or `‖r_free‖ ≤ atol`;
+//! * force: `‖r_free‖ ≤ rtol · max(force_scale, ‖λ q‖, 1e-300)` or `‖r_free‖ ≤ atol`, or the
+//!   last correction was below round-off (`‖δu‖ ≤ increment_tol ‖u‖`);
 //! * energy: `|δu_k · r_{k-1}| ≤ etol · |δu_1 · r_0|` for the last correction `k`, or the
 //!   force test already held before that correction (absolute floor: the correction was a
 //!   refinement of an equilibrium), or no correction was needed at all;
@@ -42,6 +43,10 @@ pub struct NewtonOptions {
     /// Divergence: residual growing by more than this factor over the initial residual
     /// (default 1e6).
     pub divergence_factor: f64,
+    /// Round-off floor: a correction smaller than `increment_tol * ‖u‖` (and `|δλ| ≤
+    /// increment_tol |λ|`) after the first iteration counts as converged in force, because
+    /// the residual then sits at the floor set by cancelling internal forces (default 1e-10).
+    pub increment_tol: f64,
     /// Line search settings.
     pub line_search: LineSearchOptions,
     /// Factorise the tangent at the converged point and report its inertia (default true).
@@ -57,6 +62,7 @@ impl Default for NewtonOptions {
             atol: 0.0,
             constraint_tol: 1e-10,
             divergence_factor: 1e6,
+            increment_tol: 1e-10,
             line_search: LineSearchOptions::default(),
             compute_inertia: true,
         }
@@ -202,6 +208,9 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
     let mut e1: Option<f64> = None;
     let mut energy_ok = true; // no correction yet
     let mut line_search_used = false;
+    // The last correction changed the state only at round-off level: the residual is at the
+    // floor set by cancellation of large internal forces and cannot drop further.
+    let mut roundoff_floor = false;
     let mut a = vec![0.0; n];
     let mut b = vec![0.0; n];
     let mut du = vec![0.0; n];
@@ -209,7 +218,7 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
     for iter in 0..=opts.max_iter {
         let lq = lambda.abs() * norm(&q);
         let force_tol = opts.rtol * force_scale.max(lq).max(1e-300);
-        let force_ok = rnorm <= force_tol || rnorm <= opts.atol;
+        let force_ok = rnorm <= force_tol || rnorm <= opts.atol || roundoff_floor;
         let cval: Option<ConstraintValue> = match constraint.as_deref_mut() {
             Some(c) => Some(c.evaluate(problem, &u, lambda, u0, lambda0).map_err(|e| {
                 fail(
@@ -357,6 +366,10 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
             u[i] += ls.s * du[i];
         }
         lambda += ls.s * dl;
+        let step = ls.s * norm(&du);
+        roundoff_floor = iter > 0
+            && step <= opts.increment_tol * norm(&u).max(1e-300)
+            && (ls.s * dl).abs() <= opts.increment_tol * lambda.abs().max(1e-300);
         r = ls.payload.r;
         q = ls.payload.q;
         energy = ls.payload.energy;

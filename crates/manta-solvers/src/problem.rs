@@ -78,7 +78,10 @@ pub(crate) struct Tangent {
 
 impl Tangent {
     pub(crate) fn new(pattern: Arc<SparsityPattern>) -> Result<Self, LinalgError> {
-        let solver = LdltSolver::new(&pattern)?;
+        let mut solver = LdltSolver::new(&pattern)?;
+        // faer's parallel factorisation was slower than sequential at 15k-60k DOFs on 2 cores
+        // (and sequential makes the factor bit-reproducible).
+        solver.set_parallel(false);
         Ok(Self {
             matrix: SymmetricMatrix::zeros(pattern),
             solver,

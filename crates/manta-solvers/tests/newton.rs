@@ -191,7 +191,11 @@ fn newton_beyond_limit_load_reports_not_converged_and_keeps_state() {
     let mut p = Dense::new(t);
     let mut u = vec![0.0];
     let mut lambda = 1.3 * lam_lim;
-    let err = newton_solve(&mut p, &mut u, &mut lambda, None, &NewtonOptions::default())
+    // With the classical directional line search Newton cannot jump to the far inverted
+    // branch (which undamped Newton may find), so it must fail and keep the state.
+    let mut opts = NewtonOptions::default();
+    opts.line_search.ratio = 0.8;
+    let err = newton_solve(&mut p, &mut u, &mut lambda, None, &opts)
         .expect_err("no equilibrium near the start");
     match &err {
         SolveError::NotConverged {

@@ -112,6 +112,10 @@ pub fn run(problem: u32, fidelity: Fidelity) -> Result<Vec<VerifyRecord>, Verify
         4 => cantilever::run_end_moment(fidelity),
         5 => cantilever::run_end_shear(fidelity),
         6 => hinged_roof::run(fidelity),
+        7 => spherical_cap::run_axisymmetric(fidelity),
+        8 => spherical_cap::run_asymmetric(fidelity),
+        9 => sphere::run_inflation(fidelity),
+        10 => sphere::run_external_pressure(fidelity),
         other => Err(VerifyError::Solve {
             problem: other.to_string(),
             message: "no such problem (1..=10)".into(),
@@ -148,6 +152,20 @@ pub(crate) fn interpolate_at(x: &[f64], y: &[f64], at: f64, from: usize) -> Opti
         ((a - at) * (b - at) <= 0.0 && a != b)
             .then(|| y[k - 1] + (y[k] - y[k - 1]) * (at - a) / (b - a))
     })
+}
+
+/// Prints path statistics when `MANTA_DEBUG` is set.
+pub(crate) fn debug_path(problem: &str, result: &manta_solvers::PathResult) {
+    if std::env::var_os("MANTA_DEBUG").is_some() {
+        eprintln!(
+            "problem {problem}: {} points, {} Newton iterations, {} cuts, {:?}, critical points {:?}",
+            result.points.len(),
+            result.total_iterations,
+            result.step_cuts,
+            result.termination,
+            result.critical_points.iter().map(|c| (c.lambda_estimate, c.kind, c.bisections, c.negative_before, c.negative_after)).collect::<Vec<_>>()
+        );
+    }
 }
 
 pub(crate) fn mesh_label(mesh: &manta_mesh::TriMesh, kind: &str) -> String {

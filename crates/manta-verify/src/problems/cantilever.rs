@@ -189,8 +189,8 @@ pub fn run_end_moment(fidelity: Fidelity) -> Result<Vec<VerifyRecord>, VerifyErr
 pub fn run_end_shear(fidelity: Fidelity) -> Result<Vec<VerifyRecord>, VerifyError> {
     let length = 10.0;
     let h = match fidelity {
-        Fidelity::Test => 0.25,
-        Fidelity::Converged => 0.1,
+        Fidelity::Test => 0.1,
+        Fidelity::Converged => 0.05,
     };
     let start = Instant::now();
     let mesh = meshes::rectangle(length, WIDTH, |_| h).map_err(|e| VerifyError::Mesh {

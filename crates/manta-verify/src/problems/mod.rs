@@ -5,3 +5,5 @@ pub mod hemisphere;
 pub mod hinged_roof;
 pub mod pinched_cylinder;
 pub mod scordelis_lo;
+pub mod sphere;
+pub mod spherical_cap;
