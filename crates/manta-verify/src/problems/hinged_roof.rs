@@ -80,14 +80,21 @@ pub fn trace(
     })?;
     let dof = 3 * crown + 2;
     let control = if arc_length {
+        // The arc length measures all DOFs: scale it with the linear response to P = Pmax/50,
+        // so the number of steps does not grow with the mesh.
+        let u_lin = crate::linear::linear_solution(&mut model, 0.02).map_err(|m| VerifyError::Solve {
+            problem: "6".into(),
+            message: m,
+        })?;
+        let ds = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt();
         PathControl::ArcLength {
-            initial_step: 0.5,
-            min_step: 1e-3,
-            max_step: 1.5,
+            initial_step: ds,
+            min_step: 1e-3 * ds,
+            max_step: 3.0 * ds,
             kind: ArcLengthKind::Cylindrical,
         }
     } else {
-        PathControl::Dof { dof, step: -0.25 }
+        PathControl::Dof { dof, step: -0.5 }
     };
     let opts = PathOptions {
         max_steps: 2000,

@@ -1,0 +1,600 @@
+//! Conforming, graded shell mesh of a [`SheetDesign`].
+
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+
+use manta_mesh::{mesh_planar, MeshQuality, PlanarDomain, Topology, TriMesh};
+
+use crate::cap::Cap;
+use crate::design::{polygon_area, SheetDesign};
+use crate::error::DesignError;
+use crate::sizing::{Sizing, GRADING};
+
+/// The closed surface bounding the gas of one dome's chamber.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CavityMesh {
+    /// Index of the dome in [`SheetDesign::domes`].
+    pub dome: usize,
+    /// The dome's pressure inlet.
+    pub inlet: usize,
+    /// Triangles (global node indices of [`DesignMesh::mesh`]) oriented with normals
+    /// pointing OUT of the gas: the chamber triangles as they are, the dome-cap and
+    /// sheet-annulus (`R <= r <= Rc`) triangles reversed.
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// Mesh of a design, see [`mesh_design`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignMesh {
+    /// All nodes and triangles (sheet, dome caps and chamber caps).
+    pub mesh: TriMesh,
+    /// Part of each triangle: `0` = sheet including the dome caps, `1 + d` = chamber of dome `d`.
+    pub part: Vec<usize>,
+    /// One cavity per dome that has a chamber (in dome order).
+    pub cavities: Vec<CavityMesh>,
+    /// Apex node of each dome (exactly at `(centre, h)`).
+    pub apex_nodes: Vec<usize>,
+    /// Nodes on the outer boundary (outline), in the order of the outline polygon,
+    /// starting at the node at `outline[0]`.
+    pub outline_nodes: Vec<usize>,
+    /// For each dome, the nodes on its base circle `r = R`, by increasing polar angle.
+    pub rim_nodes: Vec<Vec<usize>>,
+    /// For each dome, the nodes on its chamber circle `r = Rc` (shared by the sheet
+    /// and the chamber part), by increasing polar angle; empty without chamber.
+    pub chamber_rim_nodes: Vec<Vec<usize>>,
+    /// Quality statistics of the whole 3D mesh.
+    pub quality: MeshQuality,
+    /// Smallest interior angle of all 3D triangles (degrees), `quality.min_angle_deg`.
+    pub min_angle_deg: f64,
+}
+
+impl DesignMesh {
+    /// Number of parts (`1 +` number of domes; chamber parts of domes without chamber are empty).
+    pub fn num_parts(&self) -> usize {
+        self.part.iter().copied().max().map_or(1, |m| m + 1)
+    }
+
+    /// The triangles of part `p` on the full node array (global node indices; nodes of
+    /// other parts are left unreferenced, so [`Topology::new`] of the result describes
+    /// the part alone).
+    pub fn part_mesh(&self, p: usize) -> TriMesh {
+        TriMesh {
+            nodes: self.mesh.nodes.clone(),
+            triangles: self
+                .mesh
+                .triangles
+                .iter()
+                .zip(&self.part)
+                .filter(|(_, &q)| q == p)
+                .map(|(t, _)| *t)
+                .collect(),
+        }
+    }
+
+    /// The closed cavity surface of cavity `k` as a mesh on the full node array.
+    pub fn cavity_mesh(&self, k: usize) -> TriMesh {
+        TriMesh {
+            nodes: self.mesh.nodes.clone(),
+            triangles: self
+                .cavities
+                .get(k)
+                .map(|c| c.triangles.clone())
+                .unwrap_or_default(),
+        }
+    }
+
+    /// Enclosed gas volume of cavity `k`, `1/6 sum x1 . (x2 x x3)` over its triangles.
+    pub fn cavity_volume(&self, k: usize) -> f64 {
+        self.cavity_mesh(k).signed_volume()
+    }
+}
+
+/// Indices (ascending) of the nodes of `mesh` within Euclidean distance `radius` of `centre`.
+pub fn nodes_within(mesh: &TriMesh, centre: [f64; 3], radius: f64) -> Vec<usize> {
+    let r2 = radius * radius;
+    mesh.nodes_where(|p| {
+        let d = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+        d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r2
+    })
+}
+
+/// Maximal number of re-meshing rounds used to make the chamber circles identical in
+/// the sheet and chamber parts (see [`mesh_design`]).
+const MAX_ROUNDS: usize = 8;
+
+#[derive(Clone, Debug)]
+struct Circle {
+    centre: [f64; 2],
+    radius: f64,
+    /// Sorted polar angles in `[0, 2 pi)`, `angles[0] = 0`.
+    angles: Vec<f64>,
+}
+
+impl Circle {
+    fn uniform(centre: [f64; 2], radius: f64, size: f64) -> Circle {
+        let n = ((TAU * radius / size).ceil() as usize).max(12);
+        Circle {
+            centre,
+            radius,
+            angles: (0..n).map(|i| TAU * i as f64 / n as f64).collect(),
+        }
+    }
+    fn point(&self, i: usize) -> [f64; 2] {
+        let a = self.angles[i];
+        [
+            self.centre[0] + self.radius * a.cos(),
+            self.centre[1] + self.radius * a.sin(),
+        ]
+    }
+    fn polygon(&self) -> Vec<[f64; 2]> {
+        (0..self.angles.len()).map(|i| self.point(i)).collect()
+    }
+    /// Map from the exact bit pattern of the polygon points to their index.
+    fn lookup(&self) -> HashMap<[u64; 2], usize> {
+        (0..self.angles.len())
+            .map(|i| {
+                let p = self.point(i);
+                (key(p), i)
+            })
+            .collect()
+    }
+    /// Polar angles of nodes that lie on a polygon segment but are not polygon points
+    /// (segments split by the mesher).
+    fn find_splits(&self, nodes: &[[f64; 3]], lookup: &HashMap<[u64; 2], usize>) -> Vec<f64> {
+        let n = self.angles.len();
+        let mut max_gap: f64 = 0.0;
+        for i in 0..n {
+            let next = if i + 1 < n { self.angles[i + 1] } else { TAU };
+            max_gap = max_gap.max(next - self.angles[i]);
+        }
+        let tol = 1e-9 * self.radius;
+        let rmin = self.radius * (0.5 * max_gap).cos() - tol;
+        let mut out = Vec::new();
+        for p in nodes {
+            let v = [p[0] - self.centre[0], p[1] - self.centre[1]];
+            let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            if u < rmin || u > self.radius + tol || lookup.contains_key(&key([p[0], p[1]])) {
+                continue;
+            }
+            let mut phi = v[1].atan2(v[0]);
+            if phi < 0.0 {
+                phi += TAU;
+            }
+            let i = self.angles.partition_point(|&a| a <= phi).max(1) - 1;
+            let (a, b) = (self.point(i), self.point((i + 1) % n));
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let l = (ab[0] * ab[0] + ab[1] * ab[1]).sqrt();
+            let dist = ((p[0] - a[0]) * ab[1] - (p[1] - a[1]) * ab[0]).abs() / l;
+            if dist <= tol {
+                out.push(phi);
+            }
+        }
+        out
+    }
+    fn add_angles(&mut self, extra: &[f64]) {
+        self.angles.extend_from_slice(extra);
+        self.angles.sort_by(f64::total_cmp);
+        self.angles.dedup();
+    }
+}
+
+fn key(p: [f64; 2]) -> [u64; 2] {
+    [(p[0] + 0.0).to_bits(), (p[1] + 0.0).to_bits()]
+}
+
+/// Per-dome data for the mesher.
+struct DomeGeo {
+    centre: [f64; 2],
+    cap: Cap,
+    chamber: Option<Cap>,
+    /// Radius of the apex hexagon in the parameter plane.
+    apex_hex: f64,
+}
+
+struct Sizes {
+    base: f64,
+    dome: f64,
+    rim: f64,
+}
+
+impl Sizes {
+    /// Physical size on a cap at geodesic distance `d` from its rim.
+    fn on_cap(&self, d: f64) -> f64 {
+        self.dome.min(self.rim + GRADING * d)
+    }
+}
+
+/// Target PARAMETER-plane size on the dome cap chart (physical size / chart stretch).
+fn cap_param_size(cap: &Cap, sizes: &Sizes, u: f64) -> f64 {
+    sizes.on_cap(cap.distance_to_rim(u)) / cap.chart_stretch(u)
+}
+
+/// Parameter-plane size field of the sheet part: identity chart on the flat sheet,
+/// conformal cap chart inside each dome base disk (see [`mesh_design`]).
+fn sheet_size(domes: &[DomeGeo], sizes: &Sizes, p: [f64; 2]) -> f64 {
+    let mut dmin = f64::INFINITY;
+    let mut in_chamber = false;
+    for g in domes {
+        let v = [p[0] - g.centre[0], p[1] - g.centre[1]];
+        let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if u < g.cap.radius {
+            let mut h = cap_param_size(&g.cap, sizes, u);
+            if u <= g.apex_hex * (1.0 + 1e-9) {
+                h = h.min(g.apex_hex);
+            }
+            return h;
+        }
+        dmin = dmin.min(u - g.cap.radius);
+        if let Some(c) = &g.chamber {
+            dmin = dmin.min((u - c.radius).abs());
+            in_chamber |= u < c.radius;
+        }
+    }
+    let cap = if in_chamber { sizes.dome } else { sizes.base };
+    cap.min(sizes.rim + GRADING * dmin)
+}
+
+/// Maps a parameter-plane point of the cap chart centred at `centre` to 3D.
+fn chart_point(cap: &Cap, centre: [f64; 2], p: [f64; 2]) -> [f64; 3] {
+    let v = [p[0] - centre[0], p[1] - centre[1]];
+    let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    let (r, z) = cap.chart(u);
+    if u > 0.0 {
+        [centre[0] + v[0] * r / u, centre[1] + v[1] * r / u, z]
+    } else {
+        [centre[0], centre[1], z]
+    }
+}
+
+/// Meshes `design` into a conforming, graded triangle mesh of its shell mid-surfaces.
+///
+/// # Method
+/// * **Charts.** Each part is meshed in a planar parameter domain by
+///   [`manta_mesh::mesh_planar`] and mapped to 3D. The flat sheet uses the identity; the
+///   base disk `|p - c| <= R` of each dome is mapped onto the cap by the conformal
+///   (stereographic) chart of [`Cap::chart`], `tan(theta/2) = h u / R^2`, which maps the
+///   rim `u = R` onto itself with stretch 1, so the sheet chart is continuous (with
+///   continuous stretch) across the base circle and the outline is unchanged. Being
+///   conformal, the chart preserves angles: an isotropic planar mesh stays isotropic on
+///   tall caps (the paper's `h = 6.5`, `R = 8`, rim slope `tan(alpha) ~ 4.6`). (An
+///   arc-length / geodesic-polar chart would compress the rim circumferentially by
+///   `R / S`, i.e. a 1.4 : 1 anisotropy at `h = 6.5`, costing ~10 degrees of minimum angle.)
+///   Each chamber cap is meshed in its own parameter disk `|p - c| <= Rc` with the same
+///   chart; its boundary polygon is made of exactly the points of the sheet's chamber
+///   circle, so those nodes are shared (the junction edges then belong to 3 triangles:
+///   the mesh is intentionally non-manifold there; each part alone is manifold).
+/// * **Conformity.** Every base circle `r = R` and chamber circle `r = Rc` is a constraint
+///   polygon whose vertices are placed exactly on the circle; they are mesh nodes at
+///   `z = 0` on exactly the circle (snapped to `c + r (cos phi, sin phi)`). If the
+///   mesher splits a circle segment (encroachment), the split angle is added to that
+///   circle and the sheet and chambers are re-meshed (at most 8 rounds), so that no
+///   node lies on a chord and both parts carry the same chamber-circle nodes.
+/// * **Grading.** Physical size `min(cap, rim + 0.3 d)` ([`Sizing`], [`GRADING`]), `d` =
+///   distance (geodesic on caps) to the nearest circle; converted to the parameter plane
+///   by dividing by the chart stretch `lambda(u) = (1 + T^2)/(1 + tau^2)`.
+/// * **Apex.** A small regular hexagon constraint around each dome centre makes the
+///   mesher insert the centre, which becomes the apex node (snapped to `(c, h)`).
+/// * **Orientation.** All triangles are counter-clockwise in the parameter plane, i.e.
+///   normals `+z` on the flat sheet and pointing away from the sphere centre (up /
+///   outward) on dome and chamber caps; the sheet normal is continuous.
+///
+/// Deterministic: the same design and sizing give an identical mesh.
+///
+/// # Errors
+/// [`DesignError::Invalid`] for an invalid design or sizing, [`DesignError::Mesh`] if the
+/// mesher fails (e.g. `max_nodes` exceeded).
+pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, DesignError> {
+    design.validate()?;
+    sizing.validate()?;
+    let (base, dome_s, rim) = sizing.effective();
+    let sizes = Sizes {
+        base,
+        dome: dome_s,
+        rim,
+    };
+    // Cheap a-priori node estimate (equilateral triangles: 1.155 / h^2 nodes per mm^2).
+    let mut est = design.outline_area() * 1.155 / (base.min(dome_s) * base.min(dome_s));
+    for d in &design.domes {
+        let mut a = d.cap().area();
+        if let Some(c) = &d.chamber {
+            a += c.cap().area();
+        }
+        est += a * 1.155 / (rim * rim);
+    }
+    if !(est < 50.0 * sizing.max_nodes as f64 + 1e4) {
+        return Err(DesignError::invalid(
+            "sizing",
+            format!("{sizing:?}"),
+            format!(
+                "sizes giving at most about max_nodes = {} nodes (estimate: {est:.3e})",
+                sizing.max_nodes
+            ),
+        ));
+    }
+    let domes: Vec<DomeGeo> = design
+        .domes
+        .iter()
+        .map(|d| {
+            let cap = d.cap();
+            let h0 = cap_param_size(&cap, &sizes, 0.0);
+            DomeGeo {
+                centre: d.centre,
+                cap,
+                chamber: d.chamber.map(|c| c.cap()),
+                apex_hex: h0.min(0.25 * cap.radius),
+            }
+        })
+        .collect();
+    let mut rims: Vec<Circle> = domes
+        .iter()
+        .map(|g| Circle::uniform(g.centre, g.cap.radius, rim))
+        .collect();
+    let mut chamber_circles: Vec<Option<Circle>> = domes
+        .iter()
+        .map(|g| {
+            g.chamber
+                .as_ref()
+                .map(|c| Circle::uniform(g.centre, c.radius, rim))
+        })
+        .collect();
+    let size_fn = |p: [f64; 2]| sheet_size(&domes, &sizes, p);
+
+    let mut round = 0;
+    let (sheet, chambers) = loop {
+        round += 1;
+        let mut constraints = Vec::new();
+        for (d, g) in domes.iter().enumerate() {
+            constraints.push(rims[d].polygon());
+            if let Some(c) = &chamber_circles[d] {
+                constraints.push(c.polygon());
+            }
+            let a = g.apex_hex;
+            constraints.push(
+                (0..6)
+                    .map(|k| {
+                        let t = PI / 3.0 * k as f64;
+                        [g.centre[0] + a * t.cos(), g.centre[1] + a * t.sin()]
+                    })
+                    .collect(),
+            );
+        }
+        let domain = PlanarDomain {
+            outer: design.outline.clone(),
+            holes: Vec::new(),
+            constraints,
+        };
+        let sheet = mesh_planar(&domain, &size_fn, sizing.max_nodes)?;
+        let mut changed = false;
+        for c in rims.iter_mut() {
+            let s = c.find_splits(&sheet.nodes, &c.lookup());
+            if !s.is_empty() {
+                c.add_angles(&s);
+                changed = true;
+            }
+        }
+        for c in chamber_circles.iter_mut().flatten() {
+            let s = c.find_splits(&sheet.nodes, &c.lookup());
+            if !s.is_empty() {
+                c.add_angles(&s);
+                changed = true;
+            }
+        }
+        let mut used = sheet.nodes.len();
+        let mut chambers: Vec<Option<TriMesh>> = Vec::new();
+        for (d, g) in domes.iter().enumerate() {
+            let (Some(ccap), Some(circle)) = (&g.chamber, chamber_circles[d].as_mut()) else {
+                chambers.push(None);
+                continue;
+            };
+            let domain = PlanarDomain {
+                outer: circle.polygon(),
+                holes: Vec::new(),
+                constraints: Vec::new(),
+            };
+            let ccap = *ccap;
+            let centre = g.centre;
+            let sizes = &sizes;
+            let f = move |p: [f64; 2]| {
+                let u = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt();
+                cap_param_size(&ccap, sizes, u.min(ccap.radius))
+            };
+            let budget = sizing.max_nodes.saturating_sub(used).max(3);
+            let m = mesh_planar(&domain, &f, budget)?;
+            used += m.nodes.len();
+            let s = circle.find_splits(&m.nodes, &circle.lookup());
+            if !s.is_empty() {
+                circle.add_angles(&s);
+                changed = true;
+            }
+            chambers.push(Some(m));
+        }
+        if std::env::var("MG_DEBUG").is_ok() { eprintln!("round {round} changed {changed}"); }
+        if !changed {
+            break (sheet, chambers);
+        }
+        if round >= MAX_ROUNDS {
+            return Err(DesignError::Assembly(format!(
+                "circle segments still split by the mesher after {MAX_ROUNDS} rounds"
+            )));
+        }
+    };
+    assemble(design, sizing, &domes, &rims, &chamber_circles, sheet, chambers)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    design: &SheetDesign,
+    sizing: &Sizing,
+    domes: &[DomeGeo],
+    rims: &[Circle],
+    chamber_circles: &[Option<Circle>],
+    sheet: TriMesh,
+    chambers: Vec<Option<TriMesh>>,
+) -> Result<DesignMesh, DesignError> {
+    let nd = domes.len();
+    // Circle vertex lookups: (kind 0 = rim / 1 = chamber, dome) per circle.
+    let rim_lookup: Vec<HashMap<[u64; 2], usize>> = rims.iter().map(Circle::lookup).collect();
+    let ch_lookup: Vec<Option<HashMap<[u64; 2], usize>>> = chamber_circles
+        .iter()
+        .map(|c| c.as_ref().map(Circle::lookup))
+        .collect();
+    let mut rim_nodes: Vec<Vec<usize>> = rims
+        .iter()
+        .map(|c| vec![usize::MAX; c.angles.len()])
+        .collect();
+    let mut chamber_rim_nodes: Vec<Vec<usize>> = chamber_circles
+        .iter()
+        .map(|c| c.as_ref().map_or(Vec::new(), |c| vec![usize::MAX; c.angles.len()]))
+        .collect();
+    let phys_on_circle = |c: &Circle, i: usize| -> [f64; 3] {
+        let p = c.point(i);
+        [p[0], p[1], 0.0]
+    };
+    let mut nodes = Vec::with_capacity(sheet.nodes.len());
+    let mut apex_nodes = vec![usize::MAX; nd];
+    let mut apex_best = vec![f64::INFINITY; nd];
+    'node: for (ni, q) in sheet.nodes.iter().enumerate() {
+        let p = [q[0], q[1]];
+        let k = key(p);
+        for d in 0..nd {
+            if let Some(&i) = rim_lookup[d].get(&k) {
+                rim_nodes[d][i] = ni;
+                nodes.push(phys_on_circle(&rims[d], i));
+                continue 'node;
+            }
+            if let (Some(l), Some(c)) = (&ch_lookup[d], &chamber_circles[d]) {
+                if let Some(&i) = l.get(&k) {
+                    chamber_rim_nodes[d][i] = ni;
+                    nodes.push(phys_on_circle(c, i));
+                    continue 'node;
+                }
+            }
+        }
+        for (d, g) in domes.iter().enumerate() {
+            let v = [p[0] - g.centre[0], p[1] - g.centre[1]];
+            let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            if u < g.cap.radius {
+                if u < apex_best[d] {
+                    apex_best[d] = u;
+                    apex_nodes[d] = ni;
+                }
+                nodes.push(chart_point(&g.cap, g.centre, p));
+                continue 'node;
+            }
+        }
+        nodes.push([p[0], p[1], 0.0]);
+    }
+    for (d, g) in domes.iter().enumerate() {
+        if !(apex_best[d] <= 1e-9 * g.apex_hex) {
+            return Err(DesignError::Assembly(format!(
+                "no mesh node at the apex of dome[{d}] (nearest at parameter distance {})",
+                apex_best[d]
+            )));
+        }
+        nodes[apex_nodes[d]] = [g.centre[0], g.centre[1], g.cap.height];
+    }
+    if rim_nodes.iter().chain(&chamber_rim_nodes).flatten().any(|&n| n == usize::MAX) {
+        return Err(DesignError::Assembly(
+            "a base/chamber circle vertex is missing from the sheet mesh".into(),
+        ));
+    }
+    let n_sheet_nodes = nodes.len();
+    let mut triangles = sheet.triangles.clone();
+    let mut part = vec![0usize; triangles.len()];
+    // Sheet triangles inside each chamber circle (dome cap + annulus), by parameter centroid.
+    let mut cavities = Vec::new();
+    for (d, g) in domes.iter().enumerate() {
+        let Some(cc) = &g.chamber else { continue };
+        let mut tris = Vec::new();
+        for t in &sheet.triangles {
+            let c = [
+                (sheet.nodes[t[0]][0] + sheet.nodes[t[1]][0] + sheet.nodes[t[2]][0]) / 3.0,
+                (sheet.nodes[t[0]][1] + sheet.nodes[t[1]][1] + sheet.nodes[t[2]][1]) / 3.0,
+            ];
+            let u = ((c[0] - g.centre[0]).powi(2) + (c[1] - g.centre[1]).powi(2)).sqrt();
+            if u < cc.radius {
+                tris.push([t[0], t[2], t[1]]);
+            }
+        }
+        cavities.push((d, tris));
+    }
+    // Chamber parts.
+    for (d, m) in chambers.iter().enumerate() {
+        let (Some(m), Some(circle), Some(ccap)) = (m, &chamber_circles[d], &domes[d].chamber)
+        else {
+            continue;
+        };
+        let lookup = ch_lookup[d].as_ref().expect("chamber circle lookup");
+        let mut index = Vec::with_capacity(m.nodes.len());
+        for q in &m.nodes {
+            let p = [q[0], q[1]];
+            if let Some(&i) = lookup.get(&key(p)) {
+                index.push(chamber_rim_nodes[d][i]);
+            } else {
+                let u = ((p[0] - circle.centre[0]).powi(2) + (p[1] - circle.centre[1]).powi(2))
+                    .sqrt();
+                if !(u < ccap.radius) {
+                    return Err(DesignError::Assembly(format!(
+                        "chamber[{d}] boundary node at {p:?} is not a chamber-circle vertex"
+                    )));
+                }
+                index.push(nodes.len());
+                nodes.push(chart_point(ccap, circle.centre, p));
+            }
+        }
+        let first = triangles.len();
+        for t in &m.triangles {
+            triangles.push([index[t[0]], index[t[1]], index[t[2]]]);
+            part.push(1 + d);
+        }
+        if let Some(cav) = cavities.iter_mut().find(|c| c.0 == d) {
+            cav.1.extend_from_slice(&triangles[first..]);
+        }
+    }
+    if nodes.len() > sizing.max_nodes {
+        return Err(DesignError::Mesh(manta_mesh::MeshError::NodeBudgetExceeded {
+            max_nodes: sizing.max_nodes,
+            needed: nodes.len(),
+            stage: "design assembly",
+        }));
+    }
+    let mesh = TriMesh::new(nodes, triangles);
+    // Outline nodes: the (single) boundary loop of the sheet part.
+    let sheet_mesh = TriMesh {
+        nodes: mesh.nodes[..n_sheet_nodes].to_vec(),
+        triangles: sheet.triangles.clone(),
+    };
+    let topo = Topology::new(&sheet_mesh)?;
+    let loops = topo.boundary_loops();
+    let mut outline_nodes = loops.into_iter().max_by_key(|l| l.len()).unwrap_or_default();
+    if polygon_area(&design.outline) < 0.0 {
+        outline_nodes.reverse();
+    }
+    let o0 = design.outline[0];
+    if let Some(pos) = outline_nodes
+        .iter()
+        .position(|&n| mesh.nodes[n][0] == o0[0] && mesh.nodes[n][1] == o0[1])
+    {
+        outline_nodes.rotate_left(pos);
+    }
+    let cavities = cavities
+        .into_iter()
+        .map(|(d, triangles)| CavityMesh {
+            dome: d,
+            inlet: design.domes[d].inlet,
+            triangles,
+        })
+        .collect();
+    let quality = mesh.quality();
+    Ok(DesignMesh {
+        min_angle_deg: quality.min_angle_deg,
+        quality,
+        mesh,
+        part,
+        cavities,
+        apex_nodes,
+        outline_nodes,
+        rim_nodes,
+        chamber_rim_nodes,
+    })
+}
