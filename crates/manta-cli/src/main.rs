@@ -6,7 +6,11 @@ mod verify;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "manta", version, about = "Multistable soft-robot simulator: pneumatic bistable domes, rows, fins")]
+#[command(
+    name = "manta",
+    version,
+    about = "Multistable soft-robot simulator: pneumatic bistable domes, rows, fins"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -39,7 +43,9 @@ fn main() {
         Command::Verify(args) => verify::run(&args),
         Command::Bench(args) => {
             if args.repeats == 0 || args.dofs.iter().any(|&d| d < 300) {
-                Err(anyhow::anyhow!("invalid bench arguments: --repeats must be >= 1 and every --dofs value >= 300"))
+                Err(anyhow::anyhow!(
+                    "invalid bench arguments: --repeats must be >= 1 and every --dofs value >= 300"
+                ))
             } else {
                 bench::run(&args.dofs, args.repeats, args.json).map(|_| 0)
             }

@@ -44,7 +44,10 @@ fn progress(len: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(len);
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     bar
 }
 
@@ -52,11 +55,19 @@ pub fn run(args: &VerifyArgs) -> Result<i32> {
     if args.convergence {
         return convergence(args);
     }
-    let problems: Vec<u32> = if args.problems.is_empty() { PROBLEMS.to_vec() } else { args.problems.clone() };
+    let problems: Vec<u32> = if args.problems.is_empty() {
+        PROBLEMS.to_vec()
+    } else {
+        args.problems.clone()
+    };
     if let Some(bad) = problems.iter().find(|p| !PROBLEMS.contains(p)) {
         bail!("invalid --problem {bad}: expected one of 1..=10");
     }
-    let fidelity = if args.fast { Fidelity::Test } else { Fidelity::Converged };
+    let fidelity = if args.fast {
+        Fidelity::Test
+    } else {
+        Fidelity::Converged
+    };
     let bar = progress(problems.len() as u64, args.quiet);
     let mut records: Vec<VerifyRecord> = Vec::new();
     let mut errors = Vec::new();
@@ -93,9 +104,17 @@ pub fn run(args: &VerifyArgs) -> Result<i32> {
     }
     let failed = records.iter().filter(|r| !r.passed).count();
     if !args.json {
-        println!("\n{} passed, {} failed", records.len() - failed, failed + errors.len());
+        println!(
+            "\n{} passed, {} failed",
+            records.len() - failed,
+            failed + errors.len()
+        );
     }
-    Ok(if failed == 0 && errors.is_empty() { 0 } else { 1 })
+    Ok(if failed == 0 && errors.is_empty() {
+        0
+    } else {
+        1
+    })
 }
 
 fn print_table(records: &[VerifyRecord]) {
@@ -128,13 +147,27 @@ fn convergence(args: &VerifyArgs) -> Result<i32> {
     for &h in &sizes_roof {
         let t = std::time::Instant::now();
         let (w, mesh) = scordelis_lo::deflection(h)?;
-        rows.push(("Scordelis-Lo roof", h, w, scordelis_lo::REFERENCE, mesh, t.elapsed().as_secs_f64()));
+        rows.push((
+            "Scordelis-Lo roof",
+            h,
+            w,
+            scordelis_lo::REFERENCE,
+            mesh,
+            t.elapsed().as_secs_f64(),
+        ));
         bar.inc(1);
     }
     for &h in &sizes_hemi {
         let t = std::time::Instant::now();
         let (w, mesh) = hemisphere::deflection(h)?;
-        rows.push(("pinched hemisphere", h, w, hemisphere::REFERENCE, mesh, t.elapsed().as_secs_f64()));
+        rows.push((
+            "pinched hemisphere",
+            h,
+            w,
+            hemisphere::REFERENCE,
+            mesh,
+            t.elapsed().as_secs_f64(),
+        ));
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -151,13 +184,32 @@ fn convergence(args: &VerifyArgs) -> Result<i32> {
         }
         let out: Vec<Row> = rows
             .iter()
-            .map(|r| Row { problem: r.0, element_size: r.1, computed: r.2, reference: r.3, rel_error: (r.2 - r.3).abs() / r.3, mesh: &r.4, wall_s: r.5 })
+            .map(|r| Row {
+                problem: r.0,
+                element_size: r.1,
+                computed: r.2,
+                reference: r.3,
+                rel_error: (r.2 - r.3).abs() / r.3,
+                mesh: &r.4,
+                wall_s: r.5,
+            })
             .collect();
         println!("{}", manta_output::to_json_pretty(&out));
     } else {
-        println!("{:<20} {:>8} {:>12} {:>11} {:>9}  mesh", "problem", "h", "computed", "reference", "rel.err");
+        println!(
+            "{:<20} {:>8} {:>12} {:>11} {:>9}  mesh",
+            "problem", "h", "computed", "reference", "rel.err"
+        );
         for r in &rows {
-            println!("{:<20} {:>8.3} {:>12.6} {:>11.5} {:>9.2e}  {}", r.0, r.1, r.2, r.3, (r.2 - r.3).abs() / r.3, r.4);
+            println!(
+                "{:<20} {:>8.3} {:>12.6} {:>11.5} {:>9.2e}  {}",
+                r.0,
+                r.1,
+                r.2,
+                r.3,
+                (r.2 - r.3).abs() / r.3,
+                r.4
+            );
         }
     }
     Ok(0)

@@ -91,7 +91,10 @@ impl DomeSpec {
     /// from the centre): the chamber's footprint if there is one, else the dome's.
     pub fn outer_radius(&self) -> f64 {
         match &self.chamber {
-            Some(c) => c.cap().footprint_radius().max(self.cap().footprint_radius()),
+            Some(c) => c
+                .cap()
+                .footprint_radius()
+                .max(self.cap().footprint_radius()),
             None => self.cap().footprint_radius(),
         }
     }
@@ -367,7 +370,10 @@ fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
 }
 
 fn on_segment(p: [f64; 2], q: [f64; 2], r: [f64; 2]) -> bool {
-    r[0] >= p[0].min(q[0]) && r[0] <= p[0].max(q[0]) && r[1] >= p[1].min(q[1]) && r[1] <= p[1].max(q[1])
+    r[0] >= p[0].min(q[0])
+        && r[0] <= p[0].max(q[0])
+        && r[1] >= p[1].min(q[1])
+        && r[1] <= p[1].max(q[1])
 }
 
 fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
@@ -475,14 +481,23 @@ fn validate_outline(p: &[[f64; 2]]) -> Result<(), DesignError> {
             if segments_intersect(a, b, c, d) {
                 return Err(DesignError::invalid(
                     "outline",
-                    format!("edge {i} {}-{} and edge {j} {}-{}", fmt_pt(a), fmt_pt(b), fmt_pt(c), fmt_pt(d)),
+                    format!(
+                        "edge {i} {}-{} and edge {j} {}-{}",
+                        fmt_pt(a),
+                        fmt_pt(b),
+                        fmt_pt(c),
+                        fmt_pt(d)
+                    ),
                     "a simple polygon (no self-intersection)",
                 ));
             }
         }
     }
     let area = polygon_area(p);
-    let scale = p.iter().map(|q| q[0].abs().max(q[1].abs())).fold(0.0f64, f64::max);
+    let scale = p
+        .iter()
+        .map(|q| q[0].abs().max(q[1].abs()))
+        .fold(0.0f64, f64::max);
     if !(area.abs() > 1e-12 * scale * scale) {
         return Err(DesignError::invalid(
             "outline",

@@ -6,7 +6,7 @@ use std::f64::consts::{PI, TAU};
 use manta_mesh::{mesh_planar, MeshQuality, PlanarDomain, Topology, TriMesh};
 
 use crate::cap::Cap;
-use crate::design::{polygon_area, SheetDesign};
+use crate::design::{point_in_polygon, polygon_area, SheetDesign};
 use crate::error::DesignError;
 use crate::sizing::{Sizing, GRADING};
 
@@ -98,10 +98,6 @@ pub fn nodes_within(mesh: &TriMesh, centre: [f64; 3], radius: f64) -> Vec<usize>
     })
 }
 
-/// Maximal number of re-meshing rounds used to make the chamber circles identical in
-/// the sheet and chamber parts (see [`mesh_design`]).
-const MAX_ROUNDS: usize = 8;
-
 #[derive(Clone, Debug)]
 struct Circle {
     centre: [f64; 2],
@@ -119,12 +115,19 @@ impl Circle {
             angles: (0..n).map(|i| TAU * i as f64 / n as f64).collect(),
         }
     }
-    fn point(&self, i: usize) -> [f64; 2] {
-        let a = self.angles[i];
+    /// Point of the circle at polar angle `a`.
+    fn at(&self, a: f64) -> [f64; 2] {
         [
             self.centre[0] + self.radius * a.cos(),
             self.centre[1] + self.radius * a.sin(),
         ]
+    }
+    fn point(&self, i: usize) -> [f64; 2] {
+        self.at(self.angles[i])
+    }
+    /// Index `i` of the polygon segment `(i, i + 1)` containing the polar angle `phi` in `[0, 2 pi)`.
+    fn segment_of(&self, phi: f64) -> usize {
+        self.angles.partition_point(|&a| a <= phi).max(1) - 1
     }
     fn polygon(&self) -> Vec<[f64; 2]> {
         (0..self.angles.len()).map(|i| self.point(i)).collect()
@@ -138,9 +141,13 @@ impl Circle {
             })
             .collect()
     }
-    /// Polar angles of nodes that lie on a polygon segment but are not polygon points
-    /// (segments split by the mesher).
-    fn find_splits(&self, nodes: &[[f64; 3]], lookup: &HashMap<[u64; 2], usize>) -> Vec<f64> {
+    /// `(node, polar angle)` of the nodes that lie on a polygon segment but are not
+    /// polygon points (segments split by the mesher).
+    fn find_splits(
+        &self,
+        nodes: &[[f64; 3]],
+        lookup: &HashMap<[u64; 2], usize>,
+    ) -> Vec<(usize, f64)> {
         let n = self.angles.len();
         let mut max_gap: f64 = 0.0;
         for i in 0..n {
@@ -150,7 +157,7 @@ impl Circle {
         let tol = 1e-9 * self.radius;
         let rmin = self.radius * (0.5 * max_gap).cos() - tol;
         let mut out = Vec::new();
-        for p in nodes {
+        for (ni, p) in nodes.iter().enumerate() {
             let v = [p[0] - self.centre[0], p[1] - self.centre[1]];
             let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
             if u < rmin || u > self.radius + tol || lookup.contains_key(&key([p[0], p[1]])) {
@@ -160,13 +167,13 @@ impl Circle {
             if phi < 0.0 {
                 phi += TAU;
             }
-            let i = self.angles.partition_point(|&a| a <= phi).max(1) - 1;
+            let i = self.segment_of(phi);
             let (a, b) = (self.point(i), self.point((i + 1) % n));
             let ab = [b[0] - a[0], b[1] - a[1]];
             let l = (ab[0] * ab[0] + ab[1] * ab[1]).sqrt();
             let dist = ((p[0] - a[0]) * ab[1] - (p[1] - a[1]) * ab[0]).abs() / l;
             if dist <= tol {
-                out.push(phi);
+                out.push((ni, phi));
             }
         }
         out
@@ -264,16 +271,20 @@ fn chart_point(cap: &Cap, centre: [f64; 2], p: [f64; 2]) -> [f64; 3] {
 ///   circle, so those nodes are shared (the junction edges then belong to 3 triangles:
 ///   the mesh is intentionally non-manifold there; each part alone is manifold).
 /// * **Conformity.** Every base circle `r = R` and chamber circle `r = Rc` is a constraint
-///   polygon whose vertices are placed exactly on the circle; they are mesh nodes at
-///   `z = 0` on exactly the circle (snapped to `c + r (cos phi, sin phi)`). If the
-///   mesher splits a circle segment (encroachment), the split angle is added to that
-///   circle and the sheet and chambers are re-meshed (at most 8 rounds), so that no
-///   node lies on a chord and both parts carry the same chamber-circle nodes.
+///   polygon whose vertices lie exactly on the circle (`c + r (cos phi, sin phi)`), so the
+///   circles are chains of mesh edges with nodes exactly on them at `z = 0`. If the mesher
+///   splits a circle segment (Delaunay encroachment), the split node is moved onto the
+///   circle; a chamber-circle split made while meshing the chamber part is inserted into
+///   the sheet by splitting the (two) sheet triangles on that segment, so both parts
+///   carry exactly the same chamber-circle nodes.
 /// * **Grading.** Physical size `min(cap, rim + 0.3 d)` ([`Sizing`], [`GRADING`]), `d` =
-///   distance (geodesic on caps) to the nearest circle; converted to the parameter plane
-///   by dividing by the chart stretch `lambda(u) = (1 + T^2)/(1 + tau^2)`.
-/// * **Apex.** A small regular hexagon constraint around each dome centre makes the
-///   mesher insert the centre, which becomes the apex node (snapped to `(c, h)`).
+///   distance (geodesic on caps) to the nearest circle, with `rim` clamped to
+///   `min(rim, dome, base)`; converted to the parameter plane by dividing by the chart
+///   stretch `lambda(u) = (1 + T^2)/(1 + tau^2)`. Circles get `max(12, ceil(2 pi r / rim))`
+///   segments.
+/// * **Apex.** A small regular hexagonal hole (radius = the parameter size at the apex,
+///   at most `R/4`) is left around each dome centre and fan-filled from a node exactly at
+///   the centre, which becomes the apex node `(c, h)`.
 /// * **Orientation.** All triangles are counter-clockwise in the parameter plane, i.e.
 ///   normals `+z` on the flat sheet and pointing away from the sphere centre (up /
 ///   outward) on dome and chamber caps; the sheet normal is continuous.
@@ -287,6 +298,8 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
     design.validate()?;
     sizing.validate()?;
     let (base, dome_s, rim) = sizing.effective();
+    // The circle size cannot exceed the sizes of the regions it borders.
+    let rim = rim.min(dome_s).min(base);
     let sizes = Sizes {
         base,
         dome: dome_s,
@@ -325,6 +338,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
             }
         })
         .collect();
+
     let mut rims: Vec<Circle> = domes
         .iter()
         .map(|g| Circle::uniform(g.centre, g.cap.radius, rim))
@@ -337,88 +351,262 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
                 .map(|c| Circle::uniform(g.centre, c.radius, rim))
         })
         .collect();
+    let nd = domes.len();
     let size_fn = |p: [f64; 2]| sheet_size(&domes, &sizes, p);
 
-    let mut round = 0;
-    let (sheet, chambers) = loop {
-        round += 1;
-        let mut constraints = Vec::new();
-        for (d, g) in domes.iter().enumerate() {
-            constraints.push(rims[d].polygon());
-            if let Some(c) = &chamber_circles[d] {
-                constraints.push(c.polygon());
-            }
-            let a = g.apex_hex;
-            constraints.push(
-                (0..6)
-                    .map(|k| {
-                        let t = PI / 3.0 * k as f64;
-                        [g.centre[0] + a * t.cos(), g.centre[1] + a * t.sin()]
-                    })
-                    .collect(),
-            );
+    // ---- sheet part (parameter plane) ----
+    let mut constraints = Vec::new();
+    let mut holes = Vec::new();
+    for (d, g) in domes.iter().enumerate() {
+        constraints.push(rims[d].polygon());
+        if let Some(c) = &chamber_circles[d] {
+            constraints.push(c.polygon());
         }
-        let domain = PlanarDomain {
-            outer: design.outline.clone(),
-            holes: Vec::new(),
-            constraints,
-        };
-        let sheet = mesh_planar(&domain, &size_fn, sizing.max_nodes)?;
-        let mut changed = false;
-        for c in rims.iter_mut() {
-            let s = c.find_splits(&sheet.nodes, &c.lookup());
-            if !s.is_empty() {
-                c.add_angles(&s);
-                changed = true;
-            }
-        }
-        for c in chamber_circles.iter_mut().flatten() {
-            let s = c.find_splits(&sheet.nodes, &c.lookup());
-            if !s.is_empty() {
-                c.add_angles(&s);
-                changed = true;
+        let a = g.apex_hex;
+        holes.push(
+            (0..6)
+                .map(|k| {
+                    let t = PI / 3.0 * k as f64;
+                    [g.centre[0] + a * t.cos(), g.centre[1] + a * t.sin()]
+                })
+                .collect(),
+        );
+    }
+    // A non-convex outline is meshed as a constraint inside a slightly larger box (the
+    // frame outside the outline is discarded afterwards): the Delaunay refinement works
+    // on the convex hull, and hull edges forming small angles with the outline would
+    // otherwise make it refine without end.
+    let convex = is_convex(&design.outline);
+    let outer = if convex {
+        design.outline.clone()
+    } else {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in &design.outline {
+            for k in 0..2 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
             }
         }
-        let mut used = sheet.nodes.len();
-        let mut chambers: Vec<Option<TriMesh>> = Vec::new();
-        for (d, g) in domes.iter().enumerate() {
-            let (Some(ccap), Some(circle)) = (&g.chamber, chamber_circles[d].as_mut()) else {
-                chambers.push(None);
-                continue;
-            };
-            let domain = PlanarDomain {
-                outer: circle.polygon(),
-                holes: Vec::new(),
-                constraints: Vec::new(),
-            };
-            let ccap = *ccap;
-            let centre = g.centre;
-            let sizes = &sizes;
-            let f = move |p: [f64; 2]| {
-                let u = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt();
-                cap_param_size(&ccap, sizes, u.min(ccap.radius))
-            };
-            let budget = sizing.max_nodes.saturating_sub(used).max(3);
-            let m = mesh_planar(&domain, &f, budget)?;
-            used += m.nodes.len();
-            let s = circle.find_splits(&m.nodes, &circle.lookup());
-            if !s.is_empty() {
-                circle.add_angles(&s);
-                changed = true;
-            }
-            chambers.push(Some(m));
-        }
-        if std::env::var("MG_DEBUG").is_ok() { eprintln!("round {round} changed {changed}"); }
-        if !changed {
-            break (sheet, chambers);
-        }
-        if round >= MAX_ROUNDS {
-            return Err(DesignError::Assembly(format!(
-                "circle segments still split by the mesher after {MAX_ROUNDS} rounds"
-            )));
-        }
+        let w = 2.0 * base;
+        constraints.push(design.outline.clone());
+        vec![
+            [lo[0] - w, lo[1] - w],
+            [hi[0] + w, lo[1] - w],
+            [hi[0] + w, hi[1] + w],
+            [lo[0] - w, hi[1] + w],
+        ]
     };
-    assemble(design, sizing, &domes, &rims, &chamber_circles, sheet, chambers)
+    let domain = PlanarDomain {
+        outer,
+        holes,
+        constraints,
+    };
+    let mut sheet = mesh_planar(&domain, &size_fn, sizing.max_nodes)?;
+    if !convex {
+        sheet = keep_inside(&sheet, &design.outline);
+    }
+    // Circle segments split by the mesher: move the split node onto the circle.
+    for c in rims.iter_mut().chain(chamber_circles.iter_mut().flatten()) {
+        let splits = c.find_splits(&sheet.nodes, &c.lookup());
+        let phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
+        for (i, phi) in splits {
+            let p = c.at(phi);
+            sheet.nodes[i] = [p[0], p[1], 0.0];
+        }
+        c.add_angles(&phis);
+    }
+    // Apex: fan-fill the hexagonal hole around each dome centre from a node at the centre.
+    let mut apex_nodes = Vec::with_capacity(nd);
+    {
+        let topo = Topology::new(&sheet)?;
+        let loops = topo.boundary_loops();
+        for (d, g) in domes.iter().enumerate() {
+            let lim = g.apex_hex * (1.0 + 1e-9);
+            let within = |n: usize| {
+                let q = sheet.nodes[n];
+                ((q[0] - g.centre[0]).powi(2) + (q[1] - g.centre[1]).powi(2)).sqrt() <= lim
+            };
+            let Some(lp) = loops.iter().find(|l| l.iter().all(|&n| within(n))) else {
+                return Err(DesignError::Assembly(format!(
+                    "apex hole of dome[{d}] not found in the sheet mesh"
+                )));
+            };
+            let apex = sheet.nodes.len();
+            sheet.nodes.push([g.centre[0], g.centre[1], 0.0]);
+            apex_nodes.push(apex);
+            let m = lp.len();
+            for k in 0..m {
+                let (a, b) = (lp[k], lp[(k + 1) % m]);
+                let (pa, pb) = (sheet.nodes[a], sheet.nodes[b]);
+                let o = (pa[0] - g.centre[0]) * (pb[1] - g.centre[1])
+                    - (pa[1] - g.centre[1]) * (pb[0] - g.centre[0]);
+                sheet
+                    .triangles
+                    .push(if o > 0.0 { [apex, a, b] } else { [apex, b, a] });
+            }
+        }
+    }
+
+    // ---- chamber parts ----
+    let mut chambers: Vec<Option<TriMesh>> = Vec::with_capacity(nd);
+    let mut used = sheet.nodes.len();
+    for (d, g) in domes.iter().enumerate() {
+        let (Some(ccap), Some(circle)) = (&g.chamber, chamber_circles[d].as_mut()) else {
+            chambers.push(None);
+            continue;
+        };
+        let domain = PlanarDomain {
+            outer: circle.polygon(),
+            holes: Vec::new(),
+            constraints: Vec::new(),
+        };
+        let ccap = *ccap;
+        let centre = g.centre;
+        let sizes = &sizes;
+        let f = move |p: [f64; 2]| {
+            let u = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt();
+            cap_param_size(&ccap, sizes, u.min(ccap.radius))
+        };
+        let budget = sizing.max_nodes.saturating_sub(used).max(3);
+        let mut m = mesh_planar(&domain, &f, budget)?;
+        used += m.nodes.len();
+        let splits = circle.find_splits(&m.nodes, &circle.lookup());
+        if !splits.is_empty() {
+            // Project onto the circle and split the matching sheet edges.
+            let sheet_lookup: HashMap<[u64; 2], usize> = sheet
+                .nodes
+                .iter()
+                .enumerate()
+                .map(|(i, q)| (key([q[0], q[1]]), i))
+                .collect();
+            let n = circle.angles.len();
+            let mut groups: Vec<(usize, Vec<f64>)> = Vec::new();
+            let mut phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
+            phis.sort_by(f64::total_cmp);
+            for &phi in &phis {
+                let seg = circle.segment_of(phi);
+                match groups.last_mut() {
+                    Some((s, v)) if *s == seg => v.push(phi),
+                    _ => groups.push((seg, vec![phi])),
+                }
+            }
+            for (seg, group) in &groups {
+                let node_of = |i: usize| sheet_lookup.get(&key(circle.point(i))).copied();
+                let (Some(a), Some(b)) = (node_of(*seg), node_of((seg + 1) % n)) else {
+                    return Err(DesignError::Assembly(format!(
+                        "chamber circle of dome[{d}]: segment {seg} not found in the sheet"
+                    )));
+                };
+                let mids: Vec<usize> = group
+                    .iter()
+                    .map(|&phi| {
+                        let p = circle.at(phi);
+                        sheet.nodes.push([p[0], p[1], 0.0]);
+                        sheet.nodes.len() - 1
+                    })
+                    .collect();
+                if split_edge(&mut sheet.triangles, a, b, &mids) == 0 {
+                    return Err(DesignError::Assembly(format!(
+                        "chamber circle of dome[{d}]: sheet edge ({a}, {b}) not found"
+                    )));
+                }
+            }
+            for (i, phi) in splits {
+                let p = circle.at(phi);
+                m.nodes[i] = [p[0], p[1], 0.0];
+            }
+            circle.add_angles(&phis);
+        }
+        chambers.push(Some(m));
+    }
+    assemble(
+        design,
+        sizing,
+        &domes,
+        &rims,
+        &chamber_circles,
+        sheet,
+        chambers,
+        apex_nodes,
+    )
+}
+
+/// True if the polygon is (weakly) convex.
+fn is_convex(p: &[[f64; 2]]) -> bool {
+    let n = p.len();
+    let (mut pos, mut neg) = (false, false);
+    for i in 0..n {
+        let (a, b, c) = (p[i], p[(i + 1) % n], p[(i + 2) % n]);
+        let o = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        pos |= o > 0.0;
+        neg |= o < 0.0;
+    }
+    !(pos && neg)
+}
+
+/// The triangles of `m` whose centroid is inside `outline`, with unused nodes dropped
+/// (node order kept).
+fn keep_inside(m: &TriMesh, outline: &[[f64; 2]]) -> TriMesh {
+    let tris: Vec<[usize; 3]> = m
+        .triangles
+        .iter()
+        .filter(|t| {
+            let c = [
+                (m.nodes[t[0]][0] + m.nodes[t[1]][0] + m.nodes[t[2]][0]) / 3.0,
+                (m.nodes[t[0]][1] + m.nodes[t[1]][1] + m.nodes[t[2]][1]) / 3.0,
+            ];
+            point_in_polygon(c, outline)
+        })
+        .copied()
+        .collect();
+    let mut index = vec![usize::MAX; m.nodes.len()];
+    for t in &tris {
+        for &v in t {
+            index[v] = 0;
+        }
+    }
+    let mut nodes = Vec::new();
+    for (i, q) in m.nodes.iter().enumerate() {
+        if index[i] == 0 {
+            index[i] = nodes.len();
+            nodes.push(*q);
+        }
+    }
+    TriMesh {
+        nodes,
+        triangles: tris.iter().map(|t| t.map(|v| index[v])).collect(),
+    }
+}
+
+/// Replaces every triangle containing the edge `a`-`b` by the fan from its opposite
+/// vertex over `a, mids..., b` (orientation kept). Returns the number of triangles split.
+fn split_edge(tris: &mut Vec<[usize; 3]>, a: usize, b: usize, mids: &[usize]) -> usize {
+    let mut out = Vec::with_capacity(tris.len() + 2 * mids.len());
+    let mut count = 0;
+    for t in tris.iter() {
+        let k = (0..3).find(|&k| {
+            let (s, e) = (t[k], t[(k + 1) % 3]);
+            (s == a && e == b) || (s == b && e == a)
+        });
+        let Some(k) = k else {
+            out.push(*t);
+            continue;
+        };
+        count += 1;
+        let (s, q) = (t[k], t[(k + 2) % 3]);
+        let mut seq = Vec::with_capacity(mids.len() + 2);
+        seq.push(a);
+        seq.extend_from_slice(mids);
+        seq.push(b);
+        if s != a {
+            seq.reverse();
+        }
+        for w in seq.windows(2) {
+            out.push([w[0], w[1], q]);
+        }
+    }
+    *tris = out;
+    count
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -430,9 +618,9 @@ fn assemble(
     chamber_circles: &[Option<Circle>],
     sheet: TriMesh,
     chambers: Vec<Option<TriMesh>>,
+    apex_nodes: Vec<usize>,
 ) -> Result<DesignMesh, DesignError> {
     let nd = domes.len();
-    // Circle vertex lookups: (kind 0 = rim / 1 = chamber, dome) per circle.
     let rim_lookup: Vec<HashMap<[u64; 2], usize>> = rims.iter().map(Circle::lookup).collect();
     let ch_lookup: Vec<Option<HashMap<[u64; 2], usize>>> = chamber_circles
         .iter()
@@ -444,56 +632,42 @@ fn assemble(
         .collect();
     let mut chamber_rim_nodes: Vec<Vec<usize>> = chamber_circles
         .iter()
-        .map(|c| c.as_ref().map_or(Vec::new(), |c| vec![usize::MAX; c.angles.len()]))
+        .map(|c| {
+            c.as_ref()
+                .map_or(Vec::new(), |c| vec![usize::MAX; c.angles.len()])
+        })
         .collect();
-    let phys_on_circle = |c: &Circle, i: usize| -> [f64; 3] {
-        let p = c.point(i);
-        [p[0], p[1], 0.0]
-    };
     let mut nodes = Vec::with_capacity(sheet.nodes.len());
-    let mut apex_nodes = vec![usize::MAX; nd];
-    let mut apex_best = vec![f64::INFINITY; nd];
     'node: for (ni, q) in sheet.nodes.iter().enumerate() {
         let p = [q[0], q[1]];
         let k = key(p);
         for d in 0..nd {
             if let Some(&i) = rim_lookup[d].get(&k) {
                 rim_nodes[d][i] = ni;
-                nodes.push(phys_on_circle(&rims[d], i));
+                nodes.push([p[0], p[1], 0.0]);
                 continue 'node;
             }
-            if let (Some(l), Some(c)) = (&ch_lookup[d], &chamber_circles[d]) {
-                if let Some(&i) = l.get(&k) {
-                    chamber_rim_nodes[d][i] = ni;
-                    nodes.push(phys_on_circle(c, i));
-                    continue 'node;
-                }
+            if let Some(&i) = ch_lookup[d].as_ref().and_then(|l| l.get(&k)) {
+                chamber_rim_nodes[d][i] = ni;
+                nodes.push([p[0], p[1], 0.0]);
+                continue 'node;
             }
         }
-        for (d, g) in domes.iter().enumerate() {
-            let v = [p[0] - g.centre[0], p[1] - g.centre[1]];
-            let u = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        for g in domes {
+            let u = ((p[0] - g.centre[0]).powi(2) + (p[1] - g.centre[1]).powi(2)).sqrt();
             if u < g.cap.radius {
-                if u < apex_best[d] {
-                    apex_best[d] = u;
-                    apex_nodes[d] = ni;
-                }
                 nodes.push(chart_point(&g.cap, g.centre, p));
                 continue 'node;
             }
         }
         nodes.push([p[0], p[1], 0.0]);
     }
-    for (d, g) in domes.iter().enumerate() {
-        if !(apex_best[d] <= 1e-9 * g.apex_hex) {
-            return Err(DesignError::Assembly(format!(
-                "no mesh node at the apex of dome[{d}] (nearest at parameter distance {})",
-                apex_best[d]
-            )));
-        }
-        nodes[apex_nodes[d]] = [g.centre[0], g.centre[1], g.cap.height];
-    }
-    if rim_nodes.iter().chain(&chamber_rim_nodes).flatten().any(|&n| n == usize::MAX) {
+    if rim_nodes
+        .iter()
+        .chain(&chamber_rim_nodes)
+        .flatten()
+        .any(|&n| n == usize::MAX)
+    {
         return Err(DesignError::Assembly(
             "a base/chamber circle vertex is missing from the sheet mesh".into(),
         ));
@@ -501,38 +675,42 @@ fn assemble(
     let n_sheet_nodes = nodes.len();
     let mut triangles = sheet.triangles.clone();
     let mut part = vec![0usize; triangles.len()];
-    // Sheet triangles inside each chamber circle (dome cap + annulus), by parameter centroid.
+    // Sheet triangles inside each chamber circle (dome cap + annulus): all three
+    // parameter-plane vertices within r <= Rc (the circle is a chain of mesh edges).
     let mut cavities = Vec::new();
     for (d, g) in domes.iter().enumerate() {
         let Some(cc) = &g.chamber else { continue };
-        let mut tris = Vec::new();
-        for t in &sheet.triangles {
-            let c = [
-                (sheet.nodes[t[0]][0] + sheet.nodes[t[1]][0] + sheet.nodes[t[2]][0]) / 3.0,
-                (sheet.nodes[t[0]][1] + sheet.nodes[t[1]][1] + sheet.nodes[t[2]][1]) / 3.0,
-            ];
-            let u = ((c[0] - g.centre[0]).powi(2) + (c[1] - g.centre[1]).powi(2)).sqrt();
-            if u < cc.radius {
-                tris.push([t[0], t[2], t[1]]);
-            }
-        }
+        let lim = cc.radius * (1.0 + 1e-12);
+        let inside = |n: usize| {
+            let q = sheet.nodes[n];
+            ((q[0] - g.centre[0]).powi(2) + (q[1] - g.centre[1]).powi(2)).sqrt() <= lim
+        };
+        let tris: Vec<[usize; 3]> = sheet
+            .triangles
+            .iter()
+            .filter(|t| t.iter().all(|&n| inside(n)))
+            .map(|t| [t[0], t[2], t[1]])
+            .collect();
         cavities.push((d, tris));
     }
-    // Chamber parts.
+    // Chamber parts: boundary nodes are the sheet's chamber-circle nodes.
     for (d, m) in chambers.iter().enumerate() {
-        let (Some(m), Some(circle), Some(ccap)) = (m, &chamber_circles[d], &domes[d].chamber)
-        else {
+        let (Some(m), Some(circle), Some(ccap), Some(lookup)) = (
+            m,
+            &chamber_circles[d],
+            &domes[d].chamber,
+            ch_lookup[d].as_ref(),
+        ) else {
             continue;
         };
-        let lookup = ch_lookup[d].as_ref().expect("chamber circle lookup");
         let mut index = Vec::with_capacity(m.nodes.len());
         for q in &m.nodes {
             let p = [q[0], q[1]];
             if let Some(&i) = lookup.get(&key(p)) {
                 index.push(chamber_rim_nodes[d][i]);
             } else {
-                let u = ((p[0] - circle.centre[0]).powi(2) + (p[1] - circle.centre[1]).powi(2))
-                    .sqrt();
+                let u =
+                    ((p[0] - circle.centre[0]).powi(2) + (p[1] - circle.centre[1]).powi(2)).sqrt();
                 if !(u < ccap.radius) {
                     return Err(DesignError::Assembly(format!(
                         "chamber[{d}] boundary node at {p:?} is not a chamber-circle vertex"
@@ -552,21 +730,29 @@ fn assemble(
         }
     }
     if nodes.len() > sizing.max_nodes {
-        return Err(DesignError::Mesh(manta_mesh::MeshError::NodeBudgetExceeded {
-            max_nodes: sizing.max_nodes,
-            needed: nodes.len(),
-            stage: "design assembly",
-        }));
+        return Err(DesignError::Mesh(
+            manta_mesh::MeshError::NodeBudgetExceeded {
+                max_nodes: sizing.max_nodes,
+                needed: nodes.len(),
+                stage: "design assembly",
+            },
+        ));
     }
     let mesh = TriMesh::new(nodes, triangles);
-    // Outline nodes: the (single) boundary loop of the sheet part.
+    // Outline nodes: the boundary loop of the sheet part (the only one).
     let sheet_mesh = TriMesh {
         nodes: mesh.nodes[..n_sheet_nodes].to_vec(),
         triangles: sheet.triangles.clone(),
     };
     let topo = Topology::new(&sheet_mesh)?;
     let loops = topo.boundary_loops();
-    let mut outline_nodes = loops.into_iter().max_by_key(|l| l.len()).unwrap_or_default();
+    if loops.len() != 1 {
+        return Err(DesignError::Assembly(format!(
+            "the sheet part has {} boundary loops, expected 1 (the outline)",
+            loops.len()
+        )));
+    }
+    let mut outline_nodes = loops.into_iter().next().unwrap_or_default();
     if polygon_area(&design.outline) < 0.0 {
         outline_nodes.reverse();
     }
@@ -597,4 +783,40 @@ fn assemble(
         rim_nodes,
         chamber_rim_nodes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_splits_detected_and_edges_split() {
+        let mut c = Circle::uniform([1.0, 2.0], 3.0, 1.0);
+        let n = c.angles.len();
+        let (a, b) = (c.point(0), c.point(1));
+        let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.0];
+        let near = [mid[0] - 0.01, mid[1], 0.0];
+        let nodes = vec![[a[0], a[1], 0.0], [b[0], b[1], 0.0], mid, near];
+        let s = c.find_splits(&nodes, &c.lookup());
+        assert_eq!(s.len(), 1);
+        assert_eq!(s[0].0, 2);
+        assert_eq!(c.segment_of(s[0].1), 0);
+        c.add_angles(&[s[0].1]);
+        assert_eq!(c.angles.len(), n + 1);
+        assert!(c.angles.windows(2).all(|w| w[0] < w[1]));
+        let mut tris = vec![[0, 1, 5], [1, 0, 6], [5, 6, 7]];
+        assert_eq!(split_edge(&mut tris, 0, 1, &[8, 9]), 2);
+        assert_eq!(
+            tris,
+            vec![
+                [0, 8, 5],
+                [8, 9, 5],
+                [9, 1, 5],
+                [1, 9, 6],
+                [9, 8, 6],
+                [8, 0, 6],
+                [5, 6, 7]
+            ]
+        );
+    }
 }

@@ -1,6 +1,10 @@
 //! Shell models: materials, the Kirchhoff–Love triangle, supports, loads, cavities, mass and the
 //! assembled equilibrium problem handed to the solvers.
 
+// Element kernels index several arrays by the same node/component loop variable; index loops
+// mirror the formulas better than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod kl_triangle;
 pub mod material;

@@ -39,6 +39,9 @@ pub struct ShellSpec {
     pub constraints: Vec<(usize, usize, f64)>,
     pub loads: Vec<Load>,
     pub cavities: Vec<Cavity>,
+    /// Part id per triangle (`None`: one part). Curvature stencils never cross parts, so a
+    /// junction of three or more sheets (a pressure chamber on a sheet) is a hinge line.
+    pub parts: Option<Vec<usize>>,
 }
 
 impl ShellSpec {
@@ -52,6 +55,7 @@ impl ShellSpec {
             constraints: Vec::new(),
             loads: Vec::new(),
             cavities: Vec::new(),
+            parts: None,
         }
     }
 
@@ -90,7 +94,9 @@ enum Extra {
 /// Assembled shell model.
 pub struct ShellModel {
     pub mesh: TriMesh,
-    pub topology: Topology,
+    /// Topology of each part (a part is a manifold set of triangles; parts share nodes along
+    /// junctions, where they are hinged together).
+    pub topologies: Vec<Topology>,
     pub elements: Vec<KlTriangle>,
     pub stencil_stats: StencilStats,
     pub density: f64,
@@ -113,6 +119,56 @@ pub struct CavityState {
     pub volume: f64,
     /// Gauge pressure acting on the walls (MPa).
     pub pressure: f64,
+}
+
+type PartBuild = (Vec<Topology>, Vec<KlTriangle>, StencilStats);
+
+/// Topology and elements of every part; elements come back in global triangle order.
+fn build_parts(
+    mesh: &TriMesh,
+    parts: &[usize],
+    thickness: &[f64],
+    material: &[Material],
+    rules: &[EdgeRule],
+) -> Result<PartBuild, ModelError> {
+    let mut ids: Vec<usize> = parts.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut topologies = Vec::with_capacity(ids.len());
+    let mut slots: Vec<Option<KlTriangle>> = vec![None; mesh.triangles.len()];
+    let mut stats = StencilStats::default();
+    for id in ids {
+        let members: Vec<usize> = (0..parts.len()).filter(|&t| parts[t] == id).collect();
+        let sub = TriMesh {
+            nodes: mesh.nodes.clone(),
+            triangles: members.iter().map(|&t| mesh.triangles[t]).collect(),
+        };
+        let topology =
+            Topology::new(&sub).map_err(|e| ModelError::Mesh(format!("part {id}: {e}")))?;
+        let condition = |edge: usize| {
+            let [a, b] = topology.edges[edge];
+            rules
+                .iter()
+                .find_map(|r| r(mesh.nodes[a], mesh.nodes[b]))
+                .unwrap_or(EdgeCondition::Free)
+        };
+        let th: Vec<f64> = members.iter().map(|&t| thickness[t]).collect();
+        let ma: Vec<Material> = members.iter().map(|&t| material[t]).collect();
+        let (elements, s) = build_elements(&sub, &topology, &th, &ma, &condition)?;
+        stats.quadratic_fits += s.quadratic_fits;
+        stats.fallback_averages += s.fallback_averages;
+        stats.boundary_edges += s.boundary_edges;
+        stats.max_element_nodes = stats.max_element_nodes.max(s.max_element_nodes);
+        for (t, el) in members.into_iter().zip(elements) {
+            slots[t] = Some(el);
+        }
+        topologies.push(topology);
+    }
+    let elements = slots
+        .into_iter()
+        .map(|e| e.expect("every triangle belongs to a part"))
+        .collect();
+    Ok((topologies, elements, stats))
 }
 
 fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, ModelError> {
@@ -152,17 +208,19 @@ impl ShellModel {
                 "a finite value >= 0 tonne/mm^3",
             ));
         }
-        let topology = Topology::new(&mesh).map_err(|e| ModelError::Mesh(e.to_string()))?;
-        let rules = &spec.edge_rules;
-        let condition = |edge: usize| {
-            let [a, b] = topology.edges[edge];
-            rules
-                .iter()
-                .find_map(|r| r(mesh.nodes[a], mesh.nodes[b]))
-                .unwrap_or(EdgeCondition::Free)
+        let parts = match &spec.parts {
+            None => vec![0; nt],
+            Some(p) if p.len() == nt => p.clone(),
+            Some(p) => {
+                return Err(ModelError::invalid(
+                    "parts",
+                    format!("{} entries", p.len()),
+                    &format!("one part id per triangle ({nt})"),
+                ))
+            }
         };
-        let (elements, stencil_stats) =
-            build_elements(&mesh, &topology, &thickness, &material, &condition)?;
+        let (topologies, elements, stencil_stats) =
+            build_parts(&mesh, &parts, &thickness, &material, &spec.edge_rules)?;
 
         let mut fixed = vec![false; 3 * nn];
         let mut prescribed = vec![0.0; 3 * nn];
@@ -247,7 +305,7 @@ impl ShellModel {
                 .map(|c| volume(&mesh.nodes, &c.triangles))
                 .collect(),
             mesh,
-            topology,
+            topologies,
             elements,
             stencil_stats,
             density: spec.density,
@@ -694,16 +752,17 @@ impl ShellModel {
         for (c, cavity) in self.cavities.iter().enumerate() {
             let s = states[c];
             match cavity.control {
-                CavityControl::Pressure { .. } => energy += s.pressure * self.reference_volumes[c],
+                // the wall kernels carry the forces -p grad V only; the potentials are added here
+                CavityControl::Pressure { .. } => {
+                    energy -= s.pressure * (s.volume - self.reference_volumes[c])
+                }
                 CavityControl::IsothermalGas {
                     sealed_pressure,
                     sealed_volume,
                     ambient_pressure,
                 } => {
                     let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                    // the per-triangle kernels added -p V; replace by the true gas potential
-                    energy += s.pressure * s.volume - sealed_pressure * vs * s.volume.ln()
-                        + ambient_pressure * s.volume;
+                    energy += -sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume;
                 }
             }
             if let Some(coef) = self.gas_rank_one_coefficient(c, &s) {

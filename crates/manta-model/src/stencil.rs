@@ -376,15 +376,8 @@ pub fn build_elements(
     let mut elements = Vec::with_capacity(nt);
     for (e, tri) in mesh.triangles.iter().enumerate() {
         let frame = &frames[e];
-        // Global stencils first, then localise.
-        let mut global: Vec<(
-            usize,
-            usize,
-            [f64; 3],
-            [f64; 3],
-            Vec<(usize, f64)>,
-            Option<[f64; 3]>,
-        )> = Vec::new();
+        // Stencils with global node numbers first, then localised.
+        let mut global: Vec<EdgeStencil> = Vec::with_capacity(3);
         for i in 0..3 {
             let (a, b, l, t, nu) = frame.edge(i);
             let alpha = [
@@ -431,12 +424,19 @@ pub fn build_elements(
                     (w, projector)
                 }
             };
-            global.push((a, b, alpha, beta, weights, projector));
+            global.push(EdgeStencil {
+                a,
+                b,
+                alpha,
+                beta,
+                weights,
+                projector,
+            });
         }
         let mut nodes: Vec<usize> = tri.to_vec();
         let mut others: Vec<usize> = global
             .iter()
-            .flat_map(|g| g.4.iter().map(|&(n, _)| n))
+            .flat_map(|g| g.weights.iter().map(|&(n, _)| n))
             .filter(|n| !tri.contains(n))
             .collect();
         others.sort_unstable();
@@ -449,14 +449,10 @@ pub fn build_elements(
                 .expect("stencil node listed")
         };
         let edges: Vec<EdgeStencil> = global
-            .iter()
-            .map(|(a, b, alpha, beta, w, p)| EdgeStencil {
-                a: *a,
-                b: *b,
-                alpha: *alpha,
-                beta: *beta,
-                weights: w.iter().map(|&(n, wk)| (local(n), wk)).collect(),
-                projector: *p,
+            .into_iter()
+            .map(|mut g| {
+                g.weights = g.weights.iter().map(|&(n, wk)| (local(n), wk)).collect();
+                g
             })
             .collect();
         stats.max_element_nodes = stats.max_element_nodes.max(nodes.len());

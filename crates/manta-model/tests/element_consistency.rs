@@ -1,4 +1,5 @@
 //! Consistency of the Kirchhoff–Love triangle on unstructured meshes: objectivity, rigid-body
+#![allow(clippy::needless_range_loop)]
 //! invariance and the membrane and bending patch tests (BENCHMARKS.md, "Element consistency").
 
 use manta_mesh::{mesh_planar, rectangle_polygon, PlanarDomain, Topology, TriMesh};

@@ -15,6 +15,7 @@ pub mod critical;
 mod eigen;
 pub mod error;
 pub mod line_search;
+pub mod linear;
 pub mod newton;
 pub mod path;
 pub mod problem;
@@ -27,6 +28,7 @@ pub use constraint::{
 pub use critical::{CriticalKind, CriticalPoint, Detection};
 pub use error::{ProblemError, SolveError};
 pub use line_search::LineSearchOptions;
+pub use linear::linear_response;
 pub use newton::{newton_corrector, newton_solve, NewtonOptions, NewtonReport};
 pub use path::{
     trace_path, ConstraintFactory, CustomStep, PathControl, PathOptions, PathPoint, PathResult,

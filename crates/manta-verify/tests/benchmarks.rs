@@ -4,16 +4,27 @@
 use manta_verify::{run, Fidelity};
 
 fn check(problem: u32) {
-    let records = run(problem, Fidelity::Test).unwrap_or_else(|e| panic!("problem {problem} failed to run: {e}"));
+    let records = run(problem, Fidelity::Test)
+        .unwrap_or_else(|e| panic!("problem {problem} failed to run: {e}"));
     assert!(!records.is_empty());
     let mut failed = Vec::new();
     for r in &records {
         println!(
             "{} | {} | reference {} | computed {:.6} | rel. error {:.2e} (tol {}) | {} | {:.2} s",
-            r.problem, r.quantity, r.reference, r.computed, r.rel_error, r.tolerance, r.mesh, r.wall_s
+            r.problem,
+            r.quantity,
+            r.reference,
+            r.computed,
+            r.rel_error,
+            r.tolerance,
+            r.mesh,
+            r.wall_s
         );
         if !r.passed {
-            failed.push(format!("{}: {} = {} vs {} (rel. error {:.3e} > {})", r.problem, r.quantity, r.computed, r.reference, r.rel_error, r.tolerance));
+            failed.push(format!(
+                "{}: {} = {} vs {} (rel. error {:.3e} > {})",
+                r.problem, r.quantity, r.computed, r.reference, r.rel_error, r.tolerance
+            ));
         }
     }
     assert!(failed.is_empty(), "{failed:#?}");

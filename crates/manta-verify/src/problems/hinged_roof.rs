@@ -82,10 +82,11 @@ pub fn trace(
     let control = if arc_length {
         // The arc length measures all DOFs: scale it with the linear response to P = Pmax/50,
         // so the number of steps does not grow with the mesh.
-        let u_lin = crate::linear::linear_solution(&mut model, 0.02).map_err(|m| VerifyError::Solve {
-            problem: "6".into(),
-            message: m,
-        })?;
+        let u_lin =
+            crate::linear::linear_solution(&mut model, 0.02).map_err(|m| VerifyError::Solve {
+                problem: "6".into(),
+                message: m,
+            })?;
         let ds = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt();
         PathControl::ArcLength {
             initial_step: ds,

@@ -1,0 +1,253 @@
+//! The dome unit cell of the paper: a square sheet `UC x UC`, a spherical-cap dome (base radius
+//! `R`, apex height `h`, thickness `t`) at its centre, optionally the pressure chamber
+//! (`Rc = R + 1.5`, `hc = h + 1`). Builds the shell models of the indentation and pneumatic tests.
+
+use manta_geometry::{
+    mesh_design, nodes_within, ChamberSpec, DesignMesh, DomeSpec, SheetDesign, Sizing,
+};
+use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
+use serde::{Deserialize, Serialize};
+
+use crate::StudyError;
+
+/// Support of the cell's outer edges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EdgeSupport {
+    /// Positions and tangent plane fixed.
+    Clamped,
+    /// Positions fixed, free to rotate.
+    Pinned,
+}
+
+/// Constitutive law of the sheet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MaterialLaw {
+    /// St. Venant–Kirchhoff (linear elastic with large rotations, as ABAQUS NLGEOM elastic).
+    Svk,
+    /// Compressible neo-Hookean, plane stress.
+    NeoHookean,
+}
+
+/// Parameters of a dome cell study (mm, MPa).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DomeCell {
+    pub height: f64,
+    pub thickness: f64,
+    pub radius: f64,
+    pub cell: f64,
+    pub youngs: f64,
+    pub poisson: f64,
+    pub material: MaterialLaw,
+    pub edge: EdgeSupport,
+    /// Nodes within this horizontal distance of the apex are pushed together (mm).
+    pub patch_radius: f64,
+    /// Element size on the dome (mm); the rim and sheet sizes scale with it.
+    pub mesh_size: f64,
+    /// Mass density (tonne/mm^3).
+    pub density: f64,
+}
+
+impl Default for DomeCell {
+    fn default() -> Self {
+        DomeCell {
+            height: 6.5,
+            thickness: 0.75,
+            radius: 8.0,
+            cell: 22.0,
+            youngs: 26.0,
+            poisson: 0.45,
+            material: MaterialLaw::Svk,
+            edge: EdgeSupport::Clamped,
+            patch_radius: 1.0,
+            mesh_size: 0.8,
+            density: 1.22e-9,
+        }
+    }
+}
+
+fn positive(field: &str, v: f64, unit: &str) -> Result<(), StudyError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(StudyError::invalid(
+            field,
+            v,
+            &format!("a finite value > 0 {unit}"),
+        ))
+    }
+}
+
+impl DomeCell {
+    /// Checks every field; geometric feasibility is checked by the geometry crate.
+    pub fn validate(&self, with_chamber: bool) -> Result<(), StudyError> {
+        positive("height", self.height, "mm")?;
+        positive("thickness", self.thickness, "mm")?;
+        positive("radius", self.radius, "mm")?;
+        positive("cell", self.cell, "mm")?;
+        positive("youngs", self.youngs, "MPa")?;
+        positive("mesh-size", self.mesh_size, "mm")?;
+        if !(self.poisson.is_finite() && self.poisson > -1.0 && self.poisson < 0.5) {
+            return Err(StudyError::invalid(
+                "poisson",
+                self.poisson,
+                "-1 < nu < 0.5",
+            ));
+        }
+        if !(self.patch_radius.is_finite()
+            && self.patch_radius >= 0.0
+            && self.patch_radius < self.radius)
+        {
+            return Err(StudyError::invalid(
+                "patch-radius",
+                self.patch_radius,
+                &format!("0 <= r < R = {} mm", self.radius),
+            ));
+        }
+        if !(self.density.is_finite() && self.density >= 0.0) {
+            return Err(StudyError::invalid(
+                "density",
+                self.density,
+                "a finite value >= 0 tonne/mm^3",
+            ));
+        }
+        if self.mesh_size > self.radius / 3.0 {
+            return Err(StudyError::invalid(
+                "mesh-size",
+                self.mesh_size,
+                &format!("at most R/3 = {:.3} mm", self.radius / 3.0),
+            ));
+        }
+        self.design(with_chamber).validate()?;
+        Ok(())
+    }
+
+    pub fn design(&self, with_chamber: bool) -> SheetDesign {
+        let mut dome = DomeSpec::new(self.radius, self.height);
+        if with_chamber {
+            dome.chamber = Some(ChamberSpec::paper_default(&dome));
+        }
+        SheetDesign::unit_cell(self.cell, dome).with_thickness(self.thickness)
+    }
+
+    pub fn sizing(&self, design: &SheetDesign) -> Sizing {
+        let default = Sizing::default_for(design);
+        let f = self.mesh_size / default.dome;
+        Sizing {
+            base: default.base * f,
+            dome: self.mesh_size,
+            rim: default.rim * f,
+            ..default
+        }
+    }
+
+    pub fn material(&self) -> Material {
+        match self.material {
+            MaterialLaw::Svk => Material::StVenantKirchhoff {
+                youngs: self.youngs,
+                poisson: self.poisson,
+            },
+            MaterialLaw::NeoHookean => Material::NeoHookean {
+                youngs: self.youngs,
+                poisson: self.poisson,
+            },
+        }
+    }
+
+    /// Mesh of the cell (with or without the chamber).
+    pub fn mesh(&self, with_chamber: bool) -> Result<DesignMesh, StudyError> {
+        self.validate(with_chamber)?;
+        let design = self.design(with_chamber);
+        Ok(mesh_design(&design, &self.sizing(&design))?)
+    }
+
+    /// Shell spec with the cell edges supported (no loads yet).
+    pub fn spec(&self, mesh: &DesignMesh) -> ShellSpec {
+        let mut spec = ShellSpec::new(mesh.mesh.clone(), self.thickness, self.material());
+        spec.density = self.density;
+        spec.parts = Some(mesh.part.clone());
+        let half = 0.5 * self.cell;
+        let on_edge = move |p: [f64; 3]| {
+            (p[0].abs() - half).abs() < 1e-9 * half || (p[1].abs() - half).abs() < 1e-9 * half
+        };
+        for &n in &mesh.outline_nodes {
+            for c in 0..3 {
+                spec.constraints.push((n, c, 0.0));
+            }
+        }
+        if self.edge == EdgeSupport::Clamped {
+            spec.edges_where(on_edge, EdgeCondition::Clamped);
+        }
+        spec
+    }
+
+    /// Nodes of the indenter patch (horizontal distance to the apex `<= patch_radius`; at
+    /// least the apex node).
+    pub fn patch_nodes(&self, mesh: &DesignMesh) -> Vec<usize> {
+        let apex = mesh.apex_nodes[0];
+        let mut nodes: Vec<usize> = nodes_within(
+            &mesh.mesh,
+            mesh.mesh.nodes[apex],
+            self.patch_radius.max(1e-9),
+        )
+        .into_iter()
+        .filter(|&n| mesh.mesh.nodes[n][2] > 0.5 * self.height)
+        .collect();
+        if !nodes.contains(&apex) {
+            nodes.push(apex);
+        }
+        nodes.sort_unstable();
+        nodes
+    }
+
+    /// Indentation model: chamber off, patch pushed down by `lambda` mm (u_z = -lambda).
+    pub fn indentation_model(&self) -> Result<(ShellModel, DesignMesh, Vec<usize>), StudyError> {
+        let mesh = self.mesh(false)?;
+        let patch = self.patch_nodes(&mesh);
+        let mut spec = self.spec(&mesh);
+        for &n in &patch {
+            spec.constraints.push((n, 2, -1.0));
+        }
+        let model = ShellModel::new(spec)?;
+        Ok((model, mesh, patch))
+    }
+
+    /// The same cell with the patch released (every DOF of the dome free).
+    pub fn released_model(&self, mesh: &DesignMesh) -> Result<ShellModel, StudyError> {
+        Ok(ShellModel::new(self.spec(mesh))?)
+    }
+
+    /// Pneumatic model: chamber on, cavity pressure `lambda * 1 kPa` (pressure control), or
+    /// sealed gas when `gas` is given as `(absolute pressure MPa, volume mm^3)` with ambient
+    /// `ambient` MPa outside.
+    pub fn pneumatic_model(
+        &self,
+        mesh: &DesignMesh,
+        gas: Option<(f64, f64, f64)>,
+    ) -> Result<ShellModel, StudyError> {
+        let mut spec = self.spec(mesh);
+        let control = match gas {
+            None => CavityControl::Pressure {
+                reference_pressure: 1e-3,
+                scaled: true,
+            },
+            Some((p, v, ambient)) => CavityControl::IsothermalGas {
+                sealed_pressure: p,
+                sealed_volume: Some(v),
+                ambient_pressure: ambient,
+            },
+        };
+        let cavity = mesh
+            .cavities
+            .first()
+            .ok_or_else(|| StudyError::solve("pneumatic", "the design has no chamber"))?;
+        spec.cavities.push(Cavity {
+            name: "chamber".into(),
+            triangles: cavity.triangles.clone(),
+            control,
+        });
+        Ok(ShellModel::new(spec)?)
+    }
+}

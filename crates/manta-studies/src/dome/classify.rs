@@ -1,0 +1,163 @@
+//! Classification of a dome from its indentation curve, in the words of the project:
+//!
+//! * **monostable**: the force rises monotonically, no limit point;
+//! * **metastable**: a force maximum exists but there is no stable equilibrium at zero force on
+//!   the inverted side;
+//! * **bistable**: the force reaches `<= 0` after the peak and the inverted equilibrium at zero
+//!   force is stable with the indenter released and every DOF free (zero negative pivots).
+//!
+//! The curve features are pure functions of the sampled curve; whether the released inverted
+//! state is stable is decided by the study (it needs a solve) and passed in.
+
+use serde::Serialize;
+
+/// Features of a force–displacement curve `F(d)` sampled along the path (in path order).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct CurveFeatures {
+    /// First local force maximum (the snap-through peak) `(d, F)`.
+    pub peak: Option<(f64, f64)>,
+    /// Smallest force after the peak `(d, F)`.
+    pub minimum: Option<(f64, f64)>,
+    /// Displacements where the force changes sign (linear interpolation), in path order.
+    pub zero_crossings: Vec<f64>,
+    /// Index of the path segment of the first zero crossing after the peak with rising force
+    /// (the candidate inverted equilibrium), and its interpolation parameter.
+    pub inverted_crossing: Option<(usize, f64)>,
+    /// Index of the segment of the first falling zero crossing after the peak (the unstable
+    /// equilibrium at the top of the energy barrier).
+    pub barrier_crossing: Option<(usize, f64)>,
+}
+
+/// Locates peak, minimum and zero crossings. A sample counts as a local maximum when the force
+/// falls afterwards by more than `tolerance` (relative to the peak), which ignores numerical
+/// wiggles on monotone curves.
+pub fn curve_features(displacement: &[f64], force: &[f64], tolerance: f64) -> CurveFeatures {
+    let n = displacement.len().min(force.len());
+    let mut out = CurveFeatures::default();
+    if n < 2 {
+        return out;
+    }
+    let fmax_abs = force[..n]
+        .iter()
+        .fold(0.0_f64, |m, f| m.max(f.abs()))
+        .max(f64::MIN_POSITIVE);
+    // first local maximum with a real drop after it
+    let mut peak_index = None;
+    let mut running = 0usize;
+    for k in 1..n {
+        if force[k] > force[running] {
+            running = k;
+        } else if force[running] - force[k] > tolerance * fmax_abs && force[running] > 0.0 {
+            peak_index = Some(running);
+            break;
+        }
+    }
+    for k in 1..n {
+        let (f0, f1) = (force[k - 1], force[k]);
+        if (f0 > 0.0 && f1 <= 0.0) || (f0 < 0.0 && f1 >= 0.0) || (f0 == 0.0 && f1 != 0.0 && k > 1) {
+            let s = if f1 == f0 { 0.0 } else { f0 / (f0 - f1) };
+            let d = displacement[k - 1] + s * (displacement[k] - displacement[k - 1]);
+            out.zero_crossings.push(d);
+            if let Some(p) = peak_index {
+                if k > p {
+                    if f1 < f0 && out.barrier_crossing.is_none() {
+                        out.barrier_crossing = Some((k - 1, s));
+                    } else if f1 > f0
+                        && out.barrier_crossing.is_some()
+                        && out.inverted_crossing.is_none()
+                    {
+                        out.inverted_crossing = Some((k - 1, s));
+                    }
+                }
+            }
+        }
+    }
+    if let Some(p) = peak_index {
+        out.peak = Some((displacement[p], force[p]));
+        // minimum after the peak, up to the inverted crossing if any
+        let end = out
+            .inverted_crossing
+            .map(|(k, _)| k + 2)
+            .unwrap_or(n)
+            .min(n);
+        let m = (p..end)
+            .min_by(|&a, &b| force[a].total_cmp(&force[b]))
+            .unwrap_or(p);
+        out.minimum = Some((displacement[m], force[m]));
+    }
+    out
+}
+
+/// Stability class of a dome.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Classification {
+    Monostable,
+    Metastable,
+    Bistable,
+}
+
+impl Classification {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Classification::Monostable => "monostable",
+            Classification::Metastable => "metastable",
+            Classification::Bistable => "bistable",
+        }
+    }
+}
+
+/// The class from the curve and the certified stability of the released inverted state
+/// (`None` when there is no zero-force state on the inverted side).
+pub fn classify(features: &CurveFeatures, inverted_state_stable: Option<bool>) -> Classification {
+    match (features.peak, inverted_state_stable) {
+        (None, _) => Classification::Monostable,
+        (Some(_), Some(true)) if features.inverted_crossing.is_some() => Classification::Bistable,
+        _ => Classification::Metastable,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(f: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
+        let d: Vec<f64> = (0..=200).map(|k| k as f64 * 0.05).collect();
+        let v = d.iter().map(|&x| f(x)).collect();
+        (d, v)
+    }
+
+    #[test]
+    fn monotone_curve_is_monostable() {
+        let (d, f) = sample(|x| x + 0.1 * x * x);
+        let c = curve_features(&d, &f, 1e-3);
+        assert!(c.peak.is_none() && c.zero_crossings.is_empty());
+        assert_eq!(classify(&c, None), Classification::Monostable);
+    }
+
+    #[test]
+    fn bistable_cubic_has_three_zero_crossings() {
+        // F = x (x - 3)(x - 7): zeros at 0 (start), 3 (barrier) and 7 (inverted)
+        let (d, f) = sample(|x| x * (x - 3.0) * (x - 7.0));
+        let c = curve_features(&d, &f, 1e-3);
+        let (dp, _) = c.peak.unwrap();
+        assert!((dp - 1.30).abs() < 0.06, "peak at {dp}");
+        assert_eq!(c.zero_crossings.len(), 2);
+        assert!(
+            (c.zero_crossings[0] - 3.0).abs() < 1e-9 && (c.zero_crossings[1] - 7.0).abs() < 1e-9
+        );
+        let (dm, fm) = c.minimum.unwrap();
+        assert!(fm < 0.0 && dm > 3.0 && dm < 7.0);
+        assert!(c.barrier_crossing.is_some() && c.inverted_crossing.is_some());
+        assert_eq!(classify(&c, Some(true)), Classification::Bistable);
+        assert_eq!(classify(&c, Some(false)), Classification::Metastable);
+    }
+
+    #[test]
+    fn peak_without_zero_force_is_metastable() {
+        let (d, f) = sample(|x| x * (x - 3.0) * (x - 7.0) + 40.0);
+        let c = curve_features(&d, &f, 1e-3);
+        assert!(c.peak.is_some() && c.inverted_crossing.is_none());
+        assert_eq!(classify(&c, None), Classification::Metastable);
+    }
+}

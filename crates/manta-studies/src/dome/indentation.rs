@@ -1,0 +1,196 @@
+//! Indentation test of a dome cell: the nodes of a small patch at the apex are pushed down
+//! together (vertical displacement `d = lambda` prescribed, in-plane free) from 0 to `2.2 h`,
+//! traced by arc-length in `(u, lambda)` so that snap-backs in `d` are followed too.
+//! Curve: apex displacement (mm), indenter force (N), strain energy (mJ), negative pivots.
+//! Then the inverted zero-force state is released (patch free) and certified.
+
+use std::time::Instant;
+
+use manta_geometry::DesignMesh;
+use manta_solvers::{
+    linear_response, newton_solve, stability_certificate, trace_path, ArcLengthKind, NewtonOptions,
+    PathControl, PathOptions, Problem, StabilityOptions, StepDecision, Termination,
+};
+use serde::Serialize;
+
+use super::cell::DomeCell;
+use super::classify::{classify, curve_features, Classification, CurveFeatures};
+use crate::StudyError;
+
+/// One converged point of the indentation path.
+#[derive(Clone, Debug, Serialize)]
+pub struct CurvePoint {
+    pub displacement_mm: f64,
+    pub force_n: f64,
+    pub energy_mj: f64,
+    pub negative_pivots: Option<usize>,
+}
+
+/// The released inverted equilibrium.
+#[derive(Clone, Debug, Serialize)]
+pub struct InvertedState {
+    pub apex_displacement_mm: f64,
+    pub energy_mj: f64,
+    pub negative_pivots: usize,
+    pub smallest_eigenvalues: Vec<f64>,
+    pub stable: bool,
+}
+
+/// Options of the indentation test.
+#[derive(Clone, Debug)]
+pub struct IndentationOptions {
+    /// Final displacement as a multiple of the dome height.
+    pub depth_factor: f64,
+    /// Arc-length steps per dome height (initial step size control).
+    pub steps_per_height: f64,
+    pub max_steps: usize,
+}
+
+impl Default for IndentationOptions {
+    fn default() -> Self {
+        IndentationOptions {
+            depth_factor: 2.2,
+            steps_per_height: 40.0,
+            max_steps: 600,
+        }
+    }
+}
+
+/// Everything the indentation test computed.
+pub struct IndentationResult {
+    pub curve: Vec<CurvePoint>,
+    /// Full displacement vectors of the curve points (for VTU output).
+    pub states: Vec<Vec<f64>>,
+    pub features: CurveFeatures,
+    pub classification: Classification,
+    pub inverted: Option<InvertedState>,
+    pub energy_barrier_mj: Option<f64>,
+    pub nodes: usize,
+    pub dofs: usize,
+    pub newton_iterations: usize,
+    pub wall_s: f64,
+    /// Why the path ended ("completed" when the final depth was reached).
+    pub termination: String,
+    pub mesh: DesignMesh,
+    pub min_angle_deg: f64,
+}
+
+fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
+}
+
+/// Runs the indentation test.
+pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResult, StudyError> {
+    let start = Instant::now();
+    let (mut model, mesh, patch) = cell.indentation_model()?;
+    let n = model.num_dofs();
+    let depth = opts.depth_factor * cell.height;
+    let step = cell.height / opts.steps_per_height;
+    let u_lin = linear_response(&mut model, step)
+        .map_err(|e| StudyError::solve("indentation (linear response)", e.to_string()))?;
+    let ds = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
+    let control = if std::env::var_os("MANTA_ARC").is_some() {
+        PathControl::ArcLength {
+            initial_step: ds,
+            min_step: 1e-4 * ds,
+            max_step: ds,
+            kind: ArcLengthKind::Cylindrical,
+        }
+    } else {
+        PathControl::Load { step }
+    };
+    let mut popts = PathOptions {
+        max_steps: opts.max_steps,
+        locate_critical: false,
+        probe_limit_points: false,
+        check_jumps: false,
+        ..PathOptions::default()
+    };
+    popts.newton.max_iter = 20;
+    let mut raw: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
+    let result = trace_path(&mut model, &vec![0.0; n], 0.0, control, &popts, &mut |p| {
+        raw.push((p.u.clone(), p.lambda, p.negative_pivots));
+        if p.lambda >= depth {
+            StepDecision::Stop
+        } else {
+            StepDecision::Continue
+        }
+    });
+    let mut curve = Vec::with_capacity(raw.len());
+    let mut states = Vec::with_capacity(raw.len());
+    for (u, lambda, negative_pivots) in &raw {
+        let r = model
+            .full_residual(u, *lambda)
+            .map_err(|e| StudyError::solve("indentation (reaction)", e.to_string()))?;
+        let (em, eb) = model.strain_energy(u, *lambda)?;
+        let force: f64 = patch.iter().map(|&k| -r[3 * k + 2]).sum();
+        curve.push(CurvePoint {
+            displacement_mm: *lambda,
+            force_n: force,
+            energy_mj: em + eb,
+            negative_pivots: *negative_pivots,
+        });
+        states.push(model.full_displacement(u, *lambda));
+    }
+    let termination = match &result.termination {
+        Termination::ObserverStopped => "completed".to_string(),
+        Termination::NotConverged {
+            step,
+            lambda,
+            residual_norm,
+            reason,
+        } => {
+            format!("not converged at step {step}, displacement {lambda:.4} mm, residual {residual_norm:.3e} N: {reason}")
+        }
+        other => format!("{other:?}"),
+    };
+    let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
+    let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
+    let features = curve_features(&d, &f, 1e-3);
+
+    // release the inverted zero-force state and certify it
+    let mut inverted = None;
+    if let Some((k, s)) = features.inverted_crossing {
+        let guess = interpolate(&states[k], &states[k + 1], s);
+        let mut released = cell.released_model(&mesh)?;
+        let mut u = guess;
+        let mut lambda = 0.0;
+        let nopts = NewtonOptions {
+            max_iter: 40,
+            ..NewtonOptions::default()
+        };
+        if newton_solve(&mut released, &mut u, &mut lambda, None, &nopts).is_ok() {
+            let cert = stability_certificate(&mut released, &u, 0.0, &StabilityOptions::default())
+                .map_err(|e| StudyError::solve("stability certificate", e.to_string()))?;
+            let apex = mesh.apex_nodes[0];
+            let apex_d = -u[3 * apex + 2];
+            let (em, eb) = released.strain_energy(&u, 0.0)?;
+            inverted = Some(InvertedState {
+                apex_displacement_mm: apex_d,
+                energy_mj: em + eb,
+                negative_pivots: cert.negative,
+                smallest_eigenvalues: cert.eigenvalues.clone(),
+                stable: cert.stable && apex_d > cell.height,
+            });
+        }
+    }
+    let classification = classify(&features, inverted.as_ref().map(|s| s.stable));
+    let energy_barrier_mj = features
+        .barrier_crossing
+        .map(|(k, s)| curve[k].energy_mj + s * (curve[k + 1].energy_mj - curve[k].energy_mj));
+    Ok(IndentationResult {
+        nodes: model.num_nodes(),
+        dofs: n,
+        newton_iterations: result.total_iterations,
+        wall_s: start.elapsed().as_secs_f64(),
+        termination,
+        min_angle_deg: mesh.min_angle_deg,
+        curve,
+        states,
+        features,
+        classification,
+        inverted,
+        energy_barrier_mj,
+        mesh,
+    })
+}

@@ -1,0 +1,8 @@
+//! The dome unit-cell studies: indentation, pneumatic inversion, classification, maps.
+
+pub mod cell;
+pub mod classify;
+pub mod indentation;
+
+pub use cell::{DomeCell, EdgeSupport, MaterialLaw};
+pub use classify::{classify, curve_features, Classification, CurveFeatures};
