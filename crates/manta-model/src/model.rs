@@ -576,6 +576,15 @@ impl ShellModel {
             .collect();
         let mut out = vec![0.0; v.len()];
         self.assembler.assemble(&mut out, None, |e, local| {
+            // only elements touching a non-zero entry of v contribute (v is often sparse:
+            // the prescribed displacements of a few nodes)
+            if local
+                .nodes
+                .iter()
+                .all(|&n| v[3 * n] == 0.0 && v[3 * n + 1] == 0.0 && v[3 * n + 2] == 0.0)
+            {
+                return Ok(());
+            }
             let mut tmp = LocalContribution {
                 nodes: local.nodes.clone(),
                 ..Default::default()
