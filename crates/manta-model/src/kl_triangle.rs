@@ -668,6 +668,7 @@ mod tests {
                         worst_h = worst_h.max((fd - h[r * nd + d]).abs() / hmax);
                     }
                 }
+                println!("{material:?}: gradient error {worst_g:.2e}, Hessian error {worst_h:.2e}");
                 assert!(worst_g < 1e-7, "{material:?}: gradient error {worst_g:e}");
                 assert!(worst_h < 1e-6, "{material:?}: Hessian error {worst_h:e}");
                 for r in 0..nd {

@@ -184,10 +184,10 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
             let up: Vec<f64> = lo0.u.iter().zip(&du).map(|(a, d)| a + t * d).collect();
             let lp = lo0.lambda + t * dl;
             bisections += 1;
-            let outcome = if du_norm > 0.0 {
+            let cylinder = if du_norm > 0.0 {
                 // cylinder ‖u - u_lo‖ = t ‖Δu‖ around the first bracket point
                 let mut c = ArcLengthConstraint::new(ArcLengthKind::Cylindrical, t * du_norm, 0.0);
-                newton_core(
+                Some(newton_core(
                     problem,
                     tangent,
                     &lo0.u,
@@ -197,7 +197,19 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
                     Some(&mut c),
                     &newton,
                     None,
-                )
+                ))
+            } else {
+                None
+            };
+            // Near a multiple bifurcation the cylinder may have no real intersection with the
+            // path; a path that is monotone in the load factor is then bisected in λ.
+            let outcome = if let Some(Ok(o)) = cylinder {
+                Ok(o)
+            } else if dl == 0.0 {
+                match cylinder {
+                    Some(result) => result,
+                    None => break,
+                }
             } else {
                 let mut c = LoadControl { target: lp };
                 newton_core(

@@ -158,12 +158,13 @@ pub(crate) fn interpolate_at(x: &[f64], y: &[f64], at: f64, from: usize) -> Opti
 pub(crate) fn debug_path(problem: &str, result: &manta_solvers::PathResult) {
     if std::env::var_os("MANTA_DEBUG").is_some() {
         eprintln!(
-            "problem {problem}: {} points, {} Newton iterations, {} cuts, {:?}, critical points {:?}",
+            "problem {problem}: {} points, {} Newton iterations, {} cuts, {:?}, critical points {:?}, warnings {:?}",
             result.points.len(),
             result.total_iterations,
             result.step_cuts,
             result.termination,
-            result.critical_points.iter().map(|c| (c.lambda_estimate, c.kind, c.bisections, c.negative_before, c.negative_after)).collect::<Vec<_>>()
+            result.critical_points.iter().map(|c| (c.lambda_estimate, c.kind, c.bisections, c.negative_before, c.negative_after, c.located, c.bracket_lambda)).collect::<Vec<_>>(),
+            result.warnings
         );
     }
 }

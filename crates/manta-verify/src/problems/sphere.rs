@@ -216,21 +216,51 @@ pub fn run_external_pressure(fidelity: Fidelity) -> Result<Vec<VerifyRecord>, Ve
         &mut |_| StepDecision::Continue,
     );
     crate::debug_path("10", &result);
-    let (computed, kind, before, after) = match result.termination {
+    // Many modes cross at once on the sphere, where bisection on a cylinder is fragile: re-trace
+    // the bracketing step with steps of a tenth and take the first bracket found.
+    let (computed, kind, before, after, bracket) = match result.termination {
         Termination::CriticalPoint { index } => {
             let c = &result.critical_points[index];
-            (
+            let coarse = (
                 c.lambda_estimate,
                 Some(c.kind),
                 c.negative_before,
                 c.negative_after,
-            )
+                c.bracket_lambda,
+            );
+            let p0 = &result.points[c.between.0];
+            let width = result.points[c.between.1].lambda - p0.lambda;
+            let fine = trace_path(
+                &mut model,
+                &p0.u,
+                p0.lambda,
+                PathControl::Load { step: 0.1 * width },
+                &opts,
+                &mut |_| StepDecision::Continue,
+            );
+            crate::debug_path("10 (refined)", &fine);
+            match fine.termination {
+                Termination::CriticalPoint { index } => {
+                    let f = &fine.critical_points[index];
+                    (
+                        f.lambda_estimate,
+                        Some(f.kind),
+                        f.negative_before,
+                        f.negative_after,
+                        f.bracket_lambda,
+                    )
+                }
+                _ => coarse,
+            }
         }
-        _ => (f64::NAN, None, 0, 0),
+        _ => (f64::NAN, None, 0, 0, (f64::NAN, f64::NAN)),
     };
     let mut rec = VerifyRecord::new(
         "10 sphere under external pressure",
-        &format!("p/p_cl at the first critical point ({kind:?}, pivots {before}->{after}), R/t=25"),
+        &format!(
+            "p/p_cl at the first critical point ({kind:?}, pivots {before}->{after}, bracket {:.4}..{:.4}), R/t=25",
+            bracket.0, bracket.1
+        ),
         1.0,
         computed,
         0.05,
