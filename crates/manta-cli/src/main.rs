@@ -1,6 +1,8 @@
 //! `manta`: design, simulate and verify multistable soft robots made of pneumatic domes.
 
 mod bench;
+mod dome;
+mod dome_map;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,27 @@ enum Command {
     Verify(verify::VerifyArgs),
     /// Time assembly, numeric factorisation and one Newton iteration at several model sizes.
     Bench(BenchArgs),
+    /// Indentation test of one dome unit cell: force-displacement curve, classification
+    /// (monostable / metastable / bistable), plots, ParaView series and a JSON summary.
+    Dome(DomeCommand),
+    /// Run a scenario file (TOML, `study = "dome"` with a `[dome]` table); flags override it.
+    Run(dome::RunArgs),
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct DomeCommand {
+    #[command(subcommand)]
+    sub: Option<DomeSub>,
+    #[command(flatten)]
+    args: dome::DomeArgs,
+}
+
+#[derive(Subcommand)]
+enum DomeSub {
+    /// Classification map over ranges of h and t (points in parallel, resumable), CSV and a
+    /// PNG/SVG map with the shallow-shell lambda contours.
+    Map(dome_map::MapArgs),
 }
 
 #[derive(clap::Args)]
@@ -41,6 +64,12 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Verify(args) => verify::run(&args),
+        Command::Dome(DomeCommand {
+            sub: Some(DomeSub::Map(map)),
+            ..
+        }) => dome_map::run(&map),
+        Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
+        Command::Run(args) => dome::run_file(&args),
         Command::Bench(args) => {
             if args.repeats == 0 || args.dofs.iter().any(|&d| d < 300) {
                 Err(anyhow::anyhow!(

@@ -26,6 +26,8 @@ pub struct CurveFeatures {
     /// Index of the segment of the first falling zero crossing after the peak (the unstable
     /// equilibrium at the top of the energy barrier).
     pub barrier_crossing: Option<(usize, f64)>,
+    /// Every zero crossing with rising force after the barrier (candidate inverted states).
+    pub rising_crossings: Vec<(usize, f64)>,
 }
 
 /// Locates peak, minimum and zero crossings. A sample counts as a local maximum when the force
@@ -54,19 +56,21 @@ pub fn curve_features(displacement: &[f64], force: &[f64], tolerance: f64) -> Cu
     }
     for k in 1..n {
         let (f0, f1) = (force[k - 1], force[k]);
-        if (f0 > 0.0 && f1 <= 0.0) || (f0 < 0.0 && f1 >= 0.0) || (f0 == 0.0 && f1 != 0.0 && k > 1) {
+        if (f0 > 0.0 && f1 <= 0.0) || (f0 < 0.0 && f1 >= 0.0) {
             let s = if f1 == f0 { 0.0 } else { f0 / (f0 - f1) };
             let d = displacement[k - 1] + s * (displacement[k] - displacement[k - 1]);
             out.zero_crossings.push(d);
             if let Some(p) = peak_index {
+                // falling or rising in the displacement (the path may run backwards in d)
+                let slope = (f1 - f0) / (displacement[k] - displacement[k - 1]);
                 if k > p {
-                    if f1 < f0 && out.barrier_crossing.is_none() {
+                    if slope < 0.0 && out.barrier_crossing.is_none() {
                         out.barrier_crossing = Some((k - 1, s));
-                    } else if f1 > f0
-                        && out.barrier_crossing.is_some()
-                        && out.inverted_crossing.is_none()
-                    {
-                        out.inverted_crossing = Some((k - 1, s));
+                    } else if slope > 0.0 && out.barrier_crossing.is_some() {
+                        out.rising_crossings.push((k - 1, s));
+                        if out.inverted_crossing.is_none() {
+                            out.inverted_crossing = Some((k - 1, s));
+                        }
                     }
                 }
             }

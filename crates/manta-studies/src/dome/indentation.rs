@@ -86,36 +86,128 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     let n = model.num_dofs();
     let depth = opts.depth_factor * cell.height;
     let step = cell.height / opts.steps_per_height;
-    let u_lin = linear_response(&mut model, step)
-        .map_err(|e| StudyError::solve("indentation (linear response)", e.to_string()))?;
-    let ds = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
-    let control = if std::env::var_os("MANTA_ARC").is_some() {
-        PathControl::ArcLength {
-            initial_step: ds,
-            min_step: 1e-4 * ds,
-            max_step: ds,
-            kind: ArcLengthKind::Cylindrical,
-        }
-    } else {
-        PathControl::Load { step }
-    };
     let mut popts = PathOptions {
         max_steps: opts.max_steps,
         locate_critical: false,
         probe_limit_points: false,
-        check_jumps: false,
         ..PathOptions::default()
     };
     popts.newton.max_iter = 20;
-    let mut raw: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
-    let result = trace_path(&mut model, &vec![0.0; n], 0.0, control, &popts, &mut |p| {
-        raw.push((p.u.clone(), p.lambda, p.negative_pivots));
-        if p.lambda >= depth {
-            StepDecision::Stop
-        } else {
-            StepDecision::Continue
+    // Displacement control; where it finds no nearby equilibrium (a snap-back in the
+    // displacement) the snap-back is traced by arc-length until the displacement has passed
+    // the failure point on a stable branch, then displacement control resumes.
+    let mut raw: Vec<(Vec<f64>, f64, Option<usize>)> = vec![(vec![0.0; n], 0.0, Some(0))];
+    let mut total_iterations = 0;
+    let mut termination = String::from("completed");
+    let mut arc_segments = 0usize;
+    let mut jumps: Vec<f64> = Vec::new();
+    loop {
+        let (u0, l0, _) = raw.last().cloned().expect("start point");
+        if l0 >= depth || raw.len() > opts.max_steps {
+            break;
         }
-    });
+        let mut seg: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
+        let result = trace_path(
+            &mut model,
+            &u0,
+            l0,
+            PathControl::Load { step },
+            &popts,
+            &mut |p| {
+                seg.push((p.u.clone(), p.lambda, p.negative_pivots));
+                if p.lambda >= depth {
+                    StepDecision::Stop
+                } else {
+                    StepDecision::Continue
+                }
+            },
+        );
+        total_iterations += result.total_iterations;
+        raw.extend(seg.into_iter().skip(1));
+        let Termination::NotConverged {
+            step: k,
+            lambda,
+            residual_norm,
+            reason,
+        } = &result.termination
+        else {
+            break;
+        };
+        // snap-back: arc-length from the last converged point
+        let (u1, l1, _) = raw.last().cloned().expect("converged point");
+        let failed_at = l1;
+        let ds = if raw.len() >= 2 {
+            let (ua, _, _) = &raw[raw.len() - 2];
+            u1.iter()
+                .zip(ua)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                .max(1e-9)
+        } else {
+            let u_lin = linear_response(&mut model, step)
+                .map_err(|e| StudyError::solve("indentation (linear response)", e.to_string()))?;
+            u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-9)
+        };
+        arc_segments += 1;
+        let control = PathControl::ArcLength {
+            initial_step: 0.5 * ds,
+            min_step: 1e-4 * ds,
+            max_step: ds,
+            kind: ArcLengthKind::Cylindrical,
+        };
+        let mut seg: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
+        let arc_opts = PathOptions {
+            max_steps: 40,
+            ..popts
+        };
+        let result = trace_path(&mut model, &u1, l1, control, &arc_opts, &mut |p| {
+            seg.push((p.u.clone(), p.lambda, p.negative_pivots));
+            let passed = p.lambda >= failed_at + step && p.negative_pivots == Some(0);
+            if passed || p.lambda >= depth || p.lambda < -0.5 * depth {
+                StepDecision::Stop
+            } else {
+                StepDecision::Continue
+            }
+        });
+        total_iterations += result.total_iterations;
+        let progressed = seg.last().is_some_and(|(_, l, _)| *l > failed_at);
+        if progressed && matches!(result.termination, Termination::ObserverStopped) {
+            raw.extend(seg.into_iter().skip(1));
+            continue;
+        }
+        // The arc-length could not follow the snap-back (branches too close): let the
+        // displacement-controlled corrector jump to the next stable branch, as a
+        // displacement-controlled test machine does, and say so.
+        let jump_opts = PathOptions {
+            check_jumps: false,
+            max_steps: 1,
+            ..popts
+        };
+        let mut seg: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
+        let result = trace_path(
+            &mut model,
+            &u1,
+            l1,
+            PathControl::Load { step },
+            &jump_opts,
+            &mut |p| {
+                seg.push((p.u.clone(), p.lambda, p.negative_pivots));
+                StepDecision::Continue
+            },
+        );
+        total_iterations += result.total_iterations;
+        if seg.len() >= 2 && !matches!(result.termination, Termination::NotConverged { .. }) {
+            jumps.push(l1);
+            raw.extend(seg.into_iter().skip(1));
+            continue;
+        }
+        termination = format!(
+            "displacement control stopped at step {k}, displacement {lambda:.4} mm, residual {residual_norm:.3e} N ({reason}); neither arc-length nor a jump passed the snap-back: {:?}",
+            result.termination
+        );
+        break;
+    }
     let mut curve = Vec::with_capacity(raw.len());
     let mut states = Vec::with_capacity(raw.len());
     for (u, lambda, negative_pivots) in &raw {
@@ -132,25 +224,21 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         });
         states.push(model.full_displacement(u, *lambda));
     }
-    let termination = match &result.termination {
-        Termination::ObserverStopped => "completed".to_string(),
-        Termination::NotConverged {
-            step,
-            lambda,
-            residual_norm,
-            reason,
-        } => {
-            format!("not converged at step {step}, displacement {lambda:.4} mm, residual {residual_norm:.3e} N: {reason}")
-        }
-        other => format!("{other:?}"),
-    };
+    if termination == "completed" && (arc_segments > 0 || !jumps.is_empty()) {
+        termination = format!(
+            "completed ({} snap-back(s) traced by arc-length, jumps at displacement {:?} mm)",
+            arc_segments - jumps.len(),
+            jumps
+        );
+    }
     let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
     let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
     let features = curve_features(&d, &f, 1e-3);
 
     // release the inverted zero-force state and certify it
-    let mut inverted = None;
-    if let Some((k, s)) = features.inverted_crossing {
+    let mut inverted: Option<InvertedState> = None;
+    // Release each zero-force candidate on the inverted side until one is a stable inverted state.
+    for &(k, s) in &features.rising_crossings {
         let guess = interpolate(&states[k], &states[k + 1], s);
         let mut released = cell.released_model(&mesh)?;
         let mut u = guess;
@@ -159,19 +247,27 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             max_iter: 40,
             ..NewtonOptions::default()
         };
-        if newton_solve(&mut released, &mut u, &mut lambda, None, &nopts).is_ok() {
-            let cert = stability_certificate(&mut released, &u, 0.0, &StabilityOptions::default())
-                .map_err(|e| StudyError::solve("stability certificate", e.to_string()))?;
-            let apex = mesh.apex_nodes[0];
-            let apex_d = -u[3 * apex + 2];
-            let (em, eb) = released.strain_energy(&u, 0.0)?;
-            inverted = Some(InvertedState {
-                apex_displacement_mm: apex_d,
-                energy_mj: em + eb,
-                negative_pivots: cert.negative,
-                smallest_eigenvalues: cert.eigenvalues.clone(),
-                stable: cert.stable && apex_d > cell.height,
-            });
+        if newton_solve(&mut released, &mut u, &mut lambda, None, &nopts).is_err() {
+            continue;
+        }
+        let cert = stability_certificate(&mut released, &u, 0.0, &StabilityOptions::default())
+            .map_err(|e| StudyError::solve("stability certificate", e.to_string()))?;
+        let apex = mesh.apex_nodes[0];
+        let apex_d = -u[3 * apex + 2];
+        let (em, eb) = released.strain_energy(&u, 0.0)?;
+        let state = InvertedState {
+            apex_displacement_mm: apex_d,
+            energy_mj: em + eb,
+            negative_pivots: cert.negative,
+            smallest_eigenvalues: cert.eigenvalues.clone(),
+            stable: cert.stable && apex_d > cell.height,
+        };
+        let stable = state.stable;
+        if inverted.is_none() || stable {
+            inverted = Some(state);
+        }
+        if stable {
+            break;
         }
     }
     let classification = classify(&features, inverted.as_ref().map(|s| s.stable));
@@ -181,7 +277,7 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     Ok(IndentationResult {
         nodes: model.num_nodes(),
         dofs: n,
-        newton_iterations: result.total_iterations,
+        newton_iterations: total_iterations,
         wall_s: start.elapsed().as_secs_f64(),
         termination,
         min_angle_deg: mesh.min_angle_deg,

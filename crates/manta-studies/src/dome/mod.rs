@@ -3,6 +3,9 @@
 pub mod cell;
 pub mod classify;
 pub mod indentation;
+pub mod map;
+pub mod pneumatic;
+pub mod report;
 
 pub use cell::{DomeCell, EdgeSupport, MaterialLaw};
 pub use classify::{classify, curve_features, Classification, CurveFeatures};

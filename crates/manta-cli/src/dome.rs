@@ -1,0 +1,382 @@
+//! `manta dome` (one dome unit cell: indentation test, classification, result files) and
+//! `manta run FILE.toml` (the same study from a scenario file; flags override the file).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use manta_studies::dome::indentation::{self, IndentationOptions};
+use manta_studies::dome::pneumatic::{self, PneumaticOptions};
+use manta_studies::dome::report::{self, DomeSummary, PneumaticSummary};
+use manta_studies::dome::{DomeCell, EdgeSupport, MaterialLaw};
+use manta_studies::StudyError;
+use serde::Deserialize;
+
+/// Default output directory.
+const DEFAULT_OUT: &str = "out/dome";
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum EdgeArg {
+    Clamped,
+    Pinned,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum MaterialArg {
+    Svk,
+    NeoHookean,
+}
+
+/// Parameters of the dome cell; every flag left out keeps the default (or the scenario file's
+/// value with `manta run`).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct DomeFlags {
+    /// Dome apex height h (mm) [default: 6.5].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    height: Option<f64>,
+    /// Sheet and dome thickness t (mm) [default: 0.75].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    thickness: Option<f64>,
+    /// Dome base radius R (mm), R < UC/2 [default: 8].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    radius: Option<f64>,
+    /// Unit-cell side UC (mm) [default: 22].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    cell: Option<f64>,
+    /// Young's modulus E (MPa) [default: 26].
+    #[arg(long, allow_negative_numbers = true, value_name = "MPA")]
+    youngs: Option<f64>,
+    /// Poisson's ratio nu, -1 < nu < 0.5 [default: 0.45].
+    #[arg(long, allow_negative_numbers = true, value_name = "NU")]
+    poisson: Option<f64>,
+    /// Radius of the indenter patch at the apex (mm) [default: 1].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    patch_radius: Option<f64>,
+    /// Support of the cell edges [default: clamped].
+    #[arg(long, value_enum)]
+    edge: Option<EdgeArg>,
+    /// Constitutive law [default: svk].
+    #[arg(long, value_enum)]
+    material: Option<MaterialArg>,
+    /// Element size on the dome (mm), at most R/3 [default: 0.8].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    mesh_size: Option<f64>,
+}
+
+impl DomeFlags {
+    /// `base` with every given flag applied.
+    fn apply(&self, mut base: DomeCell) -> DomeCell {
+        let set = |dst: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        };
+        set(&mut base.height, self.height);
+        set(&mut base.thickness, self.thickness);
+        set(&mut base.radius, self.radius);
+        set(&mut base.cell, self.cell);
+        set(&mut base.youngs, self.youngs);
+        set(&mut base.poisson, self.poisson);
+        set(&mut base.patch_radius, self.patch_radius);
+        set(&mut base.mesh_size, self.mesh_size);
+        if let Some(e) = self.edge {
+            base.edge = match e {
+                EdgeArg::Clamped => EdgeSupport::Clamped,
+                EdgeArg::Pinned => EdgeSupport::Pinned,
+            };
+        }
+        if let Some(m) = self.material {
+            base.material = match m {
+                MaterialArg::Svk => MaterialLaw::Svk,
+                MaterialArg::NeoHookean => MaterialLaw::NeoHookean,
+            };
+        }
+        base
+    }
+}
+
+/// Flags of `manta dome` (also accepted by `manta run`, where they override the file).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct DomeArgs {
+    #[command(flatten)]
+    cell: DomeFlags,
+    /// Also run the pneumatic inversion test (chamber pressurised, then vented).
+    #[arg(long)]
+    pneumatic: bool,
+    /// Output directory [default: out/dome].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the summary as JSON on stdout (and nothing else on stdout).
+    #[arg(long)]
+    json: bool,
+    /// No progress indicator.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+/// `manta run FILE.toml [flags]`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RunArgs {
+    /// Scenario file (TOML): `study = "dome"`, optional `pneumatic`, `out`, and a `[dome]`
+    /// table with the cell parameters.
+    file: PathBuf,
+    #[command(flatten)]
+    args: DomeArgs,
+}
+
+/// Top level of a scenario file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Scenario {
+    study: String,
+    #[serde(default)]
+    pneumatic: bool,
+    out: Option<PathBuf>,
+    #[serde(default)]
+    dome: DomeCell,
+}
+
+/// `manta dome`.
+pub fn run_dome(args: &DomeArgs) -> Result<i32> {
+    let cell = args.cell.apply(DomeCell::default());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
+    study(&cell, args.pneumatic, &out, args.json, args.quiet)
+}
+
+/// `manta run FILE.toml`.
+pub fn run_file(run: &RunArgs) -> Result<i32> {
+    let scenario = read_scenario(&run.file)?;
+    if scenario.study != "dome" {
+        bail!(
+            "{}: invalid study = \"{}\": expected \"dome\"",
+            run.file.display(),
+            scenario.study
+        );
+    }
+    let args = &run.args;
+    let cell = args.cell.apply(scenario.dome);
+    let pneumatic = args.pneumatic || scenario.pneumatic;
+    let out = args
+        .out
+        .clone()
+        .or(scenario.out)
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
+    study(&cell, pneumatic, &out, args.json, args.quiet)
+}
+
+fn read_scenario(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    toml::from_str::<Scenario>(&text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| {
+                format!(
+                    ":{}",
+                    1 + text[..s.start.min(text.len())].matches('\n').count()
+                )
+            })
+            .unwrap_or_default();
+        anyhow!(
+            "{}{line}: {}",
+            path.display(),
+            e.message().trim().replace('\n', " ")
+        )
+    })
+}
+
+/// A user error (exit code 2, via `main`) or a failed study (exit code 1).
+fn study_error(e: StudyError) -> Result<i32> {
+    match e {
+        StudyError::Invalid(_) | StudyError::Design(_) => Err(anyhow!("{e}")),
+        other => {
+            eprintln!("error: {other}");
+            Ok(1)
+        }
+    }
+}
+
+fn spinner(hidden: bool) -> ProgressBar {
+    if hidden || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(120));
+    bar
+}
+
+fn study(cell: &DomeCell, pneumatic: bool, out: &Path, json: bool, quiet: bool) -> Result<i32> {
+    // StudyError's Display already holds the whole message (no source chain in the output)
+    cell.validate(pneumatic).map_err(|e| anyhow!("{e}"))?;
+    let bar = spinner(quiet || json);
+    bar.set_message(format!(
+        "indenting dome h = {} mm, t = {} mm, R = {} mm",
+        cell.height, cell.thickness, cell.radius
+    ));
+    let result = indentation::run(cell, &IndentationOptions::default());
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => return study_error(e),
+    };
+    let mut files = match report::write_indentation(&result, cell, out) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: writing results to {}: {e}", out.display());
+            return Ok(1);
+        }
+    };
+    let mut summary = DomeSummary::from_indentation(&result, cell);
+    let mut code = 0;
+    if pneumatic {
+        let bar = spinner(quiet || json);
+        bar.set_message("pneumatic inversion (pressure, volume control, vent)");
+        let pneu = pneumatic::run(cell, &PneumaticOptions::default());
+        bar.finish_and_clear();
+        match pneu {
+            Ok(p) => {
+                summary.pneumatic = Some(PneumaticSummary::from_result(&p));
+                for note in p.stages.iter().filter(|n| n.outcome != "completed") {
+                    eprintln!(
+                        "note: pneumatic stage {} ended: {} {}",
+                        note.stage, note.outcome, note.message
+                    );
+                }
+                match report::write_pneumatic(&p, cell, out) {
+                    Ok(f) => files.extend(f),
+                    Err(e) => {
+                        eprintln!("error: writing pneumatic results to {}: {e}", out.display());
+                        code = 1;
+                    }
+                }
+            }
+            Err(e) => {
+                eprintln!("error: pneumatic test: {e}");
+                summary.pneumatic = Some(PneumaticSummary {
+                    inversion_pressure_kpa: None,
+                    vented_final_state: None,
+                });
+                code = 1;
+            }
+        }
+        if let Err(e) = report::write_summary(&summary, out) {
+            eprintln!("error: writing the summary to {}: {e}", out.display());
+            code = 1;
+        }
+    }
+    if json {
+        println!("{}", manta_output::to_json_pretty(&summary));
+        if !summary.completed() {
+            eprintln!(
+                "note: the indentation path ended early ({})",
+                summary.termination
+            );
+        }
+    } else {
+        print_summary(&summary, &files, out);
+    }
+    Ok(code)
+}
+
+fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
+    match v {
+        Some(v) => format!("{v:.digits$} {unit}"),
+        None => "-".into(),
+    }
+}
+
+fn print_summary(s: &DomeSummary, files: &[PathBuf], out: &Path) {
+    let c = &s.input;
+    let mut rows: Vec<(&str, String)> = vec![
+        (
+            "dome",
+            format!(
+                "h = {} mm, t = {} mm, R = {} mm, UC = {} mm, E = {} MPa, nu = {}, {:?}, {:?} edges",
+                c.height, c.thickness, c.radius, c.cell, c.youngs, c.poisson, c.material, c.edge
+            ),
+        ),
+        ("classification", s.classification.clone()),
+        (
+            "peak force",
+            match (s.peak_force_n, s.peak_displacement_mm) {
+                (Some(f), Some(d)) => format!("{f:.4} N at {d:.3} mm"),
+                _ => "- (no force maximum)".into(),
+            },
+        ),
+        (
+            "minimum force",
+            match (s.min_force_n, s.min_force_displacement_mm) {
+                (Some(f), Some(d)) => format!("{f:.4} N at {d:.3} mm"),
+                _ => "-".into(),
+            },
+        ),
+        (
+            "zero-force crossings",
+            if s.zero_crossings_mm.is_empty() {
+                "-".into()
+            } else {
+                let v: Vec<String> = s
+                    .zero_crossings_mm
+                    .iter()
+                    .map(|d| format!("{d:.3}"))
+                    .collect();
+                format!("{} mm", v.join(", "))
+            },
+        ),
+        (
+            "inverted state stable",
+            if s.inverted_state_stable { "yes" } else { "no" }.into(),
+        ),
+        ("energy barrier", opt(s.energy_barrier_mj, 4, "mJ")),
+        ("inverted energy", opt(s.inverted_energy_mj, 4, "mJ")),
+        (
+            "mesh",
+            format!(
+                "{} nodes, {} dofs, min angle {}",
+                s.nodes,
+                s.dofs,
+                opt(s.min_angle_deg, 1, "deg")
+            ),
+        ),
+        (
+            "solve",
+            format!(
+                "{} Newton iterations, {}",
+                s.newton_iterations,
+                opt(s.wall_s, 2, "s")
+            ),
+        ),
+        ("path", s.termination.clone()),
+    ];
+    if let Some(p) = &s.pneumatic {
+        rows.push((
+            "inversion pressure",
+            opt(p.inversion_pressure_kpa, 3, "kPa"),
+        ));
+        rows.push((
+            "after venting",
+            p.vented_final_state.clone().unwrap_or_else(|| "-".into()),
+        ));
+    }
+    for (k, v) in &rows {
+        println!("{k:<22} {v}");
+    }
+    if !s.completed() {
+        println!(
+            "\nnote: the indentation path ended early; the results cover the path up to there."
+        );
+    }
+    println!("\nfiles written to {}:", out.display());
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
