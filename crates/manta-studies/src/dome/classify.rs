@@ -26,14 +26,22 @@ pub struct CurveFeatures {
     /// Index of the segment of the first falling zero crossing after the peak (the unstable
     /// equilibrium at the top of the energy barrier).
     pub barrier_crossing: Option<(usize, f64)>,
-    /// Every zero crossing with rising force after the barrier (candidate inverted states).
+    /// Every zero crossing with rising force after the peak (candidate inverted states).
     pub rising_crossings: Vec<(usize, f64)>,
 }
 
 /// Locates peak, minimum and zero crossings. A sample counts as a local maximum when the force
 /// falls afterwards by more than `tolerance` (relative to the peak), which ignores numerical
 /// wiggles on monotone curves.
-pub fn curve_features(displacement: &[f64], force: &[f64], tolerance: f64) -> CurveFeatures {
+///
+/// `breaks` lists curve indices `k` whose segment `k - 1 -> k` is not an equilibrium path (a
+/// jump at fixed displacement): no zero crossing is interpolated across it.
+pub fn curve_features(
+    displacement: &[f64],
+    force: &[f64],
+    tolerance: f64,
+    breaks: &[usize],
+) -> CurveFeatures {
     let n = displacement.len().min(force.len());
     let mut out = CurveFeatures::default();
     if n < 2 {
@@ -56,6 +64,9 @@ pub fn curve_features(displacement: &[f64], force: &[f64], tolerance: f64) -> Cu
     }
     for k in 1..n {
         let (f0, f1) = (force[k - 1], force[k]);
+        if breaks.contains(&k) {
+            continue;
+        }
         if (f0 > 0.0 && f1 <= 0.0) || (f0 < 0.0 && f1 >= 0.0) {
             let s = if f1 == f0 { 0.0 } else { f0 / (f0 - f1) };
             let d = displacement[k - 1] + s * (displacement[k] - displacement[k - 1]);
@@ -66,7 +77,7 @@ pub fn curve_features(displacement: &[f64], force: &[f64], tolerance: f64) -> Cu
                 if k > p {
                     if slope < 0.0 && out.barrier_crossing.is_none() {
                         out.barrier_crossing = Some((k - 1, s));
-                    } else if slope > 0.0 && out.barrier_crossing.is_some() {
+                    } else if slope > 0.0 {
                         out.rising_crossings.push((k - 1, s));
                         if out.inverted_crossing.is_none() {
                             out.inverted_crossing = Some((k - 1, s));
@@ -134,7 +145,7 @@ mod tests {
     #[test]
     fn monotone_curve_is_monostable() {
         let (d, f) = sample(|x| x + 0.1 * x * x);
-        let c = curve_features(&d, &f, 1e-3);
+        let c = curve_features(&d, &f, 1e-3, &[]);
         assert!(c.peak.is_none() && c.zero_crossings.is_empty());
         assert_eq!(classify(&c, None), Classification::Monostable);
     }
@@ -143,7 +154,7 @@ mod tests {
     fn bistable_cubic_has_three_zero_crossings() {
         // F = x (x - 3)(x - 7): zeros at 0 (start), 3 (barrier) and 7 (inverted)
         let (d, f) = sample(|x| x * (x - 3.0) * (x - 7.0));
-        let c = curve_features(&d, &f, 1e-3);
+        let c = curve_features(&d, &f, 1e-3, &[]);
         let (dp, _) = c.peak.unwrap();
         assert!((dp - 1.30).abs() < 0.06, "peak at {dp}");
         assert_eq!(c.zero_crossings.len(), 2);
@@ -160,8 +171,20 @@ mod tests {
     #[test]
     fn peak_without_zero_force_is_metastable() {
         let (d, f) = sample(|x| x * (x - 3.0) * (x - 7.0) + 40.0);
-        let c = curve_features(&d, &f, 1e-3);
+        let c = curve_features(&d, &f, 1e-3, &[]);
         assert!(c.peak.is_some() && c.inverted_crossing.is_none());
         assert_eq!(classify(&c, None), Classification::Metastable);
+    }
+
+    #[test]
+    fn no_zero_crossing_is_interpolated_across_a_jump() {
+        // rises to a peak, jumps from +1 to -1 at d = 2, then rises through zero at d = 3
+        let d = [0.0, 1.0, 1.5, 2.0, 2.0, 2.5, 3.0, 3.5];
+        let f = [0.0, 2.0, 1.5, 1.0, -1.0, -0.5, 0.0, 0.5];
+        let with_jump = curve_features(&d, &f, 1e-3, &[4]);
+        assert_eq!(with_jump.zero_crossings, vec![3.0]);
+        assert!(with_jump.barrier_crossing.is_none() && with_jump.inverted_crossing.is_some());
+        let continuous = curve_features(&d, &f, 1e-3, &[]);
+        assert_eq!(continuous.zero_crossings.len(), 2);
     }
 }

@@ -64,6 +64,9 @@ pub struct IndentationResult {
     pub features: CurveFeatures,
     pub classification: Classification,
     pub inverted: Option<InvertedState>,
+    /// Strain energy of the unstable zero-force state (the top of the barrier between ground
+    /// and inverted states); an upper bound (highest traced energy before the inverted state)
+    /// when the path jumped over that state.
     pub energy_barrier_mj: Option<f64>,
     pub nodes: usize,
     pub dofs: usize,
@@ -71,6 +74,9 @@ pub struct IndentationResult {
     pub wall_s: f64,
     /// Why the path ended ("completed" when the final depth was reached).
     pub termination: String,
+    /// Curve indices reached by a jump (a snap-through at fixed displacement): the segment
+    /// `k - 1 -> k` is not an equilibrium path.
+    pub jump_ends: Vec<usize>,
     pub mesh: DesignMesh,
     pub min_angle_deg: f64,
 }
@@ -101,6 +107,7 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     let mut termination = String::from("completed");
     let mut arc_segments = 0usize;
     let mut jumps: Vec<f64> = Vec::new();
+    let mut jump_ends: Vec<usize> = Vec::new();
     loop {
         let (u0, l0, _) = raw.last().cloned().expect("start point");
         if l0 >= depth || raw.len() > opts.max_steps {
@@ -199,6 +206,7 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         total_iterations += result.total_iterations;
         if seg.len() >= 2 && !matches!(result.termination, Termination::NotConverged { .. }) {
             jumps.push(l1);
+            jump_ends.push(raw.len());
             raw.extend(seg.into_iter().skip(1));
             continue;
         }
@@ -233,7 +241,7 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     }
     let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
     let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
-    let features = curve_features(&d, &f, 1e-3);
+    let features = curve_features(&d, &f, 1e-3, &jump_ends);
 
     // release the inverted zero-force state and certify it
     let mut inverted: Option<InvertedState> = None;
@@ -271,13 +279,24 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         }
     }
     let classification = classify(&features, inverted.as_ref().map(|s| s.stable));
+    // The unstable zero-force state tops the barrier; where the path jumped over it, the
+    // highest strain energy of the traced states before the inverted state bounds it above.
     let energy_barrier_mj = features
         .barrier_crossing
-        .map(|(k, s)| curve[k].energy_mj + s * (curve[k + 1].energy_mj - curve[k].energy_mj));
+        .map(|(k, s)| curve[k].energy_mj + s * (curve[k + 1].energy_mj - curve[k].energy_mj))
+        .or_else(|| {
+            features.inverted_crossing.map(|(k, _)| {
+                curve[..=k]
+                    .iter()
+                    .map(|c| c.energy_mj)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+        });
     Ok(IndentationResult {
         nodes: model.num_nodes(),
         dofs: n,
         newton_iterations: total_iterations,
+        jump_ends,
         wall_s: start.elapsed().as_secs_f64(),
         termination,
         min_angle_deg: mesh.min_angle_deg,

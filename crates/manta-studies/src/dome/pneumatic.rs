@@ -650,6 +650,62 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
             final_state = None;
         }
     }
+    // Without a traced inverted branch, ask directly whether the inverted dome is an
+    // equilibrium of the vented cell: start Newton from the mirror image of the dome
+    // (z -> -z on the cap) at p = 0 and certify what it converges to.
+    if final_state.is_none() {
+        let mut u: Vec<f64> = vec![0.0; n];
+        for (k, x) in mesh.mesh.nodes.iter().enumerate() {
+            let r = ((x[0] - mesh.mesh.nodes[apex][0]).powi(2)
+                + (x[1] - mesh.mesh.nodes[apex][1]).powi(2))
+            .sqrt();
+            let on_dome = mesh
+                .part
+                .iter()
+                .zip(&mesh.mesh.triangles)
+                .any(|(&p, t)| p == 0 && t.contains(&k));
+            if on_dome && r < cell.radius && x[2] > 0.0 && !model.fixed[3 * k + 2] {
+                u[3 * k + 2] = -2.0 * x[2];
+            }
+        }
+        let mut lambda = 0.0;
+        // far from equilibrium: the directional line search keeps Newton from bouncing
+        let mut nopts = NewtonOptions {
+            max_iter: 100,
+            ..NewtonOptions::default()
+        };
+        nopts.line_search.ratio = 0.8;
+        match newton_solve(&mut model, &mut u, &mut lambda, None, &nopts) {
+            Ok(r) => {
+                iterations += r.iterations;
+                let d = -u[3 * apex + 2];
+                let inverted = d > h;
+                let stable = r.inertia.is_some_and(|i| i.negative == 0 && i.zero == 0);
+                final_state = Some(if inverted && stable {
+                    VentedState::Inverted
+                } else {
+                    VentedState::Ground
+                });
+                stages.push(StageNote::new(
+                    "vent",
+                    "completed",
+                    format!(
+                        "vented state from the mirrored dome at p = 0: apex displacement {d:.3} mm, {} ({})",
+                        if inverted { "inverted" } else { "back at ground" },
+                        if stable { "stable" } else { "not stable: the dome returns to ground" }
+                    ),
+                ));
+                final_u = Some(if inverted && stable { u } else { vec![0.0; n] });
+            }
+            Err(e) => {
+                stages.push(StageNote::new(
+                    "vent",
+                    "failed",
+                    format!("Newton from the mirrored dome at p = 0: {e}"),
+                ));
+            }
+        }
+    }
 
     // ---- certificates of the final state
     let (mut vented_cert, mut sealed_cert, mut final_d, mut final_v) = (None, None, None, None);

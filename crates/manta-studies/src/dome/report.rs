@@ -159,12 +159,17 @@ type Points = Vec<(f64, f64)>;
 /// Force–displacement points split into a stable and an unstable series; the line of each
 /// series is broken (NaN point) where the other one takes over, and each run shares its end
 /// point with the next so the curve stays connected.
-fn split_by_stability(curve: &[CurvePoint]) -> (Points, Points) {
+fn split_by_stability(curve: &[CurvePoint], jump_ends: &[usize]) -> (Points, Points) {
     let gap = (f64::NAN, f64::NAN);
     let mut solid = Vec::new();
     let mut dashed = Vec::new();
     for (k, p) in curve.iter().enumerate() {
         let xy = (p.displacement_mm, p.force_n);
+        if jump_ends.contains(&k) {
+            // a jump is not part of the equilibrium path: break both lines
+            solid.push(gap);
+            dashed.push(gap);
+        }
         // points whose pivots were not counted are drawn with the stable line
         let s = stable(p).unwrap_or(true);
         let (mine, other) = if s {
@@ -183,8 +188,24 @@ fn split_by_stability(curve: &[CurvePoint]) -> (Points, Points) {
 }
 
 fn curve_plot(result: &IndentationResult, cell: &DomeCell) -> LinePlot {
-    let (solid, dashed) = split_by_stability(&result.curve);
+    let (solid, dashed) = split_by_stability(&result.curve, &result.jump_ends);
     let mut series = Vec::new();
+    if !result.jump_ends.is_empty() {
+        let mut jumps = Vec::new();
+        for &k in &result.jump_ends {
+            let (a, b) = (&result.curve[k - 1], &result.curve[k]);
+            jumps.extend([
+                (a.displacement_mm, a.force_n),
+                (b.displacement_mm, b.force_n),
+                (f64::NAN, f64::NAN),
+            ]);
+        }
+        series.push(Series {
+            label: "jump (snap-through at fixed displacement)".into(),
+            points: jumps,
+            style: SeriesStyle::Markers,
+        });
+    }
     if solid.iter().any(|p| p.0.is_finite()) {
         series.push(Series {
             label: "stable (no negative pivot)".into(),
@@ -508,7 +529,7 @@ mod tests {
                 negative_pivots: Some(n),
             })
             .collect();
-        let (solid, dashed) = split_by_stability(&curve);
+        let (solid, dashed) = split_by_stability(&curve, &[]);
         let xs = |v: &[(f64, f64)]| -> Vec<f64> { v.iter().map(|p| p.0).collect() };
         // solid: 0 1 2 | gap | 4 5 ; dashed: 2 3 4 | gap
         let s = xs(&solid);
