@@ -264,14 +264,23 @@ fn curve_plot(result: &IndentationResult, cell: &DomeCell) -> LinePlot {
 
 fn energy_plot(result: &IndentationResult, cell: &DomeCell) -> LinePlot {
     let mut series = vec![Series {
-        label: "strain energy".into(),
+        label: "strain energy (line broken at jumps)".into(),
         points: result
             .curve
             .iter()
-            .map(|p| (p.displacement_mm, p.energy_mj))
+            .enumerate()
+            .flat_map(|(k, p)| {
+                let gap = result
+                    .jump_ends
+                    .contains(&k)
+                    .then_some((f64::NAN, f64::NAN));
+                gap.into_iter()
+                    .chain(std::iter::once((p.displacement_mm, p.energy_mj)))
+            })
             .collect(),
         style: SeriesStyle::Solid,
     }];
+
     if let (Some((k, s)), Some(e)) = (result.features.barrier_crossing, result.energy_barrier_mj) {
         let c = &result.curve;
         let d = c[k].displacement_mm + s * (c[k + 1].displacement_mm - c[k].displacement_mm);
@@ -282,6 +291,12 @@ fn energy_plot(result: &IndentationResult, cell: &DomeCell) -> LinePlot {
         });
     }
     let mut hlines = Vec::new();
+    if let (None, Some(e)) = (result.features.barrier_crossing, result.energy_barrier_mj) {
+        hlines.push((
+            e,
+            format!("energy barrier <= {e:.3} mJ (unstable state jumped over)"),
+        ));
+    }
     if let Some(inv) = &result.inverted {
         hlines.push((
             inv.energy_mj,
