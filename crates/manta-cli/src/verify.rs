@@ -117,6 +117,15 @@ pub fn run(args: &VerifyArgs) -> Result<i32> {
     })
 }
 
+/// Five decimals, or five significant digits in scientific notation for small magnitudes.
+fn number(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-2 {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
 fn print_table(records: &[VerifyRecord]) {
     println!(
         "{:<34} {:<78} {:>11} {:>11} {:>9} {:>6} {:>8} {:>5}  mesh",
@@ -124,11 +133,11 @@ fn print_table(records: &[VerifyRecord]) {
     );
     for r in records {
         println!(
-            "{:<34} {:<78} {:>11.5} {:>11.5} {:>9.2e} {:>6.3} {:>8.2} {:>5}  {}",
+            "{:<34} {:<78} {:>11} {:>11} {:>9.2e} {:>6.3} {:>8.2} {:>5}  {}",
             r.problem,
             r.quantity,
-            r.reference,
-            r.computed,
+            number(r.reference),
+            number(r.computed),
             r.rel_error,
             r.tolerance,
             r.wall_s,
