@@ -17,6 +17,7 @@
 mod error;
 mod mesh;
 mod planar;
+pub mod polygon;
 mod structured;
 mod surfaces;
 mod topology;

@@ -28,3 +28,16 @@ pub fn snap_zero(mut mesh: TriMesh, tol: f64) -> TriMesh {
     }
     mesh
 }
+
+/// Rolls a planar mesh onto the cylinder of radius `r` about the y axis: `x` is the arc length
+/// from the crown, `(x, y) -> (r sin(x/r), y, r cos(x/r))`; nodes on `x = 0` stay exactly on the
+/// plane `x = 0`.
+pub fn roll_onto_cylinder(flat: &TriMesh, r: f64) -> TriMesh {
+    snap_zero(
+        flat.map(|p| {
+            let phi = p[0] / r;
+            [r * phi.sin(), p[1], r * phi.cos()]
+        }),
+        1e-9,
+    )
+}

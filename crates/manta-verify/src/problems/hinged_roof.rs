@@ -36,13 +36,7 @@ pub fn trace(
         problem: "6".into(),
         source: e,
     })?;
-    let mesh = meshes::snap_zero(
-        flat.map(|p| {
-            let phi = p[0] / r;
-            [r * phi.sin(), p[1], r * phi.cos()]
-        }),
-        1e-9,
-    );
+    let mesh = meshes::roll_onto_cylinder(&flat, r);
     let label = mesh_label(&mesh, "unstructured");
     let crown = mesh.nearest_node([0.0, 0.0, r]);
     let edge_x = r * phi_max.sin();

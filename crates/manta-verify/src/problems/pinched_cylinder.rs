@@ -24,13 +24,7 @@ pub fn deflection(h_min: f64, growth: f64) -> Result<(f64, String), VerifyError>
         (h_min + growth * d).min(h_max)
     })
     .map_err(err)?;
-    let mesh = meshes::snap_zero(
-        flat.map(|p| {
-            let phi = p[0] / r;
-            [r * phi.sin(), p[1], r * phi.cos()]
-        }),
-        1e-9,
-    );
+    let mesh = meshes::roll_onto_cylinder(&flat, r);
     let label = mesh_label(&mesh, "unstructured, graded");
     let load_node = mesh.nearest_node([0.0, l / 2.0, r]);
     let mut spec = ShellSpec::new(

@@ -19,13 +19,7 @@ pub fn deflection(h: f64) -> Result<(f64, String), VerifyError> {
         source: e,
     };
     let flat = meshes::rectangle(r * phi_max, l / 2.0, |_| h).map_err(err)?;
-    let mesh = meshes::snap_zero(
-        flat.map(|p| {
-            let phi = p[0] / r;
-            [r * phi.sin(), p[1], r * phi.cos()]
-        }),
-        1e-9,
-    );
+    let mesh = meshes::roll_onto_cylinder(&flat, r);
     let label = mesh_label(&mesh, "unstructured");
     let tip = mesh.nearest_node([r * phi_max.sin(), l / 2.0, r * phi_max.cos()]);
     let mut spec = ShellSpec::new(
