@@ -202,6 +202,8 @@ struct Sizes {
     base: f64,
     dome: f64,
     rim: f64,
+    /// Size at the dome apex (dome caps only, not chambers).
+    apex: Option<f64>,
 }
 
 impl Sizes {
@@ -213,7 +215,12 @@ impl Sizes {
 
 /// Target PARAMETER-plane size on the dome cap chart (physical size / chart stretch).
 fn cap_param_size(cap: &Cap, sizes: &Sizes, u: f64) -> f64 {
-    sizes.on_cap(cap.distance_to_rim(u)) / cap.chart_stretch(u)
+    let to_rim = cap.distance_to_rim(u);
+    let mut size = sizes.on_cap(to_rim);
+    if let Some(apex) = sizes.apex {
+        size = size.min(apex + GRADING * (cap.arc_length() - to_rim).max(0.0));
+    }
+    size / cap.chart_stretch(u)
 }
 
 /// Parameter-plane size field of the sheet part: identity chart on the flat sheet,
@@ -304,6 +311,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         base,
         dome: dome_s,
         rim,
+        apex: sizing.apex.map(|a| a * sizing.refinement),
     };
     // Cheap a-priori node estimate (equilateral triangles: 1.155 / h^2 nodes per mm^2).
     let mut est = design.outline_area() * 1.155 / (base.min(dome_s) * base.min(dome_s));
@@ -462,7 +470,10 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         };
         let ccap = *ccap;
         let centre = g.centre;
-        let sizes = &sizes;
+        let sizes = &Sizes {
+            apex: None,
+            ..sizes
+        };
         let f = move |p: [f64; 2]| {
             let u = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt();
             cap_param_size(&ccap, sizes, u.min(ccap.radius))

@@ -29,6 +29,10 @@ pub struct Sizing {
     pub refinement: f64,
     /// Upper bound on the number of nodes of the whole mesh.
     pub max_nodes: usize,
+    /// Optional element size at each dome apex (mm), graded outwards like the rims (e.g. to
+    /// resolve an indenter patch); `None` leaves the dome size there.
+    #[serde(default)]
+    pub apex: Option<f64>,
 }
 
 impl Sizing {
@@ -65,6 +69,7 @@ impl Sizing {
             rim,
             refinement: 1.0,
             max_nodes: 2_000_000,
+            apex: None,
         }
     }
 
@@ -95,6 +100,15 @@ impl Sizing {
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(DesignError::invalid(name, v, "a finite size > 0 mm"));
+            }
+        }
+        if let Some(a) = self.apex {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(DesignError::invalid(
+                    "sizing.apex",
+                    a,
+                    "a finite size > 0 mm",
+                ));
             }
         }
         if !(self.refinement.is_finite() && self.refinement > 0.0) {

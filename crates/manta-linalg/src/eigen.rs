@@ -104,6 +104,33 @@ pub fn eigenvalues_near_zero(
             index,
         });
     }
+    let diagonal = matrix.diagonal();
+    eigenvalues_near_zero_of(
+        n,
+        &diagonal,
+        &|x, y| matrix.mul_vec(x, y),
+        &mut |block, columns| solver.solve_in_place_multi(block, columns),
+        mass_diag,
+        fixed,
+        k,
+        iters,
+    )
+}
+
+/// The same iteration for an operator given by its action `apply(x, y)`: `y = A x`, a block
+/// solve `solve(B, p)`: `B <- A^{-1} B` for `p` column-major columns, and its diagonal (for the
+/// convergence scale). Used for tangents with low-rank terms (`K + sum c g g^T`).
+#[allow(clippy::too_many_arguments)]
+pub fn eigenvalues_near_zero_of(
+    n: usize,
+    diagonal: &[f64],
+    apply: &dyn Fn(&[f64], &mut [f64]),
+    solve: &mut dyn FnMut(&mut [f64], usize) -> Result<(), LinalgError>,
+    mass_diag: Option<&[f64]>,
+    fixed: Option<&[bool]>,
+    k: usize,
+    iters: usize,
+) -> Result<EigenEstimate, LinalgError> {
     let free: Vec<bool> = match fixed {
         Some(f) => {
             if f.len() != n {
@@ -150,8 +177,7 @@ pub fn eigenvalues_near_zero(
         return Ok(EigenEstimate::default());
     }
     let p = n_free.min((k + 2).max(2 * k));
-    let anorm = matrix
-        .diagonal()
+    let anorm = diagonal
         .iter()
         .zip(&free)
         .filter(|(_, &f)| f)
@@ -184,7 +210,7 @@ pub fn eigenvalues_near_zero(
                     buf[j * n + i] = m[i] * xj[i];
                 }
             }
-            solver.solve_in_place_multi(&mut buf, p)?;
+            solve(&mut buf, p)?;
             for (j, xj) in x.iter_mut().enumerate() {
                 for i in 0..n {
                     xj[i] = if free[i] { buf[j * n + i] } else { 0.0 };
@@ -194,7 +220,7 @@ pub fn eigenvalues_near_zero(
         m_orthonormalize(&mut x, &m, &free, &mut salt);
         // Rayleigh–Ritz: H = X^T A X (X is M-orthonormal)
         for (xj, axj) in x.iter().zip(ax.iter_mut()) {
-            matrix.mul_vec(xj, axj);
+            apply(xj, axj);
             for (v, &f) in axj.iter_mut().zip(&free) {
                 if !f {
                     *v = 0.0;

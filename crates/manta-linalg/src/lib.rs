@@ -19,7 +19,7 @@ mod matrix;
 mod pattern;
 
 pub use assembly::{Assembler, LocalContribution};
-pub use eigen::{eigenvalues_near_zero, EigenEstimate};
+pub use eigen::{eigenvalues_near_zero, eigenvalues_near_zero_of, EigenEstimate};
 pub use error::{set_diagnostic_dofs_per_node, LinalgError};
 pub use ldlt::{FactorKind, Inertia, LdltSolver, DEFAULT_SINGULAR_TOLERANCE};
 pub use lowrank::{inertia_low_rank_updated, solve_low_rank_updated, LowRankTerm};

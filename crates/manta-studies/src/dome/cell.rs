@@ -156,11 +156,17 @@ impl DomeCell {
         }
     }
 
-    /// Mesh of the cell (with or without the chamber).
+    /// Mesh of the cell (with or without the chamber). The indentation mesh (no chamber) is
+    /// refined at the apex (size 0.4 `mesh_size`, graded outwards) to resolve the indenter
+    /// patch, whose force otherwise converges slowly with the mesh.
     pub fn mesh(&self, with_chamber: bool) -> Result<DesignMesh, StudyError> {
         self.validate(with_chamber)?;
         let design = self.design(with_chamber);
-        Ok(mesh_design(&design, &self.sizing(&design))?)
+        let mut sizing = self.sizing(&design);
+        if !with_chamber {
+            sizing.apex = Some(0.4 * self.mesh_size);
+        }
+        Ok(mesh_design(&design, &sizing)?)
     }
 
     /// Shell spec with the cell edges supported (no loads yet).
