@@ -117,6 +117,9 @@ pub fn eigenvalues_near_zero(
     )
 }
 
+/// `B <- A^{-1} B` for a block of `p` column-major columns.
+pub type BlockSolve<'a> = dyn FnMut(&mut [f64], usize) -> Result<(), LinalgError> + 'a;
+
 /// The same iteration for an operator given by its action `apply(x, y)`: `y = A x`, a block
 /// solve `solve(B, p)`: `B <- A^{-1} B` for `p` column-major columns, and its diagonal (for the
 /// convergence scale). Used for tangents with low-rank terms (`K + sum c g g^T`).
@@ -125,7 +128,7 @@ pub fn eigenvalues_near_zero_of(
     n: usize,
     diagonal: &[f64],
     apply: &dyn Fn(&[f64], &mut [f64]),
-    solve: &mut dyn FnMut(&mut [f64], usize) -> Result<(), LinalgError>,
+    solve: &mut BlockSolve<'_>,
     mass_diag: Option<&[f64]>,
     fixed: Option<&[bool]>,
     k: usize,
