@@ -84,6 +84,17 @@ impl ShellSpec {
             (pred(a) && pred(b)).then_some(condition)
         }));
     }
+
+    /// Mirror plane `x[axis] = at` (like ABAQUS XSYMM/YSYMM/ZSYMM): nodes within `tol` of it
+    /// keep `u[axis] = 0`, and boundary edges lying in it get [`EdgeCondition::Symmetry`].
+    /// Returns the number of nodes on the plane.
+    pub fn symmetry_plane(&mut self, axis: usize, at: f64, tol: f64) -> usize {
+        let on = move |p: [f64; 3]| (p[axis] - at).abs() <= tol;
+        let mut normal = [0.0; 3];
+        normal[axis] = 1.0;
+        self.edges_where(on, EdgeCondition::Symmetry { normal });
+        self.fix_nodes_where(on, &[axis])
+    }
 }
 
 enum Extra {

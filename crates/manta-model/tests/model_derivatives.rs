@@ -26,10 +26,7 @@ fn octant_with_everything(gas: bool) -> ShellModel {
     );
     spec.density = 1e-3;
     for axis in 0..3 {
-        spec.fix_nodes_where(move |p| p[axis] == 0.0, &[axis]);
-        let mut normal = [0.0; 3];
-        normal[axis] = 1.0;
-        spec.edges_where(move |p| p[axis] == 0.0, EdgeCondition::Symmetry { normal });
+        spec.symmetry_plane(axis, 0.0, 0.0);
     }
     // a prescribed (scaled) displacement at the pole
     let pole = spec.mesh.nearest_node([0.0, 0.0, 1.0]);

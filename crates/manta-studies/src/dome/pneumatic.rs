@@ -655,16 +655,20 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
     // (z -> -z on the cap) at p = 0 and certify what it converges to.
     if final_state.is_none() {
         let mut u: Vec<f64> = vec![0.0; n];
+        // nodes of the sheet part (the dome cap belongs to it; the chamber does not)
+        let mut on_sheet = vec![false; mesh.mesh.nodes.len()];
+        for (t, &p) in mesh.mesh.triangles.iter().zip(&mesh.part) {
+            if p == 0 {
+                for &v in t {
+                    on_sheet[v] = true;
+                }
+            }
+        }
         for (k, x) in mesh.mesh.nodes.iter().enumerate() {
             let r = ((x[0] - mesh.mesh.nodes[apex][0]).powi(2)
                 + (x[1] - mesh.mesh.nodes[apex][1]).powi(2))
             .sqrt();
-            let on_dome = mesh
-                .part
-                .iter()
-                .zip(&mesh.mesh.triangles)
-                .any(|(&p, t)| p == 0 && t.contains(&k));
-            if on_dome && r < cell.radius && x[2] > 0.0 && !model.fixed[3 * k + 2] {
+            if on_sheet[k] && r < cell.radius && x[2] > 0.0 && !model.fixed[3 * k + 2] {
                 u[3 * k + 2] = -2.0 * x[2];
             }
         }

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
+use manta_model::{Load, Material, ShellModel, ShellSpec};
 
 use crate::{linear::linear_solution, mesh_label, meshes, Fidelity, VerifyError, VerifyRecord};
 
@@ -51,21 +51,9 @@ pub fn deflection(h: f64) -> Result<(f64, String), VerifyError> {
         },
     );
     let tol = 1e-9;
-    spec.fix_nodes_where(|p| p[0].abs() < tol, &[0]);
-    spec.fix_nodes_where(|p| p[1].abs() < tol, &[1]);
+    spec.symmetry_plane(0, 0.0, tol);
+    spec.symmetry_plane(1, 0.0, tol);
     spec.constraints.push((a, 2, 0.0));
-    spec.edges_where(
-        move |p| p[0].abs() < tol,
-        EdgeCondition::Symmetry {
-            normal: [1.0, 0.0, 0.0],
-        },
-    );
-    spec.edges_where(
-        move |p| p[1].abs() < tol,
-        EdgeCondition::Symmetry {
-            normal: [0.0, 1.0, 0.0],
-        },
-    );
     spec.loads.push(Load::NodalForce {
         node: a,
         force: [1.0, 0.0, 0.0],

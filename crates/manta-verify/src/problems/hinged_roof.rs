@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
+use manta_model::{Load, Material, ShellModel, ShellSpec};
 use manta_solvers::{
     trace_path, ArcLengthKind, PathControl, PathOptions, Problem, StepDecision, Termination,
 };
@@ -49,20 +49,8 @@ pub fn trace(
         },
     );
     spec.fix_nodes_where(move |p| (p[0] - edge_x).abs() < 1e-6, &[0, 1, 2]);
-    spec.fix_nodes_where(|p| p[0].abs() < 1e-9, &[0]);
-    spec.fix_nodes_where(|p| p[1].abs() < 1e-9, &[1]);
-    spec.edges_where(
-        |p| p[0].abs() < 1e-9,
-        EdgeCondition::Symmetry {
-            normal: [1.0, 0.0, 0.0],
-        },
-    );
-    spec.edges_where(
-        |p| p[1].abs() < 1e-9,
-        EdgeCondition::Symmetry {
-            normal: [0.0, 1.0, 0.0],
-        },
-    );
+    spec.symmetry_plane(0, 0.0, 1e-9);
+    spec.symmetry_plane(1, 0.0, 1e-9);
     spec.loads.push(Load::NodalForce {
         node: crown,
         force: [0.0, 0.0, -p_max / 4.0],

@@ -11,9 +11,7 @@
 use std::time::Instant;
 
 use manta_mesh::{sphere_octant, TriMesh};
-use manta_model::{
-    Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec, VolumeControl,
-};
+use manta_model::{Cavity, CavityControl, Material, ShellModel, ShellSpec, VolumeControl};
 use manta_solvers::{
     trace_path, CriticalKind, CustomStep, PathControl, PathOptions, Problem, StepConstraint,
     StepDecision, Termination,
@@ -30,10 +28,7 @@ fn octant_model(
     let triangles = mesh.triangles.clone();
     let mut spec = ShellSpec::new(mesh, t, material);
     for axis in 0..3 {
-        spec.fix_nodes_where(move |p| p[axis] == 0.0, &[axis]);
-        let mut normal = [0.0; 3];
-        normal[axis] = 1.0;
-        spec.edges_where(move |p| p[axis] == 0.0, EdgeCondition::Symmetry { normal });
+        spec.symmetry_plane(axis, 0.0, 0.0);
     }
     spec.cavities.push(Cavity {
         name: "sphere".into(),
