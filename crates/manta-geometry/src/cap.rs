@@ -100,4 +100,17 @@ impl Cap {
         let tau = self.height * u / (self.radius * self.radius);
         (self.sphere_radius() * (self.cap_angle() - 2.0 * tau.atan())).max(0.0)
     }
+
+    /// Chart parameter `u` of the point at horizontal distance `r` from the axis on the
+    /// upper part of the cap (`theta <= pi/2`): inverts `r = 2 rho tau / (1 + tau^2)` as
+    /// `tau = r / (rho + sqrt(rho^2 - r^2))`, `u = tau R^2 / h`. `None` for `r` outside
+    /// `[0, min(R, rho)]`.
+    pub fn chart_parameter_of_radius(&self, r: f64) -> Option<f64> {
+        let rho = self.sphere_radius();
+        if !(r >= 0.0 && r <= self.radius.min(rho)) {
+            return None;
+        }
+        let tau = r / (rho + (rho * rho - r * r).max(0.0).sqrt());
+        Some(tau * self.radius * self.radius / self.height)
+    }
 }

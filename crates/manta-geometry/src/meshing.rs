@@ -30,6 +30,10 @@ pub struct DesignMesh {
     pub mesh: TriMesh,
     /// Part of each triangle: `0` = sheet including the dome caps, `1 + d` = chamber of dome `d`.
     pub part: Vec<usize>,
+    /// Smooth region of each triangle: `0` = flat sheet, `1 + d` = cap of dome `d`,
+    /// `1 + n_domes + d` = chamber cap of dome `d`. Within the sheet part the base circles
+    /// (where caps meet the flat sheet at an angle) separate regions: they are folds.
+    pub region: Vec<usize>,
     /// One cavity per dome that has a chamber (in dome order).
     pub cavities: Vec<CavityMesh>,
     /// Apex node of each dome (exactly at `(centre, h)`).
@@ -283,7 +287,10 @@ fn chart_point(cap: &Cap, centre: [f64; 2], p: [f64; 2]) -> [f64; 3] {
 ///   splits a circle segment (Delaunay encroachment), the split node is moved onto the
 ///   circle; a chamber-circle split made while meshing the chamber part is inserted into
 ///   the sheet by splitting the (two) sheet triangles on that segment, so both parts
-///   carry exactly the same chamber-circle nodes.
+///   carry exactly the same chamber-circle nodes. With [`Sizing::apex_circle`] the circle
+///   at that horizontal radius around each apex is a constraint as well (in the chart, a
+///   concentric circle of radius [`Cap::chart_parameter_of_radius`]), so an indenter
+///   patch covers the same disk on every mesh.
 /// * **Grading.** Physical size `min(cap, rim + 0.3 d)` ([`Sizing`], [`GRADING`]), `d` =
 ///   distance (geodesic on caps) to the nearest circle, with `rim` clamped to
 ///   `min(rim, dome, base)`; converted to the parameter plane by dividing by the chart
@@ -313,6 +320,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         rim,
         apex: sizing.apex.map(|a| a * sizing.refinement),
     };
+    let mut apex_params: Vec<Option<f64>> = Vec::with_capacity(design.domes.len());
     // Cheap a-priori node estimate (equilateral triangles: 1.155 / h^2 nodes per mm^2).
     let mut est = design.outline_area() * 1.155 / (base.min(dome_s) * base.min(dome_s));
     for d in &design.domes {
@@ -332,20 +340,37 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
             ),
         ));
     }
-    let domes: Vec<DomeGeo> = design
-        .domes
-        .iter()
-        .map(|d| {
-            let cap = d.cap();
-            let h0 = cap_param_size(&cap, &sizes, 0.0);
-            DomeGeo {
-                centre: d.centre,
-                cap,
-                chamber: d.chamber.map(|c| c.cap()),
-                apex_hex: h0.min(0.25 * cap.radius),
-            }
-        })
-        .collect();
+    let mut domes = Vec::with_capacity(design.domes.len());
+    for (i, d) in design.domes.iter().enumerate() {
+        let cap = d.cap();
+        let h0 = cap_param_size(&cap, &sizes, 0.0);
+        let apex_circle = match sizing.apex_circle {
+            None => None,
+            Some(r) => match cap.chart_parameter_of_radius(r) {
+                Some(u) if u < 0.9 * cap.radius => Some(u),
+                _ => {
+                    return Err(DesignError::invalid(
+                        "sizing.apex_circle",
+                        r,
+                        format!(
+                            "a radius whose circle lies well inside dome[{i}] (chart parameter \
+                             < 0.9 R = {:.4} mm)",
+                            0.9 * cap.radius
+                        ),
+                    ))
+                }
+            },
+        };
+        // The apex hexagon must lie well inside the apex circle.
+        let hex_limit = apex_circle.map_or(f64::INFINITY, |u| 0.4 * u);
+        domes.push(DomeGeo {
+            centre: d.centre,
+            cap,
+            chamber: d.chamber.map(|c| c.cap()),
+            apex_hex: h0.min(0.25 * cap.radius).min(hex_limit),
+        });
+        apex_params.push(apex_circle);
+    }
 
     let mut rims: Vec<Circle> = domes
         .iter()
@@ -359,12 +384,20 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
                 .map(|c| Circle::uniform(g.centre, c.radius, rim))
         })
         .collect();
+    let mut apex_circles: Vec<Circle> = domes
+        .iter()
+        .zip(&apex_params)
+        .filter_map(|(g, u)| {
+            u.map(|u| Circle::uniform(g.centre, u, cap_param_size(&g.cap, &sizes, u)))
+        })
+        .collect();
     let nd = domes.len();
     let size_fn = |p: [f64; 2]| sheet_size(&domes, &sizes, p);
 
     // ---- sheet part (parameter plane) ----
     let mut constraints = Vec::new();
     let mut holes = Vec::new();
+    constraints.extend(apex_circles.iter().map(Circle::polygon));
     for (d, g) in domes.iter().enumerate() {
         constraints.push(rims[d].polygon());
         if let Some(c) = &chamber_circles[d] {
@@ -414,7 +447,11 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         sheet = keep_inside(&sheet, &design.outline);
     }
     // Circle segments split by the mesher: move the split node onto the circle.
-    for c in rims.iter_mut().chain(chamber_circles.iter_mut().flatten()) {
+    for c in rims
+        .iter_mut()
+        .chain(chamber_circles.iter_mut().flatten())
+        .chain(apex_circles.iter_mut())
+    {
         let splits = c.find_splits(&sheet.nodes, &c.lookup());
         let phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
         for (i, phi) in splits {
@@ -686,6 +723,22 @@ fn assemble(
     let n_sheet_nodes = nodes.len();
     let mut triangles = sheet.triangles.clone();
     let mut part = vec![0usize; triangles.len()];
+    // Regions of the sheet triangles from their parameter-plane centroids (a base circle is
+    // a chain of mesh edges, so no triangle straddles it).
+    let mut region: Vec<usize> = sheet
+        .triangles
+        .iter()
+        .map(|t| {
+            let c = [0, 1].map(|k| t.iter().map(|&n| sheet.nodes[n][k]).sum::<f64>() / 3.0);
+            domes
+                .iter()
+                .position(|g| {
+                    (c[0] - g.centre[0]).powi(2) + (c[1] - g.centre[1]).powi(2)
+                        < g.cap.radius * g.cap.radius
+                })
+                .map_or(0, |d| 1 + d)
+        })
+        .collect();
     // Sheet triangles inside each chamber circle (dome cap + annulus): all three
     // parameter-plane vertices within r <= Rc (the circle is a chain of mesh edges).
     let mut cavities = Vec::new();
@@ -735,6 +788,7 @@ fn assemble(
         for t in &m.triangles {
             triangles.push([index[t[0]], index[t[1]], index[t[2]]]);
             part.push(1 + d);
+            region.push(1 + nd + d);
         }
         if let Some(cav) = cavities.iter_mut().find(|c| c.0 == d) {
             cav.1.extend_from_slice(&triangles[first..]);
@@ -788,6 +842,7 @@ fn assemble(
         quality,
         mesh,
         part,
+        region,
         cavities,
         apex_nodes,
         outline_nodes,

@@ -33,6 +33,12 @@ pub struct Sizing {
     /// resolve an indenter patch); `None` leaves the dome size there.
     #[serde(default)]
     pub apex: Option<f64>,
+    /// Optional horizontal radius (mm, from the dome axis) of a circle around each dome
+    /// apex that the mesh conforms to: nodes exactly on it, a chain of mesh edges along it
+    /// (the edge of an indenter patch, so the loaded region is the same disk on every
+    /// mesh). `None`: no such circle.
+    #[serde(default)]
+    pub apex_circle: Option<f64>,
 }
 
 impl Sizing {
@@ -70,6 +76,7 @@ impl Sizing {
             refinement: 1.0,
             max_nodes: 2_000_000,
             apex: None,
+            apex_circle: None,
         }
     }
 
@@ -108,6 +115,15 @@ impl Sizing {
                     "sizing.apex",
                     a,
                     "a finite size > 0 mm",
+                ));
+            }
+        }
+        if let Some(r) = self.apex_circle {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(DesignError::invalid(
+                    "sizing.apex_circle",
+                    r,
+                    "a finite radius > 0 mm",
                 ));
             }
         }

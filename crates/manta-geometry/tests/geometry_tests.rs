@@ -693,3 +693,52 @@ fn report_table() {
         t0.elapsed().as_secs_f64() * 1e3
     );
 }
+
+#[test]
+fn apex_circle_is_a_chain_of_mesh_edges_at_the_requested_radius() {
+    for h in [1.7, 6.5] {
+        let d = paper_cell(h);
+        let sizing = Sizing {
+            apex: Some(0.3),
+            apex_circle: Some(1.0),
+            ..Sizing::default_for(&d)
+        };
+        let m = mesh_design(&d, &sizing).unwrap();
+        let c = m.mesh.nodes[m.apex_nodes[0]];
+        let radial = |p: [f64; 3]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+        let on: Vec<usize> = m
+            .mesh
+            .nodes_where(|p| p[2] > 0.5 * h && (radial(p) - 1.0).abs() < 1e-9);
+        assert!(on.len() >= 12, "h = {h}: {} nodes on the circle", on.len());
+        // Every circle node has exactly two circle neighbours along mesh edges.
+        let is_on: std::collections::HashSet<usize> = on.iter().copied().collect();
+        let mut edges = std::collections::BTreeSet::new();
+        for t in &m.mesh.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges.insert([a.min(b), a.max(b)]);
+            }
+        }
+        let mut degree = std::collections::HashMap::new();
+        for e in &edges {
+            if is_on.contains(&e[0]) && is_on.contains(&e[1]) {
+                *degree.entry(e[0]).or_insert(0) += 1;
+                *degree.entry(e[1]).or_insert(0) += 1;
+            }
+        }
+        assert!(on.iter().all(|n| degree.get(n) == Some(&2)), "h = {h}");
+        // The inside holds more than the apex: the patch is resolved.
+        let inside = m
+            .mesh
+            .nodes_where(|p| p[2] > 0.5 * h && radial(p) < 1.0 - 1e-9);
+        assert!(inside.len() >= 7, "h = {h}: {} nodes inside", inside.len());
+        assert!(m.min_angle_deg > 20.0, "h = {h}: {}", m.min_angle_deg);
+    }
+    let d = paper_cell(3.2);
+    let too_big = Sizing {
+        apex_circle: Some(7.9),
+        ..Sizing::default_for(&d)
+    };
+    let msg = mesh_design(&d, &too_big).unwrap_err().to_string();
+    assert!(msg.contains("sizing.apex_circle = 7.9"), "{msg}");
+}

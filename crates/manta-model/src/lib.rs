@@ -5,15 +5,18 @@
 // mirror the formulas better than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
+pub mod crease;
 pub mod error;
+pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;
 pub mod stencil;
 
+pub use crease::{Crease, DEFAULT_CREASE_PENALTY};
 pub use error::ModelError;
 pub use kl_triangle::{ElementOutput, KlTriangle};
 pub use material::Material;
-pub use stencil::{build_elements, EdgeCondition, StencilStats};
+pub use stencil::{build_elements, build_elements_with_creases, EdgeCondition, StencilStats};
 pub mod cavity;
 pub mod loads;
 pub mod model;

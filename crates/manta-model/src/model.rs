@@ -15,10 +15,11 @@ use manta_solvers::{Problem, ProblemError};
 use crate::cavity::{
     add_volume_gradient, for_each_volume_hessian_block, volume, Cavity, CavityControl,
 };
+use crate::crease::{Crease, DEFAULT_CREASE_PENALTY};
 use crate::kl_triangle::{ElementOutput, KlTriangle};
 use crate::loads::{planar_angle, unwrapped_end_angles, Load};
 use crate::material::Material;
-use crate::stencil::{build_elements, EdgeCondition, StencilStats};
+use crate::stencil::{build_elements_with_creases, EdgeCondition, StencilStats};
 use crate::ModelError;
 
 /// Rule assigning a rotational condition to boundary edges by their reference end points.
@@ -42,6 +43,11 @@ pub struct ShellSpec {
     /// Part id per triangle (`None`: one part). Curvature stencils never cross parts, so a
     /// junction of three or more sheets (a pressure chamber on a sheet) is a hinge line.
     pub parts: Option<Vec<usize>>,
+    /// Smooth-region id per triangle (`None`: every part is smooth). An edge between two
+    /// regions of one part is a rigid fold (e.g. a dome's base circle), see [`crate::crease`].
+    pub regions: Option<Vec<usize>>,
+    /// Penalty factor `beta` of the folds (default [`DEFAULT_CREASE_PENALTY`]).
+    pub crease_penalty: f64,
 }
 
 impl ShellSpec {
@@ -56,6 +62,8 @@ impl ShellSpec {
             loads: Vec::new(),
             cavities: Vec::new(),
             parts: None,
+            regions: None,
+            crease_penalty: DEFAULT_CREASE_PENALTY,
         }
     }
 
@@ -98,6 +106,7 @@ impl ShellSpec {
 }
 
 enum Extra {
+    Crease(usize),
     CavityTriangle { cavity: usize, triangle: [usize; 3] },
     RowMomentEnd { load: usize, row: usize },
 }
@@ -109,6 +118,8 @@ pub struct ShellModel {
     /// junctions, where they are hinged together).
     pub topologies: Vec<Topology>,
     pub elements: Vec<KlTriangle>,
+    /// Rigid folds between smooth regions.
+    pub creases: Vec<Crease>,
     pub stencil_stats: StencilStats,
     pub density: f64,
     pub fixed: Vec<bool>,
@@ -132,16 +143,19 @@ pub struct CavityState {
     pub pressure: f64,
 }
 
-type PartBuild = (Vec<Topology>, Vec<KlTriangle>, StencilStats);
+type PartBuild = (Vec<Topology>, Vec<KlTriangle>, Vec<Crease>, StencilStats);
 
 /// Topology and elements of every part; elements come back in global triangle order.
 fn build_parts(
     mesh: &TriMesh,
     parts: &[usize],
+    regions: Option<&[usize]>,
+    crease_penalty: f64,
     thickness: &[f64],
     material: &[Material],
     rules: &[EdgeRule],
 ) -> Result<PartBuild, ModelError> {
+    let mut creases = Vec::new();
     let mut ids: Vec<usize> = parts.to_vec();
     ids.sort_unstable();
     ids.dedup();
@@ -165,7 +179,19 @@ fn build_parts(
         };
         let th: Vec<f64> = members.iter().map(|&t| thickness[t]).collect();
         let ma: Vec<Material> = members.iter().map(|&t| material[t]).collect();
-        let (elements, s) = build_elements(&sub, &topology, &th, &ma, &condition)?;
+        let reg: Option<Vec<usize>> = regions.map(|r| members.iter().map(|&t| r[t]).collect());
+        let (elements, part_creases, s) = build_elements_with_creases(
+            &sub,
+            &topology,
+            &th,
+            &ma,
+            &condition,
+            reg.as_deref(),
+            crease_penalty,
+        )?;
+        creases.extend(part_creases);
+        stats.crease_edges += s.crease_edges;
+        stats.crease_fallbacks += s.crease_fallbacks;
         stats.quadratic_fits += s.quadratic_fits;
         stats.fallback_averages += s.fallback_averages;
         stats.boundary_edges += s.boundary_edges;
@@ -179,7 +205,7 @@ fn build_parts(
         .into_iter()
         .map(|e| e.expect("every triangle belongs to a part"))
         .collect();
-    Ok((topologies, elements, stats))
+    Ok((topologies, elements, creases, stats))
 }
 
 fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, ModelError> {
@@ -230,8 +256,31 @@ impl ShellModel {
                 ))
             }
         };
-        let (topologies, elements, stencil_stats) =
-            build_parts(&mesh, &parts, &thickness, &material, &spec.edge_rules)?;
+        if let Some(r) = &spec.regions {
+            if r.len() != nt {
+                return Err(ModelError::invalid(
+                    "regions",
+                    format!("{} entries", r.len()),
+                    &format!("one region id per triangle ({nt})"),
+                ));
+            }
+        }
+        if !(spec.crease_penalty.is_finite() && spec.crease_penalty > 0.0) {
+            return Err(ModelError::invalid(
+                "crease_penalty",
+                spec.crease_penalty,
+                "a finite factor > 0",
+            ));
+        }
+        let (topologies, elements, creases, stencil_stats) = build_parts(
+            &mesh,
+            &parts,
+            spec.regions.as_deref(),
+            spec.crease_penalty,
+            &thickness,
+            &material,
+            &spec.edge_rules,
+        )?;
 
         let mut fixed = vec![false; 3 * nn];
         let mut prescribed = vec![0.0; 3 * nn];
@@ -258,6 +307,10 @@ impl ShellModel {
         // Element node lists for the sparsity pattern: shells, cavity triangles, moment row ends.
         let mut lists: Vec<Vec<usize>> = elements.iter().map(|e| e.nodes.clone()).collect();
         let mut extras = Vec::new();
+        for (k, crease) in creases.iter().enumerate() {
+            lists.push(crease.nodes.clone());
+            extras.push(Extra::Crease(k));
+        }
         for (c, cavity) in spec.cavities.iter().enumerate() {
             for &t in &cavity.triangles {
                 if t.iter().any(|&n| n >= nn) {
@@ -318,6 +371,7 @@ impl ShellModel {
             mesh,
             topologies,
             elements,
+            creases,
             stencil_stats,
             density: spec.density,
             fixed,
@@ -525,6 +579,14 @@ impl ShellModel {
             m += s.membrane;
             b += s.bending;
         }
+        // the folds store bending energy
+        for crease in &self.creases {
+            let xl: Vec<[f64; 3]> = crease.nodes.iter().map(|&n| x[n]).collect();
+            let mut g = vec![0.0; 3 * xl.len()];
+            b += crease
+                .evaluate(&xl, &mut g, None)
+                .map_err(ModelError::Mesh)?;
+        }
         Ok((m, b))
     }
 
@@ -672,6 +734,19 @@ impl ShellModel {
                 .map_err(|err| ProblemError::msg(format!("element {e}: {err}")));
         }
         match &self.extras[e - ns] {
+            Extra::Crease(k) => {
+                let crease = &self.creases[*k];
+                let xl: Vec<[f64; 3]> = crease.nodes.iter().map(|&n| x[n]).collect();
+                let hessian = if local.want_hessian {
+                    Some(&mut local.hessian[..])
+                } else {
+                    None
+                };
+                local.energy = crease
+                    .evaluate(&xl, &mut local.gradient, hessian)
+                    .map_err(|err| ProblemError::msg(format!("crease {k}: {err}")))?;
+                Ok(())
+            }
             Extra::CavityTriangle { cavity, triangle } => {
                 // -p V_T: the gas pushes the wall outward; energy handled globally.
                 let p = states[*cavity].pressure;

@@ -14,9 +14,15 @@
 //! (`F nu`, zero moment is then natural). Clamped edges project it on the fixed reference conormal
 //! `u` of the surface, symmetry edges on the plane normal: `d_nu = u (u . F nu)`, so the deformed
 //! surface keeps its tangent plane (clamped) or meets the plane at a right angle (symmetry).
+//!
+//! Creases: with smooth-region ids per triangle, an interior edge between two regions is a
+//! fold. No fit reaches across it: each side takes a one-sided quadratic fit of its own
+//! conormal derivative (the element's own `F nu` if that fit is ill-conditioned), and the fold
+//! angle is held by a [`Crease`] penalty built from the same two one-sided derivatives.
 
 use manta_mesh::{Topology, TriMesh};
 
+use crate::crease::Crease;
 use crate::kl_triangle::{EdgeStencil, KlTriangle};
 use crate::material::Material;
 use crate::ModelError;
@@ -39,6 +45,10 @@ pub struct StencilStats {
     pub fallback_averages: usize,
     pub boundary_edges: usize,
     pub max_element_nodes: usize,
+    /// Crease edges (folds between smooth regions).
+    pub crease_edges: usize,
+    /// One-sided crease fits that fell back to the element's own conormal derivative.
+    pub crease_fallbacks: usize,
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -214,7 +224,12 @@ fn quadratic_derivative_weights(
 /// Fitting stencil of an interior edge: the two triangles of the edge and the triangles across
 /// their other four edges (8 nodes in the interior; nodes within one edge of the edge's end
 /// points). Falls back to [`edge_neighbourhood`] when fewer than 7 nodes are found.
-fn edge_diamond(mesh: &TriMesh, topo: &Topology, edge: usize) -> Vec<usize> {
+fn edge_diamond(
+    mesh: &TriMesh,
+    topo: &Topology,
+    edge: usize,
+    same: &dyn Fn(usize) -> bool,
+) -> Vec<usize> {
     let mut nodes: Vec<usize> = Vec::with_capacity(8);
     for t in topo.edge_triangles[edge].iter().flatten() {
         nodes.extend(mesh.triangles[*t]);
@@ -223,7 +238,9 @@ fn edge_diamond(mesh: &TriMesh, topo: &Topology, edge: usize) -> Vec<usize> {
                 continue;
             }
             if let Some(nb) = topo.triangle_neighbors[*t][k] {
-                nodes.extend(mesh.triangles[nb]);
+                if same(nb) {
+                    nodes.extend(mesh.triangles[nb]);
+                }
             }
         }
     }
@@ -231,16 +248,23 @@ fn edge_diamond(mesh: &TriMesh, topo: &Topology, edge: usize) -> Vec<usize> {
     nodes.dedup();
     if nodes.len() < 7 {
         let [a, b] = topo.edges[edge];
-        return edge_neighbourhood(mesh, topo, a, b);
+        return edge_neighbourhood(mesh, topo, a, b, same);
     }
     nodes
 }
 
-/// Nodes of all triangles touching either node of the edge, sorted.
-fn edge_neighbourhood(mesh: &TriMesh, topo: &Topology, a: usize, b: usize) -> Vec<usize> {
+/// Nodes of the triangles accepted by `same` that touch either node of the edge, sorted.
+fn edge_neighbourhood(
+    mesh: &TriMesh,
+    topo: &Topology,
+    a: usize,
+    b: usize,
+    same: &dyn Fn(usize) -> bool,
+) -> Vec<usize> {
     let mut nodes: Vec<usize> = topo.node_triangles[a]
         .iter()
         .chain(topo.node_triangles[b].iter())
+        .filter(|&&t| same(t))
         .flat_map(|&t| mesh.triangles[t])
         .collect();
     nodes.sort_unstable();
@@ -254,6 +278,7 @@ fn interior_edge_weights(
     mesh: &TriMesh,
     topo: &Topology,
     frames: &[TriangleFrame],
+    region: &dyn Fn(usize) -> usize,
     stats: &mut StencilStats,
 ) -> Vec<Option<Vec<(usize, f64)>>> {
     let mut out = Vec::with_capacity(topo.edges.len());
@@ -262,6 +287,13 @@ fn interior_edge_weights(
             out.push(None);
             continue;
         };
+        if region(t0) != region(t1) {
+            // a crease: one-sided fits, built per element
+            out.push(None);
+            continue;
+        }
+        let r0 = region(t0);
+        let same = |t: usize| region(t) == r0;
         let xa = mesh.nodes[a];
         let xb = mesh.nodes[b];
         let origin = scale([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5);
@@ -277,7 +309,7 @@ fn interior_edge_weights(
         if dot(sub(c1, origin), n_axis) < 0.0 {
             n_axis = scale(n_axis, -1.0);
         }
-        let nodes = edge_diamond(mesh, topo, e);
+        let nodes = edge_diamond(mesh, topo, e, &same);
         let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
         match quadratic_derivative_weights(&points, origin, s_axis, n_axis, length) {
             Some(w) => {
@@ -325,6 +357,7 @@ fn boundary_conormal(
     a: usize,
     b: usize,
     nu: [f64; 2],
+    same: &dyn Fn(usize) -> bool,
 ) -> [f64; 3] {
     let xa = mesh.nodes[a];
     let xb = mesh.nodes[b];
@@ -332,7 +365,7 @@ fn boundary_conormal(
     let length = dot(sub(xb, xa), sub(xb, xa)).sqrt();
     let s_axis = normalize(sub(xb, xa));
     let n_axis = frame.to_3d(nu);
-    let nodes = edge_neighbourhood(mesh, topo, a, b);
+    let nodes = edge_neighbourhood(mesh, topo, a, b, same);
     let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
     let fitted = quadratic_derivative_weights(&points, origin, s_axis, n_axis, length).map(|w| {
         let mut d = [0.0; 3];
@@ -350,7 +383,41 @@ fn boundary_conormal(
     }
 }
 
+/// One-sided conormal-derivative weights (global nodes) of triangle `t`'s edge `(a, b)` along
+/// its outward conormal, fitted to the nodes of the triangles accepted by `same` around the
+/// edge; `None` when that fit is ill-conditioned.
+fn one_sided_weights(
+    mesh: &TriMesh,
+    topo: &Topology,
+    frame: &TriangleFrame,
+    (a, b): (usize, usize),
+    nu: [f64; 2],
+    same: &dyn Fn(usize) -> bool,
+) -> Option<Vec<(usize, f64)>> {
+    let xa = mesh.nodes[a];
+    let xb = mesh.nodes[b];
+    let origin = scale([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5);
+    let length = dot(sub(xb, xa), sub(xb, xa)).sqrt();
+    let s_axis = normalize(sub(xb, xa));
+    let n_axis = frame.to_3d(nu);
+    // Two rings of triangles on this side: one ring alone spans a single row of nodes
+    // behind the edge, too few to fit the quadratic term across it.
+    let ring = edge_neighbourhood(mesh, topo, a, b, same);
+    let mut nodes: Vec<usize> = ring
+        .iter()
+        .flat_map(|&n| topo.node_triangles[n].iter())
+        .filter(|&&t| same(t))
+        .flat_map(|&t| mesh.triangles[t])
+        .collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let points: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
+    let w = quadratic_derivative_weights(&points, origin, s_axis, n_axis, length)?;
+    Some(nodes.into_iter().zip(w).collect())
+}
+
 /// Builds the element data for a mesh. `edge_condition(edge)` is asked for boundary edges only.
+/// One smooth region (no creases); see [`build_elements_with_creases`].
 pub fn build_elements(
     mesh: &TriMesh,
     topo: &Topology,
@@ -358,7 +425,33 @@ pub fn build_elements(
     material: &[Material],
     edge_condition: &dyn Fn(usize) -> EdgeCondition,
 ) -> Result<(Vec<KlTriangle>, StencilStats), ModelError> {
+    let (elements, _, stats) =
+        build_elements_with_creases(mesh, topo, thickness, material, edge_condition, None, 0.0)?;
+    Ok((elements, stats))
+}
+
+/// Builds the element data and the creases of a mesh. `region[t]` is the smooth-region id of
+/// triangle `t` (`None`: one region); interior edges between regions are rigid folds held by
+/// [`Crease`] penalties with factor `crease_penalty` (`beta`).
+pub fn build_elements_with_creases(
+    mesh: &TriMesh,
+    topo: &Topology,
+    thickness: &[f64],
+    material: &[Material],
+    edge_condition: &dyn Fn(usize) -> EdgeCondition,
+    region: Option<&[usize]>,
+    crease_penalty: f64,
+) -> Result<(Vec<KlTriangle>, Vec<Crease>, StencilStats), ModelError> {
     let nt = mesh.triangles.len();
+    if let Some(r) = region {
+        if r.len() != nt {
+            return Err(ModelError::Mesh(format!(
+                "{} region ids given, mesh has {nt} triangles",
+                r.len()
+            )));
+        }
+    }
+    let region_of = |t: usize| region.map_or(0, |r| r[t]);
     if thickness.len() != nt || material.len() != nt {
         return Err(ModelError::Mesh(format!(
             "section data for {} / {} elements given, mesh has {nt}",
@@ -372,8 +465,11 @@ pub fn build_elements(
         .iter()
         .map(|t| TriangleFrame::new([mesh.nodes[t[0]], mesh.nodes[t[1]], mesh.nodes[t[2]]]))
         .collect::<Result<_, _>>()?;
-    let interior = interior_edge_weights(mesh, topo, &frames, &mut stats);
+    let interior = interior_edge_weights(mesh, topo, &frames, &region_of, &mut stats);
     let mut elements = Vec::with_capacity(nt);
+    // Per crease edge: the one-sided weights of (edge_triangles[0], edge_triangles[1]).
+    let mut crease_sides: std::collections::BTreeMap<usize, [Vec<(usize, f64)>; 2]> =
+        std::collections::BTreeMap::new();
     for (e, tri) in mesh.triangles.iter().enumerate() {
         let frame = &frames[e];
         // Stencils with global node numbers first, then localised.
@@ -400,15 +496,34 @@ pub fn build_elements(
                     };
                     (w.iter().map(|&(n, wk)| (n, sign * wk)).collect(), None)
                 }
+                None if topo.edge_triangles[edge][1].is_some() => {
+                    // crease: a one-sided fit on this element's side
+                    let re = region_of(e);
+                    let same = |t: usize| region_of(t) == re;
+                    let w = match one_sided_weights(mesh, topo, frame, (tri[a], tri[b]), nu, &same)
+                    {
+                        Some(w) => w,
+                        None => {
+                            stats.crease_fallbacks += 1;
+                            let cw = frame.conormal_weights(nu);
+                            (0..3).map(|v| (tri[v], cw[v])).collect()
+                        }
+                    };
+                    let side = usize::from(topo.edge_triangles[edge][0] != Some(e));
+                    crease_sides.entry(edge).or_default()[side] = w.clone();
+                    (w, None)
+                }
                 None => {
                     stats.boundary_edges += 1;
                     let cw = frame.conormal_weights(nu);
                     let w: Vec<(usize, f64)> = (0..3).map(|v| (tri[v], cw[v])).collect();
+                    let re = region_of(e);
+                    let same = |t: usize| region_of(t) == re;
                     let projector = match edge_condition(edge) {
                         EdgeCondition::Free => None,
-                        EdgeCondition::Clamped => {
-                            Some(boundary_conormal(mesh, topo, frame, tri[a], tri[b], nu))
-                        }
+                        EdgeCondition::Clamped => Some(boundary_conormal(
+                            mesh, topo, frame, tri[a], tri[b], nu, &same,
+                        )),
                         EdgeCondition::Symmetry { normal } => {
                             let len = dot(normal, normal).sqrt();
                             if !(len.is_finite() && len > 0.0) {
@@ -468,5 +583,48 @@ pub fn build_elements(
         element.b_ref = element.second_form(&x_ref)?;
         elements.push(element);
     }
-    Ok((elements, stats))
+    let mut creases = Vec::with_capacity(crease_sides.len());
+    for (edge, [w0, w1]) in crease_sides {
+        let [a, b] = topo.edges[edge];
+        let [Some(t0), Some(t1)] = topo.edge_triangles[edge] else {
+            unreachable!("crease edges are interior edges")
+        };
+        let mut nodes = vec![a, b];
+        let mut others: Vec<usize> = w0
+            .iter()
+            .chain(&w1)
+            .map(|&(n, _)| n)
+            .filter(|&n| n != a && n != b)
+            .collect();
+        others.sort_unstable();
+        others.dedup();
+        nodes.extend(others);
+        let local = |n: usize| nodes.iter().position(|&m| m == n).expect("crease node");
+        let side0: Vec<(usize, f64)> = w0.iter().map(|&(n, w)| (local(n), w)).collect();
+        let side1: Vec<(usize, f64)> = w1.iter().map(|&(n, w)| (local(n), w)).collect();
+        // k = beta D / l, D = t^3 / 12 (lambda_s + 2 mu) averaged over the two sides, l the
+        // mean height of the two triangles over the edge; K = k L.
+        let length = dot(
+            sub(mesh.nodes[b], mesh.nodes[a]),
+            sub(mesh.nodes[b], mesh.nodes[a]),
+        )
+        .sqrt();
+        let mut d_mean = 0.0;
+        let mut height = 0.0;
+        for t in [t0, t1] {
+            let (ls, mu) = material[t].plane_stress_lame();
+            d_mean += 0.5 * thickness[t].powi(3) / 12.0 * (ls + 2.0 * mu);
+            height += 0.5 * 2.0 * frames[t].area / length;
+        }
+        let stiffness = crease_penalty * d_mean / height * length;
+        let x_ref: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
+        let crease =
+            Crease::new(nodes.clone(), side0, side1, stiffness, &x_ref).ok_or_else(|| {
+                ModelError::Mesh(format!("degenerate crease stencil at edge ({a}, {b})"))
+            })?;
+        stats.crease_edges += 1;
+        stats.max_element_nodes = stats.max_element_nodes.max(crease.nodes.len());
+        creases.push(crease);
+    }
+    Ok((elements, creases, stats))
 }

@@ -2,9 +2,7 @@
 //! `R`, apex height `h`, thickness `t`) at its centre, optionally the pressure chamber
 //! (`Rc = R + 1.5`, `hc = h + 1`). Builds the shell models of the indentation and pneumatic tests.
 
-use manta_geometry::{
-    mesh_design, nodes_within, ChamberSpec, DesignMesh, DomeSpec, SheetDesign, Sizing,
-};
+use manta_geometry::{mesh_design, ChamberSpec, DesignMesh, DomeSpec, SheetDesign, Sizing};
 use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
 use serde::{Deserialize, Serialize};
 
@@ -138,7 +136,12 @@ impl DomeCell {
         Sizing {
             base: default.base * f,
             dome: self.mesh_size,
-            rim: default.rim * f,
+            rim: default.rim
+                * f
+                * std::env::var("MANTA_RIM_FACTOR")
+                    .ok()
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .unwrap_or(1.0),
             ..default
         }
     }
@@ -157,14 +160,18 @@ impl DomeCell {
     }
 
     /// Mesh of the cell (with or without the chamber). The indentation mesh (no chamber) is
-    /// refined at the apex (size 0.4 `mesh_size`, graded outwards) to resolve the indenter
-    /// patch, whose force otherwise converges slowly with the mesh.
+    /// refined at the apex (size 0.4 `mesh_size`, graded outwards) and conforms to the patch
+    /// circle, so the pushed disk is the same on every mesh (with nodes only inside it, the
+    /// loaded region grows with refinement and the peak force converges slowly from below).
     pub fn mesh(&self, with_chamber: bool) -> Result<DesignMesh, StudyError> {
         self.validate(with_chamber)?;
         let design = self.design(with_chamber);
         let mut sizing = self.sizing(&design);
         if !with_chamber {
             sizing.apex = Some(0.4 * self.mesh_size);
+            if self.patch_radius > 0.0 {
+                sizing.apex_circle = Some(self.patch_radius);
+            }
         }
         Ok(mesh_design(&design, &sizing)?)
     }
@@ -174,6 +181,9 @@ impl DomeCell {
         let mut spec = ShellSpec::new(mesh.mesh.clone(), self.thickness, self.material());
         spec.density = self.density;
         spec.parts = Some(mesh.part.clone());
+        // The base circle is a fold between the cap and the flat sheet (rigid, as in the
+        // printed part); chamber junctions stay hinges (separate parts).
+        spec.regions = Some(mesh.region.clone());
         let half = 0.5 * self.cell;
         let on_edge = move |p: [f64; 3]| {
             (p[0].abs() - half).abs() < 1e-9 * half || (p[1].abs() - half).abs() < 1e-9 * half
@@ -193,14 +203,13 @@ impl DomeCell {
     /// least the apex node).
     pub fn patch_nodes(&self, mesh: &DesignMesh) -> Vec<usize> {
         let apex = mesh.apex_nodes[0];
-        let mut nodes: Vec<usize> = nodes_within(
-            &mesh.mesh,
-            mesh.mesh.nodes[apex],
-            self.patch_radius.max(1e-9),
-        )
-        .into_iter()
-        .filter(|&n| mesh.mesh.nodes[n][2] > 0.5 * self.height)
-        .collect();
+        let c = mesh.mesh.nodes[apex];
+        // The mesh conforms to the patch circle: keep its nodes despite round-off.
+        let r2 = (self.patch_radius * (1.0 + 1e-9)).powi(2);
+        let half_height = 0.5 * self.height;
+        let mut nodes = mesh.mesh.nodes_where(|p| {
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) <= r2 && p[2] > half_height
+        });
         if !nodes.contains(&apex) {
             nodes.push(apex);
         }
