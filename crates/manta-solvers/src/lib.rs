@@ -7,7 +7,9 @@
 //! * [`newton_solve`] / [`newton_corrector`]: (bordered) Newton with line search;
 //! * [`trace_path`]: continuation with adaptive steps, inertia monitoring, critical point
 //!   location/classification and branch switching;
-//! * [`stability_certificate`]: inertia and near-zero eigenvalues at an equilibrium.
+//! * [`stability_certificate`]: inertia and near-zero eigenvalues at an equilibrium;
+//! * [`minimize_energy`]: shifted Newton to a local minimum of the potential (jumps to the
+//!   next stable state).
 
 pub mod arc_length;
 pub mod constraint;
@@ -16,6 +18,7 @@ mod eigen;
 pub mod error;
 pub mod line_search;
 pub mod linear;
+pub mod minimize;
 pub mod newton;
 pub mod path;
 pub mod problem;
@@ -29,6 +32,7 @@ pub use critical::{CriticalKind, CriticalPoint, Detection};
 pub use error::{ProblemError, SolveError};
 pub use line_search::LineSearchOptions;
 pub use linear::linear_response;
+pub use minimize::{minimize_energy, MinimizeOptions, MinimizeReport};
 pub use newton::{newton_corrector, newton_solve, NewtonOptions, NewtonReport};
 pub use path::{
     trace_path, ConstraintFactory, CustomStep, PathControl, PathOptions, PathPoint, PathResult,

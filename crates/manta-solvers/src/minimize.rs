@@ -1,0 +1,252 @@
+//! Energy minimisation at fixed load factor: a shifted (Levenberg–Marquardt) Newton method with
+//! an inertia test, which converges to a local minimum of `Π(·, λ)` — a stable equilibrium —
+//! never to a saddle.
+//!
+//! Every iteration solves `(K + μ D) δ = -r` with `D = max(|diag K|, floor)` and the smallest
+//! tried shift `μ ∈ {0, μ0, 4 μ0, 16 μ0, ...}` whose factorisation has no negative pivot, so
+//! `δ` is a descent direction (`r · δ < 0`). The step is accepted by an Armijo test on the
+//! potential, `Π(u + s δ) ≤ Π(u) + c s r · δ` with `s` halved from 1; a full step lets the
+//! next iteration start from `μ / 4` (Newton's quadratic convergence returns near a minimum,
+//! where `K` is positive definite and `μ = 0`), a failed search multiplies `μ` by 4.
+//! Converged when `‖r_free‖ ≤ rtol · force_scale` and the unshifted `K` has no negative pivot.
+//!
+//! This is the jump of a displacement-controlled test (or a quasi-static release) to the next
+//! stable state: Newton at fixed `λ` from a state past a limit point either diverges or lands
+//! on whatever equilibrium is nearest, stable or not.
+
+use manta_linalg::{inertia_low_rank_updated, solve_low_rank_updated, LdltSolver, SymmetricMatrix};
+
+use crate::error::SolveError;
+use crate::problem::{dot, free_norm, Problem};
+
+/// Settings of [`minimize_energy`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinimizeOptions {
+    /// Maximum number of accepted or rejected iterations (default 200).
+    pub max_iter: usize,
+    /// Relative force tolerance, `‖r_free‖ ≤ rtol · force_scale` (default 1e-8).
+    pub rtol: f64,
+    /// First non-zero shift `μ0`, relative to the mean `|diag K|` (default 1e-4).
+    pub initial_shift: f64,
+    /// Armijo constant `c` (default 1e-4).
+    pub armijo: f64,
+    /// Halvings of the step per iteration before the shift is raised (default 8).
+    pub max_backtracks: usize,
+}
+
+impl Default for MinimizeOptions {
+    fn default() -> Self {
+        MinimizeOptions {
+            max_iter: 200,
+            rtol: 1e-8,
+            initial_shift: 1e-4,
+            armijo: 1e-4,
+            max_backtracks: 8,
+        }
+    }
+}
+
+/// What [`minimize_energy`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinimizeReport {
+    /// Iterations (each one factorisation or more).
+    pub iterations: usize,
+    /// Numeric factorisations.
+    pub factorizations: usize,
+    /// Potential at the minimum.
+    pub energy: f64,
+    /// Final `‖r_free‖`.
+    pub residual_norm: f64,
+    /// Largest shift `μ` used, relative to the mean `|diag K|`.
+    pub max_relative_shift: f64,
+}
+
+fn failure(iteration: usize, lambda: f64, residual_norm: f64, reason: String) -> SolveError {
+    SolveError::NotConverged {
+        step: None,
+        iteration,
+        lambda,
+        residual_norm,
+        reason,
+    }
+}
+
+/// Minimises `Π(·, λ)` from `u` (overwritten with the minimum on success).
+///
+/// # Errors
+/// [`SolveError::NotConverged`] (iteration, residual) if the problem has no potential, the
+/// iteration budget runs out or no shift makes the tangent positive definite; `u` is then left
+/// at the lowest-energy state reached.
+pub fn minimize_energy<P: Problem + ?Sized>(
+    problem: &mut P,
+    u: &mut [f64],
+    lambda: f64,
+    opts: &MinimizeOptions,
+) -> Result<MinimizeReport, SolveError> {
+    let n = problem.num_dofs();
+    if u.len() != n {
+        return Err(failure(
+            0,
+            lambda,
+            f64::NAN,
+            format!("the initial guess has {} entries but the problem has {n} dofs", u.len()),
+        ));
+    }
+    let pattern = problem.pattern();
+    let mut solver = LdltSolver::new(&pattern)?;
+    solver.set_parallel(false);
+    let mut k = SymmetricMatrix::zeros(pattern.clone());
+    let diag: Vec<usize> = (0..n)
+        .map(|i| pattern.position(i, i).expect("diagonal in the pattern"))
+        .collect();
+    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(<[bool]>::to_vec);
+    let is_free = |i: usize| fixed.as_ref().is_none_or(|f| !f[i]);
+    let tol = opts.rtol * problem.force_scale().max(1e-300);
+    let mut r = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let mut evaluate = |problem: &mut P, x: &[f64], r: &mut [f64]| -> Option<f64> {
+        match problem.residual(x, lambda, r, &mut q) {
+            Ok(Some(e)) if e.is_finite() => Some(e),
+            _ => None,
+        }
+    };
+    let Some(mut energy) = evaluate(problem, u, &mut r) else {
+        return Err(failure(
+            0,
+            lambda,
+            f64::NAN,
+            "the problem has no finite potential at the initial guess (energy minimisation needs one)"
+                .into(),
+        ));
+    };
+    let mut mu = 0.0_f64;
+    let mut max_mu: f64 = 0.0;
+    let mut factorizations = 0;
+    let mut low_rank = Vec::new();
+    let mut trial_r = vec![0.0; n];
+    for it in 0..opts.max_iter {
+        let rnorm = free_norm(&r, fixed.as_deref());
+        k.values.iter_mut().for_each(|v| *v = 0.0);
+        low_rank.clear();
+        problem
+            .tangent(u, lambda, &mut k.values, &mut low_rank)
+            .map_err(|e| failure(it, lambda, rnorm, format!("tangent: {e}")))?;
+        let scale = {
+            let (s, c) = (0..n)
+                .filter(|&i| is_free(i))
+                .fold((0.0, 0usize), |(s, c), i| (s + k.values[diag[i]].abs(), c + 1));
+            if c > 0 && s > 0.0 {
+                s / c as f64
+            } else {
+                1.0
+            }
+        };
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                if is_free(i) {
+                    k.values[diag[i]].abs().max(1e-8 * scale)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mu0 = opts.initial_shift * scale;
+        // The smallest shift with a positive definite factorisation; at an equilibrium only the
+        // unshifted tangent tells whether it is a minimum.
+        let base = k.values.clone();
+        let mut shift = if rnorm <= tol { 0.0 } else { mu };
+        loop {
+            for i in 0..n {
+                k.values[diag[i]] = base[diag[i]] + shift * d[i] / scale;
+            }
+            factorizations += 1;
+            let ok = solver.factorize(&k.values).is_ok()
+                && if low_rank.is_empty() {
+                    solver.inertia().is_some_and(|i| i.negative == 0)
+                } else {
+                    inertia_low_rank_updated(&solver, &low_rank).is_ok_and(|i| i.negative == 0)
+                };
+            if ok {
+                break;
+            }
+            shift = if shift == 0.0 { mu0 } else { 4.0 * shift };
+            if shift > 1e12 * scale {
+                return Err(failure(
+                    it,
+                    lambda,
+                    rnorm,
+                    "no diagonal shift made the tangent positive definite".into(),
+                ));
+            }
+        }
+        max_mu = max_mu.max(shift / scale);
+        if rnorm <= tol {
+            if shift == 0.0 {
+                return Ok(MinimizeReport {
+                    iterations: it,
+                    factorizations,
+                    energy,
+                    residual_norm: rnorm,
+                    max_relative_shift: max_mu,
+                });
+            }
+            return Err(failure(
+                it,
+                lambda,
+                rnorm,
+                "converged to an equilibrium that is not a minimum (negative pivots)".into(),
+            ));
+        }
+        let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
+        if low_rank.is_empty() {
+            solver.solve_in_place(&mut delta)?;
+        } else {
+            solve_low_rank_updated(&solver, &low_rank, &mut delta)?;
+        }
+        let slope = dot(&r, &delta);
+        let mut s = 1.0;
+        let mut accepted = false;
+        for _ in 0..=opts.max_backtracks {
+            let trial: Vec<f64> = u.iter().zip(&delta).map(|(a, b)| a + s * b).collect();
+            if let Some(e) = evaluate(problem, &trial, &mut trial_r) {
+                // Near the minimum the predicted decrease drops below the round-off of the
+                // potential (a sum of large cancelling terms): then a step that reduces the
+                // residual is accepted.
+                let at_round_off = (s * slope).abs() <= 1e-11 * energy.abs().max(1e-300);
+                let descends = e <= energy + opts.armijo * s * slope;
+                if descends
+                    || (at_round_off
+                        && free_norm(&trial_r, fixed.as_deref()) < rnorm)
+                {
+                    u.copy_from_slice(&trial);
+                    std::mem::swap(&mut r, &mut trial_r);
+                    energy = e;
+                    accepted = true;
+                    break;
+                }
+            }
+            s *= 0.5;
+        }
+        mu = if accepted && s == 1.0 {
+            if shift / 4.0 < mu0 {
+                0.0
+            } else {
+                shift / 4.0
+            }
+        } else if accepted {
+            shift
+        } else {
+            4.0 * shift.max(mu0)
+        };
+    }
+    let rnorm = free_norm(&r, fixed.as_deref());
+    Err(failure(
+        opts.max_iter,
+        lambda,
+        rnorm,
+        format!(
+            "energy minimisation did not converge in {} iterations",
+            opts.max_iter
+        ),
+    ))
+}
