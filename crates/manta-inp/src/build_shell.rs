@@ -1,0 +1,446 @@
+//! Deck -> [`ShellModel`] for one step.
+//!
+//! Elements: S3/S3R/STRI3 are manta's rotation-free Kirchhoff–Love triangle, S4/S4R are split
+//! along the shorter diagonal, S6 contributes its corner triangle (mid-side nodes are left out
+//! of the model). Materials: `*ELASTIC` is St. Venant–Kirchhoff (what CalculiX uses for linear
+//! elasticity with NLGEOM; ABAQUS shells agree at small strain).
+//!
+//! Supports: DOFs 1-3 are prescribed displacements `u = lambda ubar`. The element has no
+//! rotational DOFs, so DOFs 4-6 map onto the boundary edge condition: a boundary edge whose two
+//! nodes both have the rotation about the edge direction fixed is clamped (tangent plane kept);
+//! an edge whose nodes lie on the same XSYMM/YSYMM/ZSYMM plane gets the mirror condition. Fixed
+//! rotations anywhere else cannot be mapped (warning), non-zero rotations are an error.
+//!
+//! Loads in step `k` ramp from the values at the end of step `k - 1` (dead part) to the new
+//! values (part scaled by the load factor): `*CLOAD` forces, `*DLOAD P` pressures (follower
+//! pressure with NLGEOM, reference-normal traction without), `*DLOAD GRAV`.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use manta_mesh::{Topology, TriMesh};
+use manta_model::{Cavity, CavityControl, EdgeCondition, Load, Material, ShellModel, ShellSpec};
+
+use crate::deck::{DLoadKind, Deck, ElementKind};
+use crate::history::{conditions, dload_kind, Conditions};
+use crate::InpError;
+
+/// The shell model of a step with the id maps back to the deck.
+pub struct ShellBuild {
+    pub model: ShellModel,
+    /// Deck node id of each model node.
+    pub node_ids: Vec<i64>,
+    pub index_of: HashMap<i64, usize>,
+    /// Deck element id of each model triangle.
+    pub triangle_elements: Vec<i64>,
+    /// The amplitude the step's changing loads and displacements follow (`None`: ramp).
+    pub amplitude: Option<String>,
+    /// Model DOFs `3 n + c` whose prescribed value is non-zero in this step.
+    pub prescribed_dofs: Vec<usize>,
+    pub warnings: Vec<String>,
+}
+
+/// Mesh of the shell elements: used nodes (deck id order), triangles, owning element ids.
+pub struct ShellMesh {
+    pub mesh: TriMesh,
+    pub node_ids: Vec<i64>,
+    pub index_of: HashMap<i64, usize>,
+    pub triangle_elements: Vec<i64>,
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum()
+}
+
+pub fn shell_mesh(deck: &Deck) -> Result<ShellMesh, InpError> {
+    if deck.has_solids() {
+        return Err(InpError::Model(
+            "deck mixes C3D10 solids with shells: not supported".into(),
+        ));
+    }
+    let mut used = BTreeSet::new();
+    for e in &deck.elements {
+        let corners = if e.kind == ElementKind::Tri6 {
+            3
+        } else {
+            e.nodes.len()
+        };
+        for id in &e.nodes[..corners] {
+            if !deck.nodes.contains_key(id) {
+                return Err(InpError::at(
+                    &e.at,
+                    "ELEMENT",
+                    format!("element {} uses undefined node {id}", e.id),
+                ));
+            }
+            used.insert(*id);
+        }
+    }
+    let node_ids: Vec<i64> = used.into_iter().collect();
+    let index_of: HashMap<i64, usize> = node_ids
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let nodes: Vec<[f64; 3]> = node_ids.iter().map(|id| deck.nodes[id]).collect();
+    let mut triangles = Vec::new();
+    let mut triangle_elements = Vec::new();
+    for e in &deck.elements {
+        let n: Vec<usize> = e
+            .nodes
+            .iter()
+            .take(if e.kind == ElementKind::Tri6 {
+                3
+            } else {
+                e.nodes.len()
+            })
+            .map(|id| index_of[id])
+            .collect();
+        match e.kind {
+            ElementKind::Tri3 | ElementKind::Tri6 => {
+                triangles.push([n[0], n[1], n[2]]);
+                triangle_elements.push(e.id);
+            }
+            ElementKind::Quad4 => {
+                let (a, b, c, d) = (n[0], n[1], n[2], n[3]);
+                if dist2(nodes[a], nodes[c]) <= dist2(nodes[b], nodes[d]) {
+                    triangles.extend([[a, b, c], [a, c, d]]);
+                } else {
+                    triangles.extend([[a, b, d], [b, c, d]]);
+                }
+                triangle_elements.extend([e.id, e.id]);
+            }
+            ElementKind::Tet10 => unreachable!("solids rejected above"),
+        }
+    }
+    if triangles.is_empty() {
+        return Err(InpError::Model("deck has no shell elements".into()));
+    }
+    Ok(ShellMesh {
+        mesh: TriMesh::new(nodes, triangles),
+        node_ids,
+        index_of,
+        triangle_elements,
+    })
+}
+
+/// Thickness, material and density of every triangle from the `*SHELL SECTION`s.
+fn sections(deck: &Deck, sm: &ShellMesh) -> Result<(Vec<f64>, Vec<Material>, Vec<f64>), InpError> {
+    let mut by_element: HashMap<i64, (f64, Material, f64)> = HashMap::new();
+    for s in &deck.shell_sections {
+        let ids = deck.elsets.get(&s.elset).ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SHELL SECTION",
+                format!("ELSET={} is not defined", s.elset),
+            )
+        })?;
+        let m = deck.materials.get(&s.material).ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SHELL SECTION",
+                format!("MATERIAL={} is not defined", s.material),
+            )
+        })?;
+        let (e, nu) = m.elastic.ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SHELL SECTION",
+                format!("material {} has no *ELASTIC", s.material),
+            )
+        })?;
+        let mat = Material::StVenantKirchhoff {
+            youngs: e,
+            poisson: nu,
+        };
+        for &id in ids {
+            by_element.insert(id, (s.thickness, mat, m.density.unwrap_or(0.0)));
+        }
+    }
+    let mut t = Vec::new();
+    let mut mats = Vec::new();
+    let mut rho = Vec::new();
+    for &id in &sm.triangle_elements {
+        let (th, m, r) = by_element
+            .get(&id)
+            .ok_or_else(|| InpError::Model(format!("element {id} has no *SHELL SECTION")))?;
+        t.push(*th);
+        mats.push(*m);
+        rho.push(*r);
+    }
+    Ok((t, mats, rho))
+}
+
+fn key(p: [f64; 3]) -> [u64; 3] {
+    p.map(f64::to_bits)
+}
+
+/// Builds the model of step `step` (0-based).
+pub fn build_shell_step(deck: &Deck, step: usize) -> Result<ShellBuild, InpError> {
+    let sm = shell_mesh(deck)?;
+    let (thickness, materials, densities) = sections(deck, &sm)?;
+    let now = conditions(deck, Some(step))?;
+    let prev = if step == 0 {
+        Conditions::default()
+    } else {
+        conditions(deck, Some(step - 1))?
+    };
+    let s = &deck.steps[step];
+    let mut warnings = Vec::new();
+    let nn = sm.node_ids.len();
+    let mut skipped = 0usize;
+
+    // translations and rotation masks
+    let mut constraints = Vec::new();
+    let mut prescribed_dofs = Vec::new();
+    let mut rot_fixed = vec![[false; 3]; nn];
+    let mut amplitudes: BTreeSet<Option<String>> = BTreeSet::new();
+    for (&(id, d), f) in &now.fixed {
+        let Some(&k) = sm.index_of.get(&id) else {
+            skipped += 1;
+            continue;
+        };
+        if d <= 3 {
+            constraints.push((k, d - 1, f.value));
+            if f.value != 0.0 {
+                prescribed_dofs.push(3 * k + d - 1);
+                amplitudes.insert(f.amplitude.clone());
+            }
+        } else {
+            if f.value != 0.0 {
+                return Err(InpError::at(&f.at, "BOUNDARY", format!(
+                    "non-zero rotation {} on DOF {d} of node {id} cannot be mapped: manta's shell triangle is rotation-free (rotations follow from the displacements)",
+                    f.value
+                )));
+            }
+            rot_fixed[k][d - 4] = true;
+        }
+    }
+    let mut symmetry: Vec<Option<usize>> = vec![None; nn];
+    for (&id, &axis) in &now.symmetry {
+        if let Some(&k) = sm.index_of.get(&id) {
+            symmetry[k] = Some(axis);
+        }
+    }
+    let positions: HashMap<[u64; 3], usize> = sm
+        .mesh
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| (key(p), k))
+        .collect();
+    let rule = {
+        let rot_fixed = rot_fixed.clone();
+        let symmetry = symmetry.clone();
+        move |pa: [f64; 3], pb: [f64; 3], a: usize, b: usize| -> Option<EdgeCondition> {
+            if let (Some(x), Some(y)) = (symmetry[a], symmetry[b]) {
+                if x == y {
+                    let mut normal = [0.0; 3];
+                    normal[x] = 1.0;
+                    return Some(EdgeCondition::Symmetry { normal });
+                }
+            }
+            let d = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
+            let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let free: f64 = (0..3)
+                .filter(|&c| !(rot_fixed[a][c] && rot_fixed[b][c]))
+                .map(|c| d[c] * d[c])
+                .sum();
+            (l2 > 0.0 && free <= 1e-10 * l2).then_some(EdgeCondition::Clamped)
+        }
+    };
+    // which fixed rotations the edge conditions use (the rest cannot be mapped)
+    let topology =
+        Topology::new(&sm.mesh).map_err(|e| InpError::Model(format!("shell mesh: {e}")))?;
+    let mut mapped = vec![false; nn];
+    for e in topology.boundary_edges() {
+        let [a, b] = topology.edges[e];
+        if rule(sm.mesh.nodes[a], sm.mesh.nodes[b], a, b).is_some() {
+            mapped[a] = true;
+            mapped[b] = true;
+        }
+    }
+    let unmapped: Vec<i64> = (0..nn)
+        .filter(|&k| rot_fixed[k].iter().any(|&f| f) && !mapped[k])
+        .map(|k| sm.node_ids[k])
+        .collect();
+    if !unmapped.is_empty() {
+        warnings.push(format!(
+            "step {}: fixed rotations (DOF 4-6) of {} node(s) (e.g. node {}) cannot be mapped onto the rotation-free shell: they are not on a boundary edge whose tangent rotation they fix, and are ignored",
+            s.name,
+            unmapped.len(),
+            unmapped[0]
+        ));
+    }
+
+    let mut spec = ShellSpec::new(sm.mesh.clone(), thickness[0], materials[0]);
+    spec.thickness = thickness.clone();
+    spec.material = materials;
+    let mut distinct: Vec<f64> = densities.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    if distinct.len() > 1 {
+        warnings.push(format!(
+            "materials have {} different densities; the mass uses the largest, {:e} tonne/mm^3",
+            distinct.len(),
+            distinct[distinct.len() - 1]
+        ));
+    }
+    spec.density = distinct.last().copied().unwrap_or(0.0);
+    spec.constraints = constraints;
+    spec.edge_rules.push(Box::new(move |pa, pb| {
+        let a = *positions.get(&key(pa))?;
+        let b = *positions.get(&key(pb))?;
+        rule(pa, pb, a, b)
+    }));
+
+    // concentrated loads: dead previous value + scaled change
+    let mut cl: BTreeMap<(i64, usize), (f64, f64)> = BTreeMap::new();
+    for (k, v) in &prev.cloads {
+        cl.entry(*k).or_default().0 = v.magnitude;
+    }
+    for (k, v) in &now.cloads {
+        cl.entry(*k).or_default().1 = v.magnitude;
+        if prev.cloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
+            amplitudes.insert(v.amplitude.clone());
+        }
+    }
+    for (&(id, d), &(p, n)) in &cl {
+        let Some(&k) = sm.index_of.get(&id) else {
+            skipped += 1;
+            continue;
+        };
+        let mut force = [0.0; 3];
+        for (value, scaled) in [(p, false), (n - p, true)] {
+            if value != 0.0 {
+                force[d - 1] = value;
+                spec.loads.push(Load::NodalForce {
+                    node: k,
+                    force,
+                    scaled,
+                });
+            }
+        }
+    }
+
+    // distributed loads per triangle
+    let mut tris_of: HashMap<i64, Vec<usize>> = HashMap::new();
+    for (t, &e) in sm.triangle_elements.iter().enumerate() {
+        tris_of.entry(e).or_default().push(t);
+    }
+    let mut dl: BTreeMap<_, (f64, f64)> = BTreeMap::new();
+    for (k, v) in &prev.dloads {
+        dl.entry(*k).or_default().0 = v.magnitude;
+    }
+    for (k, v) in &now.dloads {
+        dl.entry(*k).or_default().1 = v.magnitude;
+        if prev.dloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
+            amplitudes.insert(v.amplitude.clone());
+        }
+    }
+    // (scaled, magnitude bits) -> triangles, for follower pressures
+    let mut pressure_groups: BTreeMap<(bool, u64), Vec<[usize; 3]>> = BTreeMap::new();
+    let mut loaded_edges: HashMap<[usize; 2], usize> = HashMap::new();
+    for (key, &(p, n)) in &dl {
+        let (eid, kind) = (key.0, dload_kind(key));
+        let at = now
+            .dloads
+            .get(key)
+            .or(prev.dloads.get(key))
+            .map(|v| v.at.clone());
+        let tris = tris_of.get(&eid).ok_or_else(|| match &at {
+            Some(at) => InpError::at(
+                at,
+                "DLOAD",
+                format!("element {eid} is not a shell element of the model"),
+            ),
+            None => InpError::Model(format!("element {eid} is not a shell element")),
+        })?;
+        if let DLoadKind::Pressure { face: Some(f) } = kind {
+            return Err(InpError::at(
+                at.as_ref().expect("load location"),
+                "DLOAD",
+                format!("face load P{f} applies to solid elements; shells take P"),
+            ));
+        }
+        for &t in tris {
+            let tri = sm.mesh.triangles[t];
+            for (value, scaled) in [(p, false), (n - p, true)] {
+                if value == 0.0 {
+                    continue;
+                }
+                match kind {
+                    DLoadKind::Gravity { direction } => spec.loads.push(Load::AreaLoad {
+                        traction: direction.map(|c| c * value * densities[t] * thickness[t]),
+                        elements: Some(vec![t]),
+                        scaled,
+                    }),
+                    DLoadKind::Pressure { .. } if !s.nlgeom => {
+                        // positive P pushes against the element normal (node order)
+                        let nrm = sm.mesh.triangle_normal(t);
+                        spec.loads.push(Load::AreaLoad {
+                            traction: nrm.map(|c| -value * c),
+                            elements: Some(vec![t]),
+                            scaled,
+                        });
+                    }
+                    DLoadKind::Pressure { .. } => {
+                        pressure_groups
+                            .entry((scaled, value.to_bits()))
+                            .or_default()
+                            .push([tri[0], tri[2], tri[1]]);
+                    }
+                }
+            }
+            if matches!(kind, DLoadKind::Pressure { .. }) && s.nlgeom {
+                for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+                    *loaded_edges.entry([a.min(b), a.max(b)]).or_default() += 1;
+                }
+            }
+        }
+    }
+    // The follower pressure is the gradient of the cone volume p V: exact at nodes inside the
+    // loaded surface and irrelevant at fixed ones, wrong at free nodes on its boundary.
+    let fixed_all = |k: usize| (1..=3).all(|d| now.fixed.contains_key(&(sm.node_ids[k], d)));
+    if let Some((edge, _)) = loaded_edges
+        .iter()
+        .find(|(e, &c)| c == 1 && !(fixed_all(e[0]) && fixed_all(e[1])))
+    {
+        return Err(InpError::Model(format!(
+            "step {}: follower pressure (*DLOAD P with NLGEOM) on a surface whose boundary has free nodes (node {} or {}) is not supported; fix the boundary of the loaded surface or run without NLGEOM",
+            s.name, sm.node_ids[edge[0]], sm.node_ids[edge[1]]
+        )));
+    }
+    for ((scaled, bits), triangles) in pressure_groups {
+        spec.cavities.push(Cavity {
+            name: format!("pressure {}", f64::from_bits(bits)),
+            triangles,
+            control: CavityControl::Pressure {
+                reference_pressure: f64::from_bits(bits),
+                scaled,
+            },
+        });
+    }
+    if skipped > 0 {
+        warnings.push(format!(
+            "step {}: {skipped} boundary/load entries on nodes outside the shell model (e.g. S6 mid-side nodes) ignored",
+            s.name
+        ));
+    }
+    if amplitudes.len() > 1 {
+        return Err(InpError::at(&s.at, "STEP", format!(
+            "the loads and displacements changed in this step follow different amplitudes ({:?}); manta drives one load factor per step",
+            amplitudes.iter().map(|a| a.clone().unwrap_or_else(|| "RAMP".into())).collect::<Vec<_>>()
+        )));
+    }
+    let model =
+        ShellModel::new(spec).map_err(|e| InpError::Model(format!("step {}: {e}", s.name)))?;
+    Ok(ShellBuild {
+        model,
+        node_ids: sm.node_ids,
+        index_of: sm.index_of,
+        triangle_elements: sm.triangle_elements,
+        amplitude: amplitudes.into_iter().next().flatten(),
+        prescribed_dofs,
+        warnings,
+    })
+}

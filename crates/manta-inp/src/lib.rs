@@ -1,0 +1,43 @@
+//! ABAQUS/CalculiX input decks (`.inp`) for manta: a keyword reader with line numbers, the deck
+//! data model, builders of manta shell models from decks, step execution with ABAQUS-style
+//! output requests, and a deck writer for the models manta builds.
+//!
+//! Supported subset: see [`parse`]. Unsupported keywords are errors naming the keyword and the
+//! line; keywords without effect on the result (`*PREPRINT`, ...) are warnings.
+
+pub mod build_shell;
+pub mod deck;
+pub mod history;
+pub mod lexer;
+pub mod parse;
+pub mod run;
+pub mod writer;
+
+pub use deck::Deck;
+pub use lexer::Location;
+pub use parse::{parse_file, parse_str};
+
+/// What went wrong with a deck.
+#[derive(Debug, thiserror::Error)]
+pub enum InpError {
+    #[error("{location}: *{keyword}: {message}")]
+    At {
+        location: String,
+        keyword: String,
+        message: String,
+    },
+    #[error("cannot read {path}: {message}")]
+    Io { path: String, message: String },
+    #[error("{0}")]
+    Model(String),
+}
+
+impl InpError {
+    pub fn at(location: &Location, keyword: &str, message: impl Into<String>) -> Self {
+        InpError::At {
+            location: location.to_string(),
+            keyword: keyword.to_string(),
+            message: message.into(),
+        }
+    }
+}

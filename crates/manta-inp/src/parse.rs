@@ -1,0 +1,902 @@
+//! Cards to [`Deck`]. Supported keywords:
+//!
+//! model data: *HEADING, *NODE, *ELEMENT (S3/S3R/STRI3, S4/S4R, S6, C3D10), *NSET and *ELSET
+//! (ids, set names, GENERATE), *MATERIAL, *ELASTIC (isotropic), *DENSITY, *SHELL SECTION,
+//! *SOLID SECTION, *AMPLITUDE, *BOUNDARY, *INCLUDE (in the lexer);
+//! history data: *STEP (NLGEOM, INC, NAME), *STATIC (automatic, DIRECT, RIKS), *DYNAMIC,
+//! *FREQUENCY, *BOUNDARY (DOF ranges, ENCASTRE, PINNED, XSYMM/YSYMM/ZSYMM, values, AMPLITUDE,
+//! OP), *CLOAD, *DLOAD (P, P1-P4, GRAV), *NODE PRINT / *NODE FILE (U, RF), *EL PRINT / *EL FILE
+//! (recorded, not written), *END STEP.
+//! Keywords that do not change the solution (*PREPRINT, *RESTART, *OUTPUT, ...) are warnings;
+//! every other keyword is an error naming it and its line.
+
+use std::path::Path;
+
+use crate::deck::*;
+use crate::lexer::{lex, read_cards, Card, DataLine};
+use crate::InpError;
+
+/// Keywords skipped with a warning: they select output formats or solver controls only.
+const HARMLESS: [&str; 10] = [
+    "PREPRINT",
+    "RESTART",
+    "OUTPUT",
+    "NODE OUTPUT",
+    "ELEMENT OUTPUT",
+    "FILE FORMAT",
+    "CONTROLS",
+    "MONITOR",
+    "ENERGY PRINT",
+    "CONTACT PRINT",
+];
+
+pub fn parse_file(path: &Path) -> Result<Deck, InpError> {
+    parse_cards(read_cards(path)?)
+}
+
+pub fn parse_str(text: &str, name: &str) -> Result<Deck, InpError> {
+    parse_cards(lex(text, name)?)
+}
+
+fn num(card: &Card, line: &DataLine, k: usize, what: &str) -> Result<f64, InpError> {
+    let f = line.fields.get(k).map(String::as_str).unwrap_or("");
+    if f.is_empty() {
+        return Ok(0.0);
+    }
+    let v: f64 = f
+        .replace(['d', 'D'], "e")
+        .parse()
+        .map_err(|_| card.data_error(line, format!("{what} = '{f}' is not a number")))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(card.data_error(line, format!("{what} = '{f}' is not finite")))
+    }
+}
+
+fn int(card: &Card, line: &DataLine, k: usize, what: &str) -> Result<i64, InpError> {
+    let f = line.fields.get(k).map(String::as_str).unwrap_or("");
+    f.parse()
+        .map_err(|_| card.data_error(line, format!("{what} = '{f}' is not an integer")))
+}
+
+fn upper(s: &str) -> String {
+    s.trim().trim_matches('"').to_ascii_uppercase()
+}
+
+/// A node/element id or a set name.
+fn target(field: &str) -> Target {
+    match field.trim().parse::<i64>() {
+        Ok(id) => Target::Node(id),
+        Err(_) => Target::Set(upper(field)),
+    }
+}
+
+fn dof(card: &Card, line: &DataLine, k: usize) -> Result<usize, InpError> {
+    let d = int(card, line, k, "degree of freedom")?;
+    if (1..=6).contains(&d) {
+        Ok(d as usize)
+    } else {
+        Err(card.data_error(line, format!("degree of freedom {d} outside 1..=6")))
+    }
+}
+
+fn amplitude_param(card: &Card, deck: &Deck) -> Result<Option<String>, InpError> {
+    match card.value("AMPLITUDE")? {
+        None => Ok(None),
+        Some(a) => {
+            let a = upper(a);
+            if deck.amplitudes.contains_key(&a) {
+                Ok(Some(a))
+            } else {
+                Err(card.error(format!(
+                    "AMPLITUDE={a} is not defined (define *AMPLITUDE before use)"
+                )))
+            }
+        }
+    }
+}
+
+/// Checks that only `allowed` parameters appear.
+fn only_params(card: &Card, allowed: &[&str]) -> Result<(), InpError> {
+    for (n, _) in &card.params {
+        if !allowed.contains(&n.as_str()) {
+            return Err(card.error(format!(
+                "parameter {n} is not supported (supported: {})",
+                if allowed.is_empty() {
+                    "none".to_string()
+                } else {
+                    allowed.join(", ")
+                }
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn set_members(
+    card: &Card,
+    existing: &std::collections::BTreeMap<String, Vec<i64>>,
+) -> Result<Vec<i64>, InpError> {
+    let mut out = Vec::new();
+    let generate = card.has("GENERATE");
+    for line in &card.data {
+        if generate {
+            let a = int(card, line, 0, "first")?;
+            let b = int(card, line, 1, "last")?;
+            let s = if line.fields.len() > 2 && !line.fields[2].is_empty() {
+                int(card, line, 2, "increment")?
+            } else {
+                1
+            };
+            if s <= 0 || b < a {
+                return Err(card.data_error(
+                    line,
+                    format!("GENERATE {a}, {b}, {s}: need last >= first and increment > 0"),
+                ));
+            }
+            out.extend((a..=b).step_by(s as usize));
+        } else {
+            for f in line.fields.iter().filter(|f| !f.is_empty()) {
+                match f.parse::<i64>() {
+                    Ok(id) => out.push(id),
+                    Err(_) => {
+                        let name = upper(f);
+                        let members = existing.get(&name).ok_or_else(|| {
+                            card.data_error(line, format!("set {name} is not defined"))
+                        })?;
+                        out.extend(members);
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn add_to_set(map: &mut std::collections::BTreeMap<String, Vec<i64>>, name: &str, ids: &[i64]) {
+    let v = map.entry(name.to_string()).or_default();
+    v.extend_from_slice(ids);
+    v.sort_unstable();
+    v.dedup();
+}
+
+fn parse_boundary(card: &Card, deck: &Deck) -> Result<Vec<Boundary>, InpError> {
+    only_params(card, &["OP", "AMPLITUDE", "TYPE"])?;
+    if let Some(t) = card.value("TYPE")? {
+        if !t.eq_ignore_ascii_case("DISPLACEMENT") {
+            return Err(card.error(format!("TYPE={t} is not supported (DISPLACEMENT only)")));
+        }
+    }
+    let amplitude = amplitude_param(card, deck)?;
+    let mut out = Vec::new();
+    for line in &card.data {
+        let t = target(&line.fields[0]);
+        let second = line.fields.get(1).map(|s| upper(s)).unwrap_or_default();
+        let mk = |first, last, value, symmetry| Boundary {
+            target: t.clone(),
+            first,
+            last,
+            value,
+            symmetry,
+            amplitude: amplitude.clone(),
+            at: line.at.clone(),
+        };
+        match second.as_str() {
+            "ENCASTRE" => out.push(mk(1, 6, 0.0, None)),
+            "PINNED" => out.push(mk(1, 3, 0.0, None)),
+            "XSYMM" | "YSYMM" | "ZSYMM" => {
+                let axis = (second.as_bytes()[0] - b'X') as usize;
+                out.push(mk(axis + 1, axis + 1, 0.0, Some(axis)));
+            }
+            "XASYMM" | "YASYMM" | "ZASYMM" => {
+                return Err(card.data_error(line, format!("{second} is not supported")))
+            }
+            "" => return Err(card.data_error(line, "missing degree of freedom")),
+            _ => {
+                let first = dof(card, line, 1)?;
+                let last = if line.fields.len() > 2 && !line.fields[2].is_empty() {
+                    dof(card, line, 2)?
+                } else {
+                    first
+                };
+                if last < first {
+                    return Err(
+                        card.data_error(line, format!("DOF range {first}..{last} is empty"))
+                    );
+                }
+                let value = num(card, line, 3, "prescribed value")?;
+                out.push(mk(first, last, value, None));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn node_output(card: &Card, to_file: bool) -> Result<NodeOutput, InpError> {
+    only_params(card, &["NSET", "FREQUENCY", "TOTALS", "GLOBAL", "OUTPUT"])?;
+    let frequency = match card.value("FREQUENCY")? {
+        None => 1,
+        Some(f) => f
+            .trim()
+            .parse::<usize>()
+            .map_err(|_| card.error(format!("FREQUENCY={f}: expected an integer >= 0")))?,
+    };
+    let totals = card
+        .value("TOTALS")?
+        .is_some_and(|v| v.eq_ignore_ascii_case("YES") || v.eq_ignore_ascii_case("ONLY"));
+    let mut u = false;
+    let mut rf = false;
+    for line in &card.data {
+        for f in line.fields.iter().filter(|f| !f.is_empty()) {
+            match upper(f).as_str() {
+                "U" => u = true,
+                "RF" => rf = true,
+                other => {
+                    return Err(card.data_error(
+                        line,
+                        format!("output variable {other} is not supported (U, RF)"),
+                    ))
+                }
+            }
+        }
+    }
+    if card.data.is_empty() {
+        u = true;
+    }
+    Ok(NodeOutput {
+        nset: card.value("NSET")?.map(upper),
+        u,
+        rf,
+        frequency,
+        totals,
+        to_file,
+    })
+}
+
+fn parse_static(card: &Card) -> Result<Procedure, InpError> {
+    only_params(card, &["DIRECT", "RIKS", "SOLVER", "STABILIZE"])?;
+    if card.has("STABILIZE") {
+        return Err(card.error("STABILIZE (artificial damping) is not supported"));
+    }
+    let line = card.data.first();
+    let get = |k: usize, what: &str, default: f64| -> Result<f64, InpError> {
+        match line {
+            Some(l) if l.fields.get(k).is_some_and(|f| !f.is_empty()) => num(card, l, k, what),
+            _ => Ok(default),
+        }
+    };
+    if card.has("RIKS") {
+        let initial = get(0, "initial arc length increment", 0.1)?;
+        let period = get(1, "total arc length", 1.0)?;
+        let min = get(2, "minimum arc length increment", 1e-5 * period)?;
+        let max = get(3, "maximum arc length increment", period)?;
+        let max_lpf = match line {
+            Some(l) if l.fields.get(4).is_some_and(|f| !f.is_empty()) => {
+                Some(num(card, l, 4, "maximum load proportionality factor")?)
+            }
+            _ => None,
+        };
+        for (what, v) in [
+            ("initial arc length", initial),
+            ("total arc length", period),
+            ("maximum arc length", max),
+        ] {
+            if v <= 0.0 {
+                return Err(card.error(format!("{what} = {v}: expected > 0")));
+            }
+        }
+        if line.is_some_and(|l| l.fields.len() > 5 && l.fields[5..].iter().any(|f| !f.is_empty())) {
+            return Err(card.error("Riks stopping at a node displacement (fields 6-8) is not supported; use the maximum load proportionality factor (field 5) or INC"));
+        }
+        return Ok(Procedure::Static {
+            kind: StaticKind::Riks {
+                initial,
+                period,
+                min,
+                max,
+                max_lpf,
+            },
+            period,
+        });
+    }
+    let period = get(1, "time period", 1.0)?;
+    let dt0 = get(0, "initial time increment", period)?;
+    if !(period > 0.0) || !(dt0 > 0.0) || dt0 > period * (1.0 + 1e-12) {
+        return Err(card.error(format!(
+            "time increment {dt0} and period {period}: expected 0 < increment <= period"
+        )));
+    }
+    let kind = if card.has("DIRECT") {
+        StaticKind::Direct { dt: dt0 }
+    } else {
+        StaticKind::Automatic {
+            dt0,
+            dt_min: get(2, "minimum time increment", 1e-5 * period)?,
+            dt_max: get(3, "maximum time increment", period)?,
+        }
+    };
+    Ok(Procedure::Static { kind, period })
+}
+
+fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
+    let mut deck = Deck::default();
+    let mut step: Option<Step> = None;
+    let mut material: Option<String> = None;
+    for card in &cards {
+        let kw = card.keyword.as_str();
+        let in_step = step.is_some();
+        match kw {
+            "HEADING" => deck
+                .heading
+                .extend(card.data.iter().map(|l| l.fields.join(","))),
+            "NODE" if !in_step => {
+                only_params(card, &["NSET", "SYSTEM"])?;
+                if card
+                    .value("SYSTEM")?
+                    .is_some_and(|s| !s.eq_ignore_ascii_case("R"))
+                {
+                    return Err(card.error("only SYSTEM=R (rectangular) coordinates are supported"));
+                }
+                let mut ids = Vec::new();
+                for line in &card.data {
+                    let id = int(card, line, 0, "node id")?;
+                    let x = [
+                        num(card, line, 1, "x")?,
+                        num(card, line, 2, "y")?,
+                        num(card, line, 3, "z")?,
+                    ];
+                    if deck.nodes.insert(id, x).is_some() {
+                        return Err(card.data_error(line, format!("node {id} defined twice")));
+                    }
+                    ids.push(id);
+                }
+                if let Some(n) = card.value("NSET")? {
+                    add_to_set(&mut deck.nsets, &upper(n), &ids);
+                }
+            }
+            "ELEMENT" if !in_step => {
+                only_params(card, &["TYPE", "ELSET"])?;
+                let ty = upper(card.required("TYPE")?);
+                let kind = ElementKind::from_abaqus(&ty).ok_or_else(|| {
+                    card.error(format!(
+                        "element TYPE={ty} is not supported (S3, S3R, STRI3, S4, S4R, S6, C3D10)"
+                    ))
+                })?;
+                if kind == ElementKind::Quad4 {
+                    deck.warnings.push(format!(
+                        "{}: *ELEMENT TYPE={ty}: quadrilaterals are split into two triangles",
+                        card.at
+                    ));
+                }
+                if kind == ElementKind::Tri6 {
+                    deck.warnings.push(format!(
+                        "{}: *ELEMENT TYPE=S6: manta's shell triangle uses the corner nodes; mid-side nodes carry no stiffness and are left out",
+                        card.at
+                    ));
+                }
+                let need = kind.node_count() + 1;
+                let mut ids = Vec::new();
+                let mut pending: Vec<String> = Vec::new();
+                let mut first_line: Option<&DataLine> = None;
+                for line in &card.data {
+                    first_line.get_or_insert(line);
+                    pending.extend(line.fields.iter().filter(|f| !f.is_empty()).cloned());
+                    if pending.len() < need {
+                        continue;
+                    }
+                    let l0 = first_line.take().unwrap_or(line);
+                    if pending.len() > need {
+                        return Err(card.data_error(
+                            l0,
+                            format!("{} fields, expected id + {} nodes", pending.len(), need - 1),
+                        ));
+                    }
+                    let joined = DataLine {
+                        at: l0.at.clone(),
+                        fields: std::mem::take(&mut pending),
+                    };
+                    let id = int(card, &joined, 0, "element id")?;
+                    let nodes = (1..need)
+                        .map(|k| int(card, &joined, k, "element node"))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    deck.elements.push(Element {
+                        id,
+                        kind,
+                        nodes,
+                        at: joined.at.clone(),
+                    });
+                    ids.push(id);
+                }
+                if let Some(l) = first_line {
+                    return Err(card.data_error(
+                        l,
+                        format!("incomplete element: expected id + {} nodes", need - 1),
+                    ));
+                }
+                if let Some(e) = card.value("ELSET")? {
+                    add_to_set(&mut deck.elsets, &upper(e), &ids);
+                }
+            }
+            "NSET" | "ELSET" => {
+                only_params(card, &["NSET", "ELSET", "GENERATE", "INTERNAL", "UNSORTED"])?;
+                let name = upper(card.required(kw)?);
+                let map = if kw == "NSET" {
+                    &mut deck.nsets
+                } else {
+                    &mut deck.elsets
+                };
+                let ids = set_members(card, map)?;
+                add_to_set(map, &name, &ids);
+            }
+            "MATERIAL" if !in_step => {
+                only_params(card, &["NAME"])?;
+                let name = upper(card.required("NAME")?);
+                deck.materials.insert(
+                    name.clone(),
+                    MaterialDef {
+                        name: name.clone(),
+                        at: Some(card.at.clone()),
+                        ..Default::default()
+                    },
+                );
+                material = Some(name);
+            }
+            "ELASTIC" | "DENSITY" if !in_step => {
+                let Some(m) = material.as_ref() else {
+                    return Err(card.error("must follow *MATERIAL"));
+                };
+                let line = card
+                    .data
+                    .first()
+                    .ok_or_else(|| card.error("missing data line"))?;
+                let mat = deck.materials.get_mut(m).expect("current material exists");
+                if kw == "ELASTIC" {
+                    only_params(card, &["TYPE"])?;
+                    if let Some(t) = card.value("TYPE")? {
+                        if !t.eq_ignore_ascii_case("ISOTROPIC") && !t.eq_ignore_ascii_case("ISO") {
+                            return Err(
+                                card.error(format!("TYPE={t} is not supported (ISOTROPIC only)"))
+                            );
+                        }
+                    }
+                    if card.data.len() > 1 {
+                        return Err(card.error("temperature-dependent elasticity is not supported"));
+                    }
+                    let e = num(card, line, 0, "Young's modulus")?;
+                    let nu = num(card, line, 1, "Poisson's ratio")?;
+                    if !(e > 0.0) || !(nu > -1.0 && nu < 0.5) {
+                        return Err(card.data_error(
+                            line,
+                            format!("E = {e}, nu = {nu}: expected E > 0 and -1 < nu < 0.5"),
+                        ));
+                    }
+                    mat.elastic = Some((e, nu));
+                } else {
+                    only_params(card, &[])?;
+                    let rho = num(card, line, 0, "density")?;
+                    if rho < 0.0 {
+                        return Err(card.data_error(line, format!("density {rho}: expected >= 0")));
+                    }
+                    mat.density = Some(rho);
+                }
+            }
+            "SHELL SECTION" if !in_step => {
+                only_params(
+                    card,
+                    &["ELSET", "MATERIAL", "OFFSET", "SECTION INTEGRATION"],
+                )?;
+                if let Some(o) = card.value("OFFSET")? {
+                    let v = o.trim().parse::<f64>().ok();
+                    if !(v == Some(0.0)
+                        || o.eq_ignore_ascii_case("MIDSURFACE")
+                        || o.eq_ignore_ascii_case("SMID"))
+                    {
+                        return Err(card
+                            .error(format!("OFFSET={o}: only mid-surface shells are supported")));
+                    }
+                }
+                let line = card
+                    .data
+                    .first()
+                    .ok_or_else(|| card.error("missing thickness line"))?;
+                let thickness = num(card, line, 0, "thickness")?;
+                if !(thickness > 0.0) {
+                    return Err(
+                        card.data_error(line, format!("thickness {thickness}: expected > 0 mm"))
+                    );
+                }
+                deck.shell_sections.push(ShellSection {
+                    elset: upper(card.required("ELSET")?),
+                    material: upper(card.required("MATERIAL")?),
+                    thickness,
+                    at: card.at.clone(),
+                });
+            }
+            "SOLID SECTION" if !in_step => {
+                only_params(card, &["ELSET", "MATERIAL"])?;
+                deck.solid_sections.push(SolidSection {
+                    elset: upper(card.required("ELSET")?),
+                    material: upper(card.required("MATERIAL")?),
+                    at: card.at.clone(),
+                });
+            }
+            "AMPLITUDE" if !in_step => {
+                only_params(card, &["NAME", "TIME", "DEFINITION"])?;
+                if let Some(d) = card.value("DEFINITION")? {
+                    if !d.eq_ignore_ascii_case("TABULAR") {
+                        return Err(
+                            card.error(format!("DEFINITION={d} is not supported (TABULAR)"))
+                        );
+                    }
+                }
+                let total_time = card
+                    .value("TIME")?
+                    .is_some_and(|t| upper(t) == "TOTAL TIME");
+                let mut vals = Vec::new();
+                for line in &card.data {
+                    for k in 0..line.fields.len() {
+                        if !line.fields[k].is_empty() {
+                            vals.push(num(card, line, k, "amplitude entry")?);
+                        }
+                    }
+                }
+                if vals.len() < 2 || vals.len() % 2 != 0 {
+                    return Err(card.error("expected pairs time, value"));
+                }
+                let points: Vec<(f64, f64)> = vals.chunks(2).map(|c| (c[0], c[1])).collect();
+                if points.windows(2).any(|w| w[1].0 < w[0].0) {
+                    return Err(card.error("amplitude times must not decrease"));
+                }
+                let name = upper(card.required("NAME")?);
+                deck.amplitudes.insert(
+                    name.clone(),
+                    Amplitude {
+                        name,
+                        points,
+                        total_time,
+                    },
+                );
+            }
+            "BOUNDARY" => {
+                let b = parse_boundary(card, &deck)?;
+                let reset = card
+                    .value("OP")?
+                    .is_some_and(|o| o.eq_ignore_ascii_case("NEW"));
+                match step.as_mut() {
+                    Some(s) => {
+                        s.boundary_reset |= reset;
+                        s.boundaries.extend(b);
+                    }
+                    None => deck.initial_boundaries.extend(b),
+                }
+            }
+            "STEP" => {
+                if in_step {
+                    return Err(card.error("*STEP inside a step (missing *END STEP)"));
+                }
+                only_params(
+                    card,
+                    &[
+                        "NLGEOM",
+                        "INC",
+                        "NAME",
+                        "PERTURBATION",
+                        "AMPLITUDE",
+                        "UNSYMM",
+                    ],
+                )?;
+                if card.has("PERTURBATION") {
+                    return Err(card.error("PERTURBATION steps are not supported"));
+                }
+                if card
+                    .value("AMPLITUDE")?
+                    .is_some_and(|a| !a.eq_ignore_ascii_case("RAMP"))
+                {
+                    return Err(card.error("only AMPLITUDE=RAMP is supported on *STEP"));
+                }
+                let nlgeom = match card.param("NLGEOM") {
+                    None => false,
+                    Some(None) => true,
+                    Some(Some(v)) => match upper(v).as_str() {
+                        "YES" => true,
+                        "NO" => false,
+                        other => {
+                            return Err(card.error(format!("NLGEOM={other}: expected YES or NO")))
+                        }
+                    },
+                };
+                let max_increments = match card.value("INC")? {
+                    None => 100,
+                    Some(v) => v
+                        .trim()
+                        .parse::<usize>()
+                        .ok()
+                        .filter(|&n| n > 0)
+                        .ok_or_else(|| card.error(format!("INC={v}: expected an integer >= 1")))?,
+                };
+                step = Some(Step {
+                    name: card
+                        .value("NAME")?
+                        .map(|s| s.to_string())
+                        .unwrap_or_else(|| format!("Step-{}", deck.steps.len() + 1)),
+                    nlgeom,
+                    max_increments,
+                    procedure: None,
+                    boundaries: Vec::new(),
+                    boundary_reset: false,
+                    cloads: Vec::new(),
+                    cload_reset: false,
+                    dloads: Vec::new(),
+                    dload_reset: false,
+                    node_outputs: Vec::new(),
+                    element_outputs: Vec::new(),
+                    at: card.at.clone(),
+                });
+            }
+            "STATIC" | "DYNAMIC" | "FREQUENCY" if in_step => {
+                let s = step.as_mut().expect("in step");
+                if s.procedure.is_some() {
+                    return Err(card.error("a step takes one procedure"));
+                }
+                s.procedure = Some(match kw {
+                    "STATIC" => parse_static(card)?,
+                    "DYNAMIC" => {
+                        only_params(card, &["DIRECT", "ALPHA", "EXPLICIT", "APPLICATION"])?;
+                        let line = card
+                            .data
+                            .first()
+                            .ok_or_else(|| card.error("missing time line"))?;
+                        let period = num(card, line, 1, "time period")?;
+                        let dt0 = num(card, line, 0, "initial time increment")?;
+                        if !(period > 0.0 && dt0 > 0.0) {
+                            return Err(
+                                card.data_error(line, "expected increment > 0 and period > 0")
+                            );
+                        }
+                        Procedure::Dynamic {
+                            dt0,
+                            period,
+                            dt_min: num(card, line, 2, "minimum increment")?,
+                            dt_max: num(card, line, 3, "maximum increment")?,
+                            direct: card.has("DIRECT"),
+                        }
+                    }
+                    _ => {
+                        only_params(
+                            card,
+                            &[
+                                "SOLVER",
+                                "STORAGE",
+                                "GLOBAL",
+                                "CYCMPC",
+                                "NORMALIZATION",
+                                "EIGENSOLVER",
+                            ],
+                        )?;
+                        let line = card.data.first().ok_or_else(|| {
+                            card.error("missing data line (number of eigenvalues)")
+                        })?;
+                        let count = int(card, line, 0, "number of eigenvalues")?;
+                        if count < 1 {
+                            return Err(card.data_error(
+                                line,
+                                format!("number of eigenvalues {count}: expected >= 1"),
+                            ));
+                        }
+                        let shift = match line.fields.get(1) {
+                            Some(f) if !f.is_empty() => Some(num(card, line, 1, "shift")?),
+                            _ => None,
+                        };
+                        Procedure::Frequency {
+                            count: count as usize,
+                            shift,
+                        }
+                    }
+                });
+            }
+            "CLOAD" if in_step => {
+                only_params(card, &["OP", "AMPLITUDE", "FOLLOWER"])?;
+                if card.has("FOLLOWER") {
+                    return Err(card.error("FOLLOWER concentrated loads are not supported"));
+                }
+                let amplitude = amplitude_param(card, &deck)?;
+                let s = step.as_mut().expect("in step");
+                s.cload_reset |= card
+                    .value("OP")?
+                    .is_some_and(|o| o.eq_ignore_ascii_case("NEW"));
+                for line in &card.data {
+                    let d = dof(card, line, 1)?;
+                    if d > 3 {
+                        return Err(card.data_error(line, format!("moment on DOF {d}: manta's rotation-free shell has no rotational DOFs, so concentrated moments cannot be mapped")));
+                    }
+                    s.cloads.push(CLoad {
+                        target: target(&line.fields[0]),
+                        dof: d,
+                        magnitude: num(card, line, 2, "load magnitude")?,
+                        amplitude: amplitude.clone(),
+                        at: line.at.clone(),
+                    });
+                }
+            }
+            "DLOAD" if in_step => {
+                only_params(card, &["OP", "AMPLITUDE", "FOLLOWER"])?;
+                let amplitude = amplitude_param(card, &deck)?;
+                let s = step.as_mut().expect("in step");
+                s.dload_reset |= card
+                    .value("OP")?
+                    .is_some_and(|o| o.eq_ignore_ascii_case("NEW"));
+                for line in &card.data {
+                    let label = line.fields.get(1).map(|f| upper(f)).unwrap_or_default();
+                    let kind = match label.as_str() {
+                        "P" => DLoadKind::Pressure { face: None },
+                        "P1" | "P2" | "P3" | "P4" => DLoadKind::Pressure {
+                            face: Some((label.as_bytes()[1] - b'0') as usize),
+                        },
+                        "GRAV" => {
+                            let d = [
+                                num(card, line, 3, "gravity direction x")?,
+                                num(card, line, 4, "gravity direction y")?,
+                                num(card, line, 5, "gravity direction z")?,
+                            ];
+                            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            if n == 0.0 {
+                                return Err(card.data_error(line, "gravity direction is zero"));
+                            }
+                            DLoadKind::Gravity {
+                                direction: [d[0] / n, d[1] / n, d[2] / n],
+                            }
+                        }
+                        other => {
+                            return Err(card.data_error(
+                                line,
+                                format!("load type {other} is not supported (P, P1-P4, GRAV)"),
+                            ))
+                        }
+                    };
+                    s.dloads.push(DLoad {
+                        target: target(&line.fields[0]),
+                        kind,
+                        magnitude: num(card, line, 2, "load magnitude")?,
+                        amplitude: amplitude.clone(),
+                        at: line.at.clone(),
+                    });
+                }
+            }
+            "NODE PRINT" | "NODE FILE" if in_step => {
+                let o = node_output(card, kw == "NODE FILE")?;
+                step.as_mut().expect("in step").node_outputs.push(o);
+            }
+            "EL PRINT" | "EL FILE" if in_step => {
+                let s = step.as_mut().expect("in step");
+                for line in &card.data {
+                    for f in line.fields.iter().filter(|f| !f.is_empty()) {
+                        s.element_outputs.push((upper(f), line.at.clone()));
+                    }
+                }
+                deck.warnings.push(format!(
+                    "{}: *{kw}: element output (stresses) is not written by manta solve; nodal U and RF are",
+                    card.at
+                ));
+            }
+            "END STEP" => {
+                let Some(s) = step.take() else {
+                    return Err(card.error("*END STEP without *STEP"));
+                };
+                if s.procedure.is_none() {
+                    return Err(InpError::at(
+                        &s.at,
+                        "STEP",
+                        "step has no procedure (*STATIC, *DYNAMIC or *FREQUENCY)",
+                    ));
+                }
+                deck.steps.push(s);
+            }
+            k if HARMLESS.contains(&k) => deck.warnings.push(format!(
+                "{}: *{k} ignored (does not change the solution)",
+                card.at
+            )),
+            k => {
+                let where_ = if in_step {
+                    "inside a step"
+                } else {
+                    "in the model data"
+                };
+                return Err(card.error(format!("keyword *{k} is not supported {where_}")));
+            }
+        }
+    }
+    if let Some(s) = step {
+        return Err(InpError::at(&s.at, "STEP", "step not closed by *END STEP"));
+    }
+    Ok(deck)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = "*HEADING\ntest\n*NODE, NSET=ALL\n1,0,0,0\n2,1,0,0\n3,0,1,0\n4,1,1,0\n*ELEMENT, TYPE=S3, ELSET=PLATE\n1,1,2,4\n2,1,4,3\n*NSET, NSET=EDGE, GENERATE\n1, 3, 2\n*MATERIAL, NAME=steel\n*ELASTIC\n200000., 0.3\n*SHELL SECTION, ELSET=PLATE, MATERIAL=STEEL\n0.1\n*STEP, NLGEOM, INC=50\n*STATIC\n0.1, 1.0\n*BOUNDARY\nEDGE, ENCASTRE\n*CLOAD\n4, 3, -1.\n*NODE PRINT, NSET=ALL\nU, RF\n*END STEP\n";
+
+    #[test]
+    fn small_deck_parses() {
+        let d = parse_str(SMALL, "small.inp").unwrap();
+        assert_eq!(d.nodes.len(), 4);
+        assert_eq!(d.elements.len(), 2);
+        assert_eq!(d.nsets["EDGE"], vec![1, 3]);
+        assert_eq!(d.materials["STEEL"].elastic, Some((200000.0, 0.3)));
+        let s = &d.steps[0];
+        assert!(s.nlgeom);
+        assert_eq!(s.max_increments, 50);
+        assert_eq!(s.boundaries[0].last, 6);
+        assert_eq!(s.cloads[0].magnitude, -1.0);
+        assert!(
+            matches!(s.procedure, Some(Procedure::Static { kind: StaticKind::Automatic { .. }, period }) if period == 1.0)
+        );
+    }
+
+    #[test]
+    fn unknown_keyword_names_line_and_keyword() {
+        let text = SMALL.replace("*CLOAD", "*CONTACT PAIR\nA,B\n*CLOAD");
+        let err = parse_str(&text, "small.inp").unwrap_err().to_string();
+        assert!(err.starts_with("small.inp:23: *CONTACT PAIR:"), "{err}");
+        assert!(err.contains("not supported"), "{err}");
+    }
+
+    #[test]
+    fn harmless_keyword_is_a_warning() {
+        let text = SMALL.replace("*HEADING", "*PREPRINT, ECHO=NO\n*HEADING");
+        let d = parse_str(&text, "small.inp").unwrap();
+        assert!(
+            d.warnings
+                .iter()
+                .any(|w| w.contains("small.inp:1: *PREPRINT")),
+            "{:?}",
+            d.warnings
+        );
+    }
+
+    #[test]
+    fn bad_number_and_moment_are_errors_with_lines() {
+        let err = parse_str(&SMALL.replace("200000.", "2e5x"), "s.inp")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("s.inp:15: *ELASTIC") && err.contains("'2e5x'"),
+            "{err}"
+        );
+        let err = parse_str(&SMALL.replace("4, 3, -1.", "4, 5, 1."), "s.inp")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("s.inp:24: *CLOAD") && err.contains("moment"),
+            "{err}"
+        );
+        let err = parse_str(&SMALL.replace("*END STEP\n", ""), "s.inp")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("s.inp:18: *STEP") && err.contains("END STEP"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn boundary_forms() {
+        let text = "*NODE\n1,0,0,0\n*AMPLITUDE, NAME=A1\n0,0, 1,1\n*STEP\n*STATIC, DIRECT\n0.25, 1\n*BOUNDARY, AMPLITUDE=A1\n1, 1, 3, 0.5\n1, XSYMM\n1, PINNED\n1, 6\n*END STEP\n";
+        let d = parse_str(text, "b.inp").unwrap();
+        let b = &d.steps[0].boundaries;
+        assert_eq!((b[0].first, b[0].last, b[0].value), (1, 3, 0.5));
+        assert_eq!(b[0].amplitude.as_deref(), Some("A1"));
+        assert_eq!(b[1].symmetry, Some(0));
+        assert_eq!((b[2].first, b[2].last), (1, 3));
+        assert_eq!((b[3].first, b[3].last), (6, 6));
+        assert_eq!(
+            d.steps[0].procedure,
+            Some(Procedure::Static {
+                kind: StaticKind::Direct { dt: 0.25 },
+                period: 1.0
+            })
+        );
+    }
+}

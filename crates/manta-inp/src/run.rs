@@ -1,0 +1,539 @@
+//! Executes the steps of a deck: builds the model of each step, runs its procedure, and collects
+//! what `*NODE PRINT` / `*NODE FILE` asked for.
+//!
+//! `*STATIC` with NLGEOM follows the load factor `lambda = A(t)` (ramp `t / T` or the step's
+//! `*AMPLITUDE`) by load control: `DIRECT` in fixed increments, otherwise adaptive increments
+//! from the initial one; without NLGEOM the response is linear about the reference state.
+//! `RIKS` is arc-length continuation in the load proportionality factor (reported as the time).
+//! Each step starts from the state the previous one reached. Prescribed displacements are
+//! `u = lambda ubar` in every step, so a DOF that is displaced at the start of a step cannot
+//! become prescribed in it (an error says so). Reactions follow ABAQUS: `RF = f_int - f_ext` at
+//! fixed DOFs (the force the support applies), zero elsewhere.
+
+use std::collections::BTreeMap;
+
+use manta_model::ShellModel;
+use manta_solvers::{
+    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, Problem, StepDecision,
+    Termination,
+};
+use serde::Serialize;
+
+use crate::build_shell::{build_shell_step, ShellBuild};
+use crate::deck::{Deck, NodeOutput, Procedure, StaticKind};
+use crate::InpError;
+
+/// One printed node at one increment.
+#[derive(Clone, Debug, Serialize)]
+pub struct PrintRow {
+    /// Step number (1-based).
+    pub step: usize,
+    pub increment: usize,
+    /// Step time (s), or the load proportionality factor in a Riks step.
+    pub time: f64,
+    pub node: i64,
+    pub set: String,
+    pub u: Option<[f64; 3]>,
+    pub rf: Option<[f64; 3]>,
+}
+
+/// How a step ended.
+#[derive(Clone, Debug, Serialize)]
+pub struct StepReport {
+    pub name: String,
+    pub procedure: String,
+    pub completed: bool,
+    pub increments: usize,
+    pub final_time: f64,
+    /// Why the step stopped early or was not executed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    #[serde(rename = "frequencies_Hz", skip_serializing_if = "Option::is_none")]
+    pub frequencies_hz: Option<Vec<f64>>,
+}
+
+/// Displacement state of one converged increment (for VTU series).
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub step: usize,
+    pub increment: usize,
+    /// Total time over the steps (s).
+    pub total_time: f64,
+    /// Displacement per model node (mm).
+    pub displacement: Vec<[f64; 3]>,
+}
+
+/// Results of all steps.
+pub struct RunResult {
+    pub steps: Vec<StepReport>,
+    pub rows: Vec<PrintRow>,
+    pub frames: Vec<Frame>,
+    /// Reference nodes and triangles of the shell model (for VTU output).
+    pub nodes: Vec<[f64; 3]>,
+    pub triangles: Vec<[usize; 3]>,
+    pub warnings: Vec<String>,
+    pub wall_s: f64,
+}
+
+impl RunResult {
+    /// Whether every step completed.
+    pub fn completed(&self) -> bool {
+        self.steps.iter().all(|s| s.completed)
+    }
+
+    /// Last printed values per node set: node displacements and the total reaction.
+    pub fn last_per_set(&self) -> BTreeMap<String, SetSummary> {
+        let mut out: BTreeMap<String, SetSummary> = BTreeMap::new();
+        let mut last: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        for r in &self.rows {
+            let k = last.entry(&r.set).or_insert((r.step, r.increment));
+            if (r.step, r.increment) > *k {
+                *k = (r.step, r.increment);
+            }
+        }
+        for r in &self.rows {
+            if last[r.set.as_str()] != (r.step, r.increment) {
+                continue;
+            }
+            let s = out.entry(r.set.clone()).or_default();
+            s.step = r.step;
+            s.increment = r.increment;
+            s.time = r.time;
+            if let Some(u) = r.u {
+                s.u.push([r.node as f64, u[0], u[1], u[2]]);
+            }
+            if let Some(rf) = r.rf {
+                let t = s.rf_total.get_or_insert([0.0; 3]);
+                for i in 0..3 {
+                    t[i] += rf[i];
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Last printed state of a node set.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SetSummary {
+    pub step: usize,
+    pub increment: usize,
+    pub time: f64,
+    /// `[node, u1, u2, u3]` (mm).
+    pub u: Vec<[f64; 4]>,
+    /// Sum of RF over the set (N), when RF was requested.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rf_total: Option<[f64; 3]>,
+}
+
+/// Load factor as a function of step time.
+fn load_factor(deck: &Deck, amplitude: &Option<String>, t: f64, period: f64, total0: f64) -> f64 {
+    match amplitude {
+        None => t / period,
+        Some(name) => {
+            let a = &deck.amplitudes[name];
+            a.value(if a.total_time { total0 + t } else { t })
+        }
+    }
+}
+
+fn procedure_name(p: &Procedure) -> &'static str {
+    match p {
+        Procedure::Static {
+            kind: StaticKind::Riks { .. },
+            ..
+        } => "static riks",
+        Procedure::Static { .. } => "static",
+        Procedure::Dynamic { .. } => "dynamic",
+        Procedure::Frequency { .. } => "frequency",
+    }
+}
+
+struct Printer<'a> {
+    deck: &'a Deck,
+    build: &'a ShellBuild,
+    step: usize,
+    warnings: Vec<String>,
+}
+
+impl Printer<'_> {
+    fn print(
+        &mut self,
+        outputs: &[NodeOutput],
+        increment: usize,
+        last: bool,
+        time: f64,
+        u_full: &[f64],
+        reaction: &[f64],
+        rows: &mut Vec<PrintRow>,
+    ) {
+        let model = &self.build.model;
+        for o in outputs.iter().filter(|o| !o.to_file) {
+            let due = (o.frequency > 0 && increment % o.frequency == 0) || last;
+            if !due {
+                continue;
+            }
+            let (set, ids): (String, Vec<i64>) = match &o.nset {
+                Some(n) => (
+                    n.clone(),
+                    self.deck.nsets.get(n).cloned().unwrap_or_default(),
+                ),
+                None => ("ALL".into(), self.build.node_ids.clone()),
+            };
+            let mut outside = 0;
+            for id in ids {
+                let Some(&k) = self.build.index_of.get(&id) else {
+                    outside += 1;
+                    continue;
+                };
+                let pick = |v: &[f64], mask: bool| -> [f64; 3] {
+                    std::array::from_fn(|c| {
+                        let d = 3 * k + c;
+                        if mask && !model.fixed[d] {
+                            0.0
+                        } else {
+                            v[d]
+                        }
+                    })
+                };
+                rows.push(PrintRow {
+                    step: self.step + 1,
+                    increment,
+                    time,
+                    node: id,
+                    set: set.clone(),
+                    u: o.u.then(|| pick(u_full, false)),
+                    rf: o.rf.then(|| pick(reaction, true)),
+                });
+            }
+            if outside > 0 && increment == 1 {
+                self.warnings.push(format!(
+                    "step {}: *NODE PRINT set {set}: {outside} node(s) are not in the model (e.g. S6 mid-side nodes) and are not printed",
+                    self.step + 1
+                ));
+            }
+        }
+    }
+}
+
+/// Validates every NSET named by the output requests.
+fn check_outputs(deck: &Deck) -> Result<(), InpError> {
+    for s in &deck.steps {
+        for o in &s.node_outputs {
+            if let Some(n) = &o.nset {
+                if !deck.nsets.contains_key(n) {
+                    return Err(InpError::at(
+                        &s.at,
+                        "NODE PRINT",
+                        format!("NSET={n} is not defined"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs every step of a shell deck.
+pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
+    let start = std::time::Instant::now();
+    if deck.steps.is_empty() {
+        return Err(InpError::Model("deck has no *STEP".into()));
+    }
+    if deck.has_solids() {
+        return Err(InpError::Model(
+            "C3D10 solid decks need the solid model (not in this build)".into(),
+        ));
+    }
+    check_outputs(deck)?;
+    let mut result = RunResult {
+        steps: Vec::new(),
+        rows: Vec::new(),
+        frames: Vec::new(),
+        nodes: Vec::new(),
+        triangles: Vec::new(),
+        warnings: deck.warnings.clone(),
+        wall_s: 0.0,
+    };
+    let mut u_state: Option<Vec<f64>> = None;
+    let mut total_time = 0.0;
+    for (k, step) in deck.steps.iter().enumerate() {
+        let procedure = step.procedure.clone().expect("parser requires a procedure");
+        let name = procedure_name(&procedure).to_string();
+        if let Procedure::Dynamic { .. } | Procedure::Frequency { .. } = procedure {
+            let keyword = if name == "dynamic" {
+                "*DYNAMIC"
+            } else {
+                "*FREQUENCY"
+            };
+            result.steps.push(StepReport {
+                name: step.name.clone(),
+                procedure: name,
+                completed: false,
+                increments: 0,
+                final_time: 0.0,
+                message: Some(format!(
+                    "{}: {keyword} step not executed: dynamic and modal analysis are not available in this build of manta solve",
+                    step.at
+                )),
+                frequencies_hz: None,
+            });
+            break;
+        }
+        let mut build = build_shell_step(deck, k)?;
+        result.warnings.append(&mut build.warnings);
+        if result.nodes.is_empty() {
+            result.nodes = build.model.mesh.nodes.clone();
+            result.triangles = build.model.mesh.triangles.clone();
+        }
+        let n = build.model.num_dofs();
+        let u0 = u_state.clone().unwrap_or_else(|| vec![0.0; n]);
+        if let Some(d) = (0..n).find(|&d| build.model.fixed[d] && u0[d].abs() > 1e-12) {
+            return Err(InpError::at(&step.at, "STEP", format!(
+                "DOF {} of node {} is prescribed in this step but already displaced by {:.6e} mm at its start; manta prescribes u = lambda * ubar from zero in every step (hold it free or prescribe it in one step)",
+                d % 3 + 1,
+                build.node_ids[d / 3],
+                u0[d]
+            )));
+        }
+        let Procedure::Static { kind, period } = procedure else {
+            unreachable!()
+        };
+        let amplitude = build.amplitude.clone();
+        let riks = matches!(kind, StaticKind::Riks { .. });
+        if riks && amplitude.is_some() {
+            return Err(InpError::at(
+                &step.at,
+                "STEP",
+                "a Riks step takes no AMPLITUDE",
+            ));
+        }
+        // converged (time, lambda, u) of the step
+        let mut points: Vec<(f64, f64, Vec<f64>)> = Vec::new();
+        let mut message = None;
+        let mut completed = true;
+        if !step.nlgeom {
+            if riks {
+                return Err(InpError::at(
+                    &step.at,
+                    "STEP",
+                    "RIKS needs NLGEOM (a linear analysis has no load path to follow)",
+                ));
+            }
+            let err = |e: manta_solvers::SolveError| {
+                InpError::Model(format!("step {}: linear solve failed: {e}", step.name))
+            };
+            let ua = linear_response(&mut build.model, 0.0).map_err(err)?;
+            let ub = linear_response(&mut build.model, 1.0).map_err(err)?;
+            let dt = match kind {
+                StaticKind::Direct { dt } => dt,
+                StaticKind::Automatic { dt0, .. } => dt0,
+                StaticKind::Riks { .. } => unreachable!(),
+            };
+            let mut t = 0.0;
+            while t < period * (1.0 - 1e-12) {
+                t = (t + dt).min(period);
+                let l = load_factor(deck, &amplitude, t, period, total_time);
+                let u: Vec<f64> = ua.iter().zip(&ub).map(|(a, b)| a + l * (b - a)).collect();
+                points.push((t, l, u));
+            }
+        } else {
+            let mut popts = PathOptions {
+                max_steps: step.max_increments,
+                locate_critical: false,
+                probe_limit_points: false,
+                ..PathOptions::default()
+            };
+            popts.newton.max_iter = 25;
+            let stop = |r: &manta_solvers::PathResult,
+                        lambda_goal: f64,
+                        got: f64|
+             -> Option<String> {
+                match &r.termination {
+                    Termination::NotConverged { step: s, lambda, residual_norm, reason } => Some(format!(
+                        "increment {s} did not converge at load factor {lambda:.6} (residual {residual_norm:.3e} N): {reason}; last converged load factor {got:.6}"
+                    )),
+                    Termination::MaxSteps if got < lambda_goal - 1e-9 => Some(format!(
+                        "INC={} increments used before the end of the step (load factor {got:.6})",
+                        step.max_increments
+                    )),
+                    Termination::CriticalPoint { .. } => Some(format!("stopped at a critical point at load factor {got:.6}")),
+                    _ => None,
+                }
+            };
+            match kind {
+                StaticKind::Riks {
+                    initial,
+                    period: arc_period,
+                    min,
+                    max,
+                    max_lpf,
+                } => {
+                    let u_lin = linear_response(&mut build.model, 1.0)
+                        .map_err(|e| InpError::Model(format!("step {}: {e}", step.name)))?;
+                    let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
+                    let control = PathControl::ArcLength {
+                        initial_step: initial / arc_period * scale,
+                        min_step: min / arc_period * scale,
+                        max_step: max / arc_period * scale,
+                        kind: ArcLengthKind::Cylindrical,
+                    };
+                    let goal = max_lpf.unwrap_or(f64::INFINITY);
+                    popts.lambda_max = goal;
+                    let mut seen = Vec::new();
+                    let r = trace_path(&mut build.model, &u0, 0.0, control, &popts, &mut |p| {
+                        seen.push((p.lambda, p.lambda, p.u.clone()));
+                        StepDecision::Continue
+                    });
+                    points = seen.into_iter().skip(1).collect();
+                    let got = points.last().map_or(0.0, |p| p.1);
+                    message = stop(&r, goal, got).filter(|_| {
+                        max_lpf.is_some() || !matches!(r.termination, Termination::MaxSteps)
+                    });
+                    if max_lpf.is_none() && matches!(r.termination, Termination::MaxSteps) {
+                        message = None;
+                    }
+                    completed = message.is_none();
+                }
+                StaticKind::Direct { .. } | StaticKind::Automatic { .. } if amplitude.is_none() => {
+                    let (step_l, adaptive) = match kind {
+                        StaticKind::Direct { dt } => (dt / period, false),
+                        StaticKind::Automatic { dt0, .. } => (dt0 / period, true),
+                        StaticKind::Riks { .. } => unreachable!(),
+                    };
+                    popts.adaptive = adaptive;
+                    popts.lambda_max = 1.0;
+                    let mut seen = Vec::new();
+                    let r = trace_path(
+                        &mut build.model,
+                        &u0,
+                        0.0,
+                        PathControl::Load { step: step_l },
+                        &popts,
+                        &mut |p| {
+                            seen.push((p.lambda * period, p.lambda, p.u.clone()));
+                            StepDecision::Continue
+                        },
+                    );
+                    points = seen.into_iter().skip(1).collect();
+                    let got = points.last().map_or(0.0, |p| p.1);
+                    message = stop(&r, 1.0, got);
+                    completed = message.is_none() && got >= 1.0 - 1e-9;
+                }
+                StaticKind::Direct { dt } | StaticKind::Automatic { dt0: dt, .. } => {
+                    // tabular amplitude: one load-control increment per time increment
+                    popts.adaptive = true;
+                    let mut t = 0.0;
+                    let mut u = u0.clone();
+                    let mut l = load_factor(deck, &amplitude, 0.0, period, total_time);
+                    if l != 0.0 {
+                        return Err(InpError::at(&step.at, "STEP", format!("the step's amplitude starts at {l}, not 0; manta needs the changing loads to start from their previous values")));
+                    }
+                    while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
+                        let t1 = (t + dt).min(period);
+                        let l1 = load_factor(deck, &amplitude, t1, period, total_time);
+                        let dl = l1 - l;
+                        if dl != 0.0 {
+                            let o = PathOptions {
+                                max_steps: 1,
+                                lambda_max: l1.max(l),
+                                lambda_min: l1.min(l),
+                                ..popts
+                            };
+                            let mut got = None;
+                            let r = trace_path(
+                                &mut build.model,
+                                &u,
+                                l,
+                                PathControl::Load { step: dl },
+                                &o,
+                                &mut |p| {
+                                    if p.step > 0 {
+                                        got = Some(p.u.clone());
+                                    }
+                                    StepDecision::Continue
+                                },
+                            );
+                            match got {
+                                Some(v) => u = v,
+                                None => {
+                                    message = stop(&r, l1, l).or(Some(format!(
+                                        "increment at time {t1} did not converge"
+                                    )));
+                                    break;
+                                }
+                            }
+                        }
+                        t = t1;
+                        l = l1;
+                        points.push((t, l, u.clone()));
+                    }
+                    if message.is_none() && t < period * (1.0 - 1e-12) {
+                        message = Some(format!(
+                            "INC={} increments used at time {t}",
+                            step.max_increments
+                        ));
+                    }
+                    completed = message.is_none();
+                }
+            }
+        }
+        // outputs
+        let mut printer = Printer {
+            deck,
+            build: &build,
+            step: k,
+            warnings: Vec::new(),
+        };
+        let count = points.len();
+        let mut last_full = None;
+        for (i, (t, l, u)) in points.iter().enumerate() {
+            let full = build.model.full_displacement(u, *l);
+            let r = build
+                .model
+                .full_residual(u, *l)
+                .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
+            printer.print(
+                &step.node_outputs,
+                i + 1,
+                i + 1 == count,
+                *t,
+                &full,
+                &r,
+                &mut result.rows,
+            );
+            result.frames.push(Frame {
+                step: k + 1,
+                increment: i + 1,
+                total_time: total_time + t,
+                displacement: full.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            });
+            last_full = Some(full);
+        }
+        result.warnings.append(&mut printer.warnings);
+        let final_time = points.last().map_or(0.0, |p| p.0);
+        result.steps.push(StepReport {
+            name: step.name.clone(),
+            procedure: name,
+            completed,
+            increments: count,
+            final_time,
+            message,
+            frequencies_hz: None,
+        });
+        total_time += final_time;
+        if let Some(f) = last_full {
+            u_state = Some(f);
+        }
+        if !completed {
+            break;
+        }
+    }
+    result.wall_s = start.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// Convenience for tests and tools: the shell model of step 1.
+pub fn first_step_model(deck: &Deck) -> Result<ShellModel, InpError> {
+    Ok(build_shell_step(deck, 0)?.model)
+}
