@@ -1,8 +1,11 @@
 //! `manta`: design, simulate and verify multistable soft robots made of pneumatic domes.
 
 mod bench;
+mod crosscheck;
 mod dome;
 mod dome_map;
+mod export_inp;
+mod solve;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +32,12 @@ enum Command {
     Dome(DomeCommand),
     /// Run a scenario file (TOML, `study = "dome"` with a `[dome]` table); flags override it.
     Run(dome::RunArgs),
+    /// Run an ABAQUS/CalculiX input deck (.inp): node_print.csv, VTU/PVD series, JSON summary.
+    Solve(solve::SolveArgs),
+    /// Write a model manta builds as an ABAQUS/CalculiX deck (S3, S6 or C3D10).
+    ExportInp(export_inp::ExportArgs),
+    /// Run a model in manta and in CalculiX (ccx) and compare curve features and wall times.
+    Crosscheck(crosscheck::CrosscheckArgs),
 }
 
 #[derive(clap::Args)]
@@ -70,6 +79,9 @@ fn main() {
         }) => dome_map::run(&map),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
+        Command::Solve(args) => solve::run(&args),
+        Command::ExportInp(args) => export_inp::run(&args),
+        Command::Crosscheck(args) => crosscheck::run(&args),
         Command::Bench(args) => {
             if args.repeats == 0 || args.dofs.iter().any(|&d| d < 300) {
                 Err(anyhow::anyhow!(

@@ -342,6 +342,9 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                 max_steps: step.max_increments,
                 locate_critical: false,
                 probe_limit_points: false,
+                // a deck's displacement-controlled increments may snap to the next
+                // equilibrium, as in ABAQUS/CalculiX (Riks traces the path instead)
+                check_jumps: false,
                 ..PathOptions::default()
             };
             popts.newton.max_iter = 25;

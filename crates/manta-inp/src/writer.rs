@@ -51,9 +51,15 @@ pub struct ExportDeck {
     pub print_sets: Vec<String>,
 }
 
-fn f(v: f64) -> String {
-    // shortest round-trip representation; always with a decimal point or exponent
+/// A number as a deck field: the shortest round-trip form when it fits CalculiX's 20-character
+/// fields, else 13 significant digits; always with a decimal point or exponent.
+pub fn f(v: f64) -> String {
     let s = format!("{v:?}");
+    let s = if s.len() <= 20 {
+        s
+    } else {
+        format!("{v:.12e}")
+    };
     if s.contains(['.', 'e', 'E']) || s.contains("inf") || s.contains("NaN") {
         s
     } else {
@@ -241,6 +247,19 @@ mod tests {
         let deck = crate::parse_str(&text, "tiny.inp").unwrap();
         assert_eq!(deck.nodes[&4], [1.0, 1.0, 0.5]);
         assert_eq!(deck.steps[0].boundaries[0].value, -0.25);
+    }
+
+    #[test]
+    fn numbers_fit_calculix_fields() {
+        for v in [-3.552713678800501e-15, 1.0 / 3.0, -11.0, 1.22e-9, 4.32e8] {
+            let s = f(v);
+            assert!(s.len() <= 20, "{s}");
+            assert!(
+                (s.parse::<f64>().unwrap() - v).abs() <= 1e-12 * v.abs(),
+                "{s}"
+            );
+        }
+        assert_eq!(f(-11.0), "-11.0");
     }
 
     #[test]

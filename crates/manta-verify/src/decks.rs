@@ -11,10 +11,27 @@ use manta_mesh::TriMesh;
 
 use crate::{meshes, VerifyError};
 
+/// Shortest round-trip form when it fits CalculiX's 20-character fields, else 13 digits.
+fn field(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.len() <= 20 {
+        s
+    } else {
+        format!("{v:.12e}")
+    }
+}
+
 fn nodes_and_elements(out: &mut String, mesh: &TriMesh) {
     out.push_str("*NODE, NSET=NALL\n");
     for (k, p) in mesh.nodes.iter().enumerate() {
-        let _ = writeln!(out, "{}, {:?}, {:?}, {:?}", k + 1, p[0], p[1], p[2]);
+        let _ = writeln!(
+            out,
+            "{}, {}, {}, {}",
+            k + 1,
+            field(p[0]),
+            field(p[1]),
+            field(p[2])
+        );
     }
     out.push_str("*ELEMENT, TYPE=S3, ELSET=EALL\n");
     for (k, t) in mesh.triangles.iter().enumerate() {

@@ -1,0 +1,333 @@
+//! `manta crosscheck dome`: the dome cell indentation test in manta and in CalculiX on the same
+//! model (same corner nodes, supports, patch displacement and material), with both curves'
+//! features, their differences, both wall times and one plot.
+//!
+//! Shells: CalculiX gets quadratic S6 triangles on manta's corner nodes (its linear S3,
+//! expanded to one layer of wedges, locks in bending). Solids: both run C3D10 on one mesh.
+//! CalculiX follows the patch displacement in fixed increments (it has no Riks under
+//! prescribed displacement), manta its indentation path (displacement control, arc-length
+//! through snap-backs).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use manta_output::{to_json_pretty, write_plot, LinePlot, Series, SeriesStyle};
+use manta_studies::dome::indentation::{self, IndentationOptions};
+use manta_studies::dome::{curve_features, DomeCell};
+use serde::Serialize;
+
+use crate::dome::DomeFlags;
+use crate::export_inp::{dome_deck, ElementArg};
+
+#[derive(clap::Subcommand, Clone, Debug)]
+pub enum CrosscheckWhat {
+    /// Dome cell indentation: manta vs CalculiX.
+    Dome(CrosscheckDomeArgs),
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct CrosscheckArgs {
+    #[command(subcommand)]
+    pub what: CrosscheckWhat,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct CrosscheckDomeArgs {
+    #[command(flatten)]
+    pub cell: DomeFlags,
+    /// Element family: shell (manta KL triangle vs CalculiX S6) or solid (C3D10 in both).
+    #[arg(long, value_enum, default_value_t = ElementArg::Shell)]
+    pub element: ElementArg,
+    /// Fixed increments of the CalculiX step over the depth 2.2 h.
+    #[arg(long, default_value_t = 88)]
+    pub increments: usize,
+    /// Threads for CalculiX (OMP_NUM_THREADS); manta's factorisation is sequential.
+    #[arg(long, default_value_t = 1)]
+    pub ccx_threads: usize,
+    /// Output directory [default: out/crosscheck].
+    #[arg(long, value_name = "DIR", default_value = "out/crosscheck")]
+    pub out: PathBuf,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Features of one curve and the wall time that produced it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Side {
+    #[serde(rename = "peak_force_N")]
+    pub peak_force_n: Option<f64>,
+    pub peak_displacement_mm: Option<f64>,
+    #[serde(rename = "min_force_N")]
+    pub min_force_n: Option<f64>,
+    pub zero_crossings_mm: Vec<f64>,
+    pub wall_s: f64,
+    /// Last displacement reached (mm) and whether the full depth was reached.
+    pub final_displacement_mm: f64,
+    pub completed: bool,
+    pub note: String,
+    #[serde(skip)]
+    pub curve: Vec<(f64, f64)>,
+}
+
+#[derive(Serialize)]
+pub struct CrosscheckSummary {
+    pub element: String,
+    pub manta: Side,
+    pub calculix: Option<Side>,
+    /// CalculiX wall time / manta wall time.
+    pub speedup: Option<f64>,
+    /// Relative differences (CalculiX - manta) / |manta|.
+    pub peak_force_rel_diff: Option<f64>,
+    pub zero_crossings_rel_diff: Vec<f64>,
+    pub deck: String,
+    pub plot: Option<String>,
+    pub nodes_manta: usize,
+    pub nodes_calculix: usize,
+}
+
+fn side(
+    curve: Vec<(f64, f64)>,
+    breaks: &[usize],
+    wall_s: f64,
+    completed: bool,
+    note: String,
+) -> Side {
+    let d: Vec<f64> = curve.iter().map(|p| p.0).collect();
+    let f: Vec<f64> = curve.iter().map(|p| p.1).collect();
+    let feat = curve_features(&d, &f, 1e-3, breaks);
+    Side {
+        peak_force_n: feat.peak.map(|p| p.1),
+        peak_displacement_mm: feat.peak.map(|p| p.0),
+        min_force_n: feat.minimum.map(|p| p.1),
+        zero_crossings_mm: feat.zero_crossings.clone(),
+        wall_s,
+        final_displacement_mm: d.last().copied().unwrap_or(0.0),
+        completed,
+        note,
+        curve,
+    }
+}
+
+/// `(time, total force)` of every `total force ... for set NAME and time t` block of a
+/// CalculiX `.dat` file.
+pub fn parse_dat_totals(text: &str, set: &str) -> Vec<(f64, [f64; 3])> {
+    let mut out = Vec::new();
+    let mut lines = text.lines();
+    let head = format!("for set {}", set.to_ascii_uppercase());
+    while let Some(l) = lines.next() {
+        let t = l.trim();
+        if !(t.starts_with("total force") && t.to_ascii_uppercase().contains(&head)) {
+            continue;
+        }
+        let Some(time) = t.rsplit(' ').next().and_then(|s| s.parse::<f64>().ok()) else {
+            continue;
+        };
+        for v in lines.by_ref() {
+            let v = v.trim();
+            if v.is_empty() {
+                continue;
+            }
+            let nums: Vec<f64> = v
+                .split_whitespace()
+                .filter_map(|s| s.parse().ok())
+                .collect();
+            if nums.len() == 3 {
+                out.push((time, [nums[0], nums[1], nums[2]]));
+            }
+            break;
+        }
+    }
+    out
+}
+
+fn ccx_available() -> bool {
+    Command::new("ccx").arg("-v").output().is_ok()
+}
+
+/// Runs `ccx` on `DIR/name.inp`; returns (curve of (d, F), wall, completed, note).
+fn run_ccx(
+    dir: &Path,
+    name: &str,
+    depth: f64,
+    threads: usize,
+) -> Result<(Vec<(f64, f64)>, f64, bool, String)> {
+    let start = Instant::now();
+    let output = Command::new("ccx")
+        .arg("-i")
+        .arg(name)
+        .current_dir(dir)
+        .env("OMP_NUM_THREADS", threads.to_string())
+        .env("CCX_NPROC_EQUATION_SOLVER", threads.to_string())
+        .output()
+        .context("running ccx")?;
+    let wall = start.elapsed().as_secs_f64();
+    let log = dir.join(format!("{name}.log"));
+    std::fs::write(&log, [&output.stdout[..], &output.stderr[..]].concat())?;
+    let dat = std::fs::read_to_string(dir.join(format!("{name}.dat"))).unwrap_or_default();
+    let totals = parse_dat_totals(&dat, "PATCH");
+    let mut curve = vec![(0.0, 0.0)];
+    // RF is the force the support applies to the dome: pushing down it is negative
+    curve.extend(totals.iter().map(|(t, f)| (t * depth, -f[2])));
+    let reached = totals.last().map_or(0.0, |p| p.0);
+    let completed = reached >= 1.0 - 1e-9;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let note = if completed {
+        format!(
+            "ccx completed ({} increments); log {}",
+            totals.len(),
+            log.display()
+        )
+    } else {
+        let tail: Vec<&str> = stdout
+            .lines()
+            .rev()
+            .filter(|l| !l.trim().is_empty())
+            .take(3)
+            .collect();
+        format!(
+            "ccx stopped at step time {reached:.4} (displacement {:.3} mm of {depth:.3}); last output: {}; log {}",
+            reached * depth,
+            tail.into_iter().rev().collect::<Vec<_>>().join(" | "),
+            log.display()
+        )
+    };
+    Ok((curve, wall, completed, note))
+}
+
+fn rel(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    Some((b? - a?) / a?.abs())
+}
+
+pub fn run(args: &CrosscheckArgs) -> Result<i32> {
+    let CrosscheckWhat::Dome(a) = &args.what;
+    if a.increments == 0 || a.ccx_threads == 0 {
+        bail!("invalid --increments / --ccx-threads: expected >= 1");
+    }
+    let cell = a.cell.apply(DomeCell::default());
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let quadratic = a.element == ElementArg::Shell;
+    let d = dome_deck(&cell, a.element, quadratic, a.increments)?;
+    let name = "dome_ccx";
+    let deck_path = a.out.join(format!("{name}.inp"));
+    std::fs::write(&deck_path, manta_inp::writer::render(&d.deck))?;
+
+    // manta on the same model
+    let res = indentation::run(&cell, &IndentationOptions::default())?;
+    let curve: Vec<(f64, f64)> = res
+        .curve
+        .iter()
+        .map(|p| (p.displacement_mm, p.force_n))
+        .collect();
+    let manta = side(
+        curve,
+        &res.jump_ends,
+        res.wall_s,
+        res.termination.starts_with("completed"),
+        format!(
+            "{} ({} DOFs, {} Newton iterations)",
+            res.termination, res.dofs, res.newton_iterations
+        ),
+    );
+
+    let calculix = if ccx_available() {
+        let (curve, wall, completed, note) = run_ccx(&a.out, name, d.depth_mm, a.ccx_threads)?;
+        Some(side(curve, &[], wall, completed, note))
+    } else {
+        eprintln!("note: ccx (CalculiX) is not installed: only the manta side was run; install calculix-ccx and rerun, or run {} yourself", deck_path.display());
+        None
+    };
+    let mut plot = LinePlot {
+        title: format!(
+            "dome cell indentation, h = {} mm: manta vs CalculiX",
+            cell.height
+        ),
+        x_label: "apex displacement [mm]".into(),
+        y_label: "indenter force [N]".into(),
+        hlines: vec![(0.0, String::new())],
+        ..Default::default()
+    };
+    plot.series.push(Series {
+        label: "manta (KL shell)".into(),
+        points: manta.curve.clone(),
+        style: SeriesStyle::Solid,
+    });
+    if let Some(c) = &calculix {
+        let label = if quadratic {
+            "CalculiX S6 (NLGEOM)"
+        } else {
+            "CalculiX C3D10 (NLGEOM)"
+        };
+        plot.series.push(Series {
+            label: label.into(),
+            points: c.curve.clone(),
+            style: SeriesStyle::Dashed,
+        });
+    }
+    let png = a.out.join("crosscheck.png");
+    write_plot(&plot, &png, None)?;
+    let summary = CrosscheckSummary {
+        element: match a.element {
+            ElementArg::Shell => "shell".into(),
+            ElementArg::Solid => "solid".into(),
+        },
+        speedup: calculix.as_ref().map(|c| c.wall_s / manta.wall_s),
+        peak_force_rel_diff: calculix
+            .as_ref()
+            .and_then(|c| rel(manta.peak_force_n, c.peak_force_n)),
+        zero_crossings_rel_diff: calculix
+            .as_ref()
+            .map(|c| {
+                manta
+                    .zero_crossings_mm
+                    .iter()
+                    .zip(&c.zero_crossings_mm)
+                    .map(|(m, x)| (x - m) / m.abs())
+                    .collect()
+            })
+            .unwrap_or_default(),
+        deck: deck_path.display().to_string(),
+        plot: Some(png.display().to_string()),
+        nodes_manta: res.nodes,
+        nodes_calculix: d.deck.nodes.len(),
+        manta,
+        calculix,
+    };
+    if a.json {
+        println!("{}", to_json_pretty(&summary));
+    } else {
+        let show = |name: &str, s: &Side| {
+            println!(
+                "{name:>9}: peak {:?} N at {:?} mm, min {:?} N, zero crossings {:?} mm, wall {:.2} s, reached {:.3} mm ({})",
+                s.peak_force_n, s.peak_displacement_mm, s.min_force_n, s.zero_crossings_mm, s.wall_s, s.final_displacement_mm, s.note
+            )
+        };
+        show("manta", &summary.manta);
+        if let Some(c) = &summary.calculix {
+            show("CalculiX", c);
+            println!(
+                "peak force difference {:?}, zero-crossing differences {:?}, speedup (CalculiX / manta wall time) {:.1}x",
+                summary.peak_force_rel_diff, summary.zero_crossings_rel_diff, summary.speedup.unwrap_or(f64::NAN)
+            );
+        }
+        println!("deck {}, plot {}", summary.deck, png.display());
+    }
+    Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dat_totals_are_parsed() {
+        let dat = "\n displacements (vx,vy,vz) for set PATCH and time  0.5000000E+00\n\n         5  1.0E+00 0.0E+00 -1.0E+00\n\n total force (fx,fy,fz) for set PATCH and time  0.5000000E+00\n\n        1.000000E-03 -2.000000E-03 -3.500000E-01\n\n total force (fx,fy,fz) for set PATCH and time  0.1000000E+01\n\n        0.0E+00 0.0E+00 -4.0E-01\n";
+        let t = parse_dat_totals(dat, "patch");
+        assert_eq!(t.len(), 2);
+        assert_eq!(t[0].0, 0.5);
+        assert_eq!(t[0].1[2], -0.35);
+        assert_eq!(t[1].1[2], -0.4);
+    }
+}
