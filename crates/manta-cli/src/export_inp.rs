@@ -216,3 +216,62 @@ pub fn run(args: &ExportArgs) -> Result<i32> {
     }
     Ok(0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use manta_inp::run::run_deck;
+    use manta_solvers::{trace_path, PathControl, PathOptions, Problem, StepDecision};
+
+    /// Exported dome deck back through the deck runner: the same reactions as the study's own
+    /// indentation model at every increment (coarse mesh, first 1 mm).
+    #[test]
+    fn dome_deck_round_trip_matches_indentation_model() {
+        let cell = DomeCell {
+            height: 3.2,
+            mesh_size: 2.0,
+            ..DomeCell::default()
+        };
+        let mut d = dome_deck(&cell, ElementArg::Shell, false, 5).unwrap();
+        d.deck.step_boundaries[0].value = -1.0;
+        let text = render(&d.deck);
+        let deck = manta_inp::parse_str(&text, "dome.inp").unwrap();
+        let res = run_deck(&deck).unwrap();
+        assert!(res.completed(), "{:?}", res.steps);
+        let (mut model, _, patch) = cell.indentation_model().unwrap();
+        let n = model.num_dofs();
+        let opts = PathOptions {
+            lambda_max: 1.0,
+            adaptive: false,
+            ..PathOptions::default()
+        };
+        let mut native = Vec::new();
+        trace_path(
+            &mut model,
+            &vec![0.0; n],
+            0.0,
+            PathControl::Load { step: 0.2 },
+            &opts,
+            &mut |p| {
+                native.push((p.lambda, p.u.clone()));
+                StepDecision::Continue
+            },
+        );
+        assert_eq!(native.len(), 6);
+        for (inc, (lambda, u)) in native.iter().enumerate().skip(1) {
+            let r = model.full_residual(u, *lambda).unwrap();
+            let f_native: f64 = patch.iter().map(|&k| -r[3 * k + 2]).sum();
+            let f_deck: f64 = -res
+                .rows
+                .iter()
+                .filter(|row| row.increment == inc && row.set == "PATCH")
+                .map(|row| row.rf.unwrap()[2])
+                .sum::<f64>();
+            println!("d = {lambda:.1} mm: native {f_native:.6} N, deck {f_deck:.6} N");
+            assert!(
+                (f_native - f_deck).abs() <= 1e-6 * f_native.abs(),
+                "{f_native} vs {f_deck}"
+            );
+        }
+    }
+}
