@@ -143,17 +143,15 @@ pub fn parse_dat_totals(text: &str, set: &str) -> Vec<(f64, [f64; 3])> {
     out
 }
 
+/// `(d, F)` curve, wall time (s), whether the full depth was reached, and a note.
+type CcxRun = (Vec<(f64, f64)>, f64, bool, String);
+
 fn ccx_available() -> bool {
     Command::new("ccx").arg("-v").output().is_ok()
 }
 
 /// Runs `ccx` on `DIR/name.inp`; returns (curve of (d, F), wall, completed, note).
-fn run_ccx(
-    dir: &Path,
-    name: &str,
-    depth: f64,
-    threads: usize,
-) -> Result<(Vec<(f64, f64)>, f64, bool, String)> {
+fn run_ccx(dir: &Path, name: &str, depth: f64, threads: usize) -> Result<CcxRun> {
     let start = Instant::now();
     let output = Command::new("ccx")
         .arg("-i")

@@ -124,7 +124,10 @@ pub fn shell_mesh(deck: &Deck) -> Result<ShellMesh, InpError> {
 }
 
 /// Thickness, material and density of every triangle from the `*SHELL SECTION`s.
-fn sections(deck: &Deck, sm: &ShellMesh) -> Result<(Vec<f64>, Vec<Material>, Vec<f64>), InpError> {
+/// Thickness (mm), material and density (tonne/mm^3) per triangle.
+type Sections = (Vec<f64>, Vec<Material>, Vec<f64>);
+
+fn sections(deck: &Deck, sm: &ShellMesh) -> Result<Sections, InpError> {
     let mut by_element: HashMap<i64, (f64, Material, f64)> = HashMap::new();
     for s in &deck.shell_sections {
         let ids = deck.elsets.get(&s.elset).ok_or_else(|| {

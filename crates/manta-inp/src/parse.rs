@@ -302,7 +302,12 @@ fn parse_static(card: &Card) -> Result<Procedure, InpError> {
     }
     let period = get(1, "time period", 1.0)?;
     let dt0 = get(0, "initial time increment", period)?;
-    if !(period > 0.0) || !(dt0 > 0.0) || dt0 > period * (1.0 + 1e-12) {
+    if period.is_nan()
+        || period <= 0.0
+        || dt0.is_nan()
+        || dt0 <= 0.0
+        || dt0 > period * (1.0 + 1e-12)
+    {
         return Err(card.error(format!(
             "time increment {dt0} and period {period}: expected 0 < increment <= period"
         )));
@@ -465,7 +470,7 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                     }
                     let e = num(card, line, 0, "Young's modulus")?;
                     let nu = num(card, line, 1, "Poisson's ratio")?;
-                    if !(e > 0.0) || !(nu > -1.0 && nu < 0.5) {
+                    if !(e > 0.0 && nu > -1.0 && nu < 0.5) {
                         return Err(card.data_error(
                             line,
                             format!("E = {e}, nu = {nu}: expected E > 0 and -1 < nu < 0.5"),
@@ -501,7 +506,7 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                     .first()
                     .ok_or_else(|| card.error("missing thickness line"))?;
                 let thickness = num(card, line, 0, "thickness")?;
-                if !(thickness > 0.0) {
+                if thickness <= 0.0 {
                     return Err(
                         card.data_error(line, format!("thickness {thickness}: expected > 0 mm"))
                     );

@@ -157,6 +157,7 @@ struct Printer<'a> {
 }
 
 impl Printer<'_> {
+    #[allow(clippy::too_many_arguments)]
     fn print(
         &mut self,
         outputs: &[NodeOutput],
@@ -169,7 +170,7 @@ impl Printer<'_> {
     ) {
         let model = &self.build.model;
         for o in outputs.iter().filter(|o| !o.to_file) {
-            let due = (o.frequency > 0 && increment % o.frequency == 0) || last;
+            let due = (o.frequency > 0 && increment.is_multiple_of(o.frequency)) || last;
             if !due {
                 continue;
             }

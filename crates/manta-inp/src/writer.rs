@@ -149,13 +149,16 @@ pub fn render(deck: &ExportDeck) -> String {
     out
 }
 
+/// Nodes (corners first), S6 connectivity, and the mid-side node of each edge `[a, b]`, `a < b`.
+pub type QuadraticTriangles = (Vec<[f64; 3]>, Vec<[usize; 6]>, HashMap<[usize; 2], usize>);
+
 /// Quadratic (6-node) triangles on the corner nodes of `triangles`: one new node per edge at
 /// `midpoint(a, b)`; returns the extended node list and the S6 connectivity.
 pub fn quadratic_triangles(
     nodes: &[[f64; 3]],
     triangles: &[[usize; 3]],
     midpoint: impl Fn(usize, usize) -> [f64; 3],
-) -> (Vec<[f64; 3]>, Vec<[usize; 6]>, HashMap<[usize; 2], usize>) {
+) -> QuadraticTriangles {
     let mut all = nodes.to_vec();
     let mut mid: HashMap<[usize; 2], usize> = HashMap::new();
     let mut out = Vec::with_capacity(triangles.len());
