@@ -116,7 +116,7 @@ fn side(
 pub fn parse_dat_totals(text: &str, set: &str) -> Vec<(f64, [f64; 3])> {
     let mut out = Vec::new();
     let mut lines = text.lines();
-    let head = format!("for set {}", set.to_ascii_uppercase());
+    let head = format!("FOR SET {}", set.to_ascii_uppercase());
     while let Some(l) = lines.next() {
         let t = l.trim();
         if !(t.starts_with("total force") && t.to_ascii_uppercase().contains(&head)) {
