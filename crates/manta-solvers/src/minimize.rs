@@ -89,7 +89,10 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             0,
             lambda,
             f64::NAN,
-            format!("the initial guess has {} entries but the problem has {n} dofs", u.len()),
+            format!(
+                "the initial guess has {} entries but the problem has {n} dofs",
+                u.len()
+            ),
         ));
     }
     let pattern = problem.pattern();
@@ -134,19 +137,23 @@ pub fn minimize_energy<P: Problem + ?Sized>(
         let scale = {
             let (s, c) = (0..n)
                 .filter(|&i| is_free(i))
-                .fold((0.0, 0usize), |(s, c), i| (s + k.values[diag[i]].abs(), c + 1));
+                .fold((0.0, 0usize), |(s, c), i| {
+                    (s + k.values[diag[i]].abs(), c + 1)
+                });
             if c > 0 && s > 0.0 {
                 s / c as f64
             } else {
                 1.0
             }
         };
+        // Fixed DOFs (identity rows, zero residual) take the same shift as an average free
+        // DOF, so a large shift does not make their unit pivots look singular.
         let d: Vec<f64> = (0..n)
             .map(|i| {
                 if is_free(i) {
                     k.values[diag[i]].abs().max(1e-8 * scale)
                 } else {
-                    0.0
+                    scale
                 }
             })
             .collect();
@@ -214,10 +221,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 // residual is accepted.
                 let at_round_off = (s * slope).abs() <= 1e-11 * energy.abs().max(1e-300);
                 let descends = e <= energy + opts.armijo * s * slope;
-                if descends
-                    || (at_round_off
-                        && free_norm(&trial_r, fixed.as_deref()) < rnorm)
-                {
+                if descends || (at_round_off && free_norm(&trial_r, fixed.as_deref()) < rnorm) {
                     u.copy_from_slice(&trial);
                     std::mem::swap(&mut r, &mut trial_r);
                     energy = e;

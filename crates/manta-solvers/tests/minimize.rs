@@ -19,7 +19,10 @@ impl Toy for DoubleWell {
     fn eval(&self, u: &[f64], _lambda: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
         let (x, y) = (u[0], u[1]);
         let e = (x * x - 1.0).powi(2) / 4.0 + y * y / 2.0 + self.eps * x * y * y;
-        let r = vec![x * (x * x - 1.0) + self.eps * y * y, y + 2.0 * self.eps * x * y];
+        let r = vec![
+            x * (x * x - 1.0) + self.eps * y * y,
+            y + 2.0 * self.eps * x * y,
+        ];
         Ok((r, vec![0.0; 2], e))
     }
     fn hessian(&self, u: &[f64], _lambda: f64) -> Vec<Vec<f64>> {
@@ -42,7 +45,10 @@ fn newton_lands_on_the_saddle_minimisation_on_the_minimum() {
 
     let mut u = start.to_vec();
     let report = minimize_energy(&mut p, &mut u, 0.0, &MinimizeOptions::default()).unwrap();
-    assert!((u[0] - 1.0).abs() < 1e-8 && u[1].abs() < 1e-8, "minimum: {u:?}");
+    assert!(
+        (u[0] - 1.0).abs() < 1e-8 && u[1].abs() < 1e-8,
+        "minimum: {u:?}"
+    );
     assert!(report.energy.abs() < 1e-14 && report.max_relative_shift > 0.0);
     println!("minimisation: {report:?}");
 }
@@ -61,6 +67,9 @@ fn from_far_away_it_descends_to_the_nearest_well() {
     for (x0, target) in [(-3.0, -1.0), (2.5, 1.0), (-0.2, -1.0)] {
         let mut u = vec![x0, 1.5];
         minimize_energy(&mut p, &mut u, 0.0, &MinimizeOptions::default()).unwrap();
-        assert!((u[0] - target).abs() < 1e-8 && u[1].abs() < 1e-8, "{x0}: {u:?}");
+        assert!(
+            (u[0] - target).abs() < 1e-8 && u[1].abs() < 1e-8,
+            "{x0}: {u:?}"
+        );
     }
 }

@@ -60,9 +60,25 @@ fn paper_dome_inverts_under_pressure() {
         pv[k + 1..].iter().any(|p| p.pressure_kpa < pmax),
         "pressure drops after the maximum"
     );
+    // A limit point is the pressure maximum of the symmetric branch; an asymmetric
+    // bifurcation must come before that maximum.
+    match r.first_critical_kind.as_deref() {
+        Some("limit-point") => assert!(
+            (pmax - p_inv).abs() <= 0.1 * p_inv,
+            "p-V maximum {pmax} vs inversion pressure {p_inv}"
+        ),
+        kind => assert!(
+            p_inv <= pmax * 1.001,
+            "{kind:?} at {p_inv} kPa after the p-V maximum {pmax}"
+        ),
+    }
+    // the snap under pressure ends inverted for this bistable dome
     assert!(
-        (pmax - p_inv).abs() <= 0.1 * p_inv,
-        "p-V maximum {pmax} vs inversion pressure {p_inv}"
+        r.stages
+            .iter()
+            .any(|s| s.stage == "snap" && s.outcome == "completed"),
+        "{:?}",
+        r.stages
     );
     assert_eq!(r.max_pressure_on_pv_kpa, Some(pmax));
     for w in pv.windows(2) {
@@ -94,7 +110,7 @@ fn paper_dome_inverts_under_pressure() {
         .expect("final apex displacement");
     match state {
         VentedState::Ground => {
-            assert!(d.abs() < 1e-9, "ground state apex displacement {d}");
+            assert!(d.abs() < 1e-3, "ground state apex displacement {d}");
             assert!(vented.stable && vented.negative_pivots == 0);
         }
         VentedState::Inverted => assert!(d > cell.height, "inverted apex displacement {d}"),

@@ -110,6 +110,9 @@ pub enum Classification {
     Monostable,
     Metastable,
     Bistable,
+    /// The path stopped before the final depth and found no stable inverted state: the
+    /// missing part could hold a zero-force state or a force maximum, so no class is claimed.
+    Inconclusive,
 }
 
 impl Classification {
@@ -118,16 +121,23 @@ impl Classification {
             Classification::Monostable => "monostable",
             Classification::Metastable => "metastable",
             Classification::Bistable => "bistable",
+            Classification::Inconclusive => "inconclusive",
         }
     }
 }
 
 /// The class from the curve and the certified stability of the released inverted state
-/// (`None` when there is no zero-force state on the inverted side).
-pub fn classify(features: &CurveFeatures, inverted_state_stable: Option<bool>) -> Classification {
+/// (`None` when there is no zero-force state on the inverted side). `path_completed`: the
+/// path reached the final depth; an incomplete path can only prove bistability.
+pub fn classify(
+    features: &CurveFeatures,
+    inverted_state_stable: Option<bool>,
+    path_completed: bool,
+) -> Classification {
     match (features.peak, inverted_state_stable) {
-        (None, _) => Classification::Monostable,
         (Some(_), Some(true)) if features.inverted_crossing.is_some() => Classification::Bistable,
+        _ if !path_completed => Classification::Inconclusive,
+        (None, _) => Classification::Monostable,
         _ => Classification::Metastable,
     }
 }
@@ -147,7 +157,7 @@ mod tests {
         let (d, f) = sample(|x| x + 0.1 * x * x);
         let c = curve_features(&d, &f, 1e-3, &[]);
         assert!(c.peak.is_none() && c.zero_crossings.is_empty());
-        assert_eq!(classify(&c, None), Classification::Monostable);
+        assert_eq!(classify(&c, None, true), Classification::Monostable);
     }
 
     #[test]
@@ -164,8 +174,15 @@ mod tests {
         let (dm, fm) = c.minimum.unwrap();
         assert!(fm < 0.0 && dm > 3.0 && dm < 7.0);
         assert!(c.barrier_crossing.is_some() && c.inverted_crossing.is_some());
-        assert_eq!(classify(&c, Some(true)), Classification::Bistable);
-        assert_eq!(classify(&c, Some(false)), Classification::Metastable);
+        assert_eq!(classify(&c, Some(true), true), Classification::Bistable);
+        assert_eq!(classify(&c, Some(false), true), Classification::Metastable);
+        // a path that stopped early proves bistability only
+        assert_eq!(classify(&c, Some(true), false), Classification::Bistable);
+        assert_eq!(
+            classify(&c, Some(false), false),
+            Classification::Inconclusive
+        );
+        assert_eq!(classify(&c, None, false), Classification::Inconclusive);
     }
 
     #[test]
@@ -173,7 +190,7 @@ mod tests {
         let (d, f) = sample(|x| x * (x - 3.0) * (x - 7.0) + 40.0);
         let c = curve_features(&d, &f, 1e-3, &[]);
         assert!(c.peak.is_some() && c.inverted_crossing.is_none());
-        assert_eq!(classify(&c, None), Classification::Metastable);
+        assert_eq!(classify(&c, None, true), Classification::Metastable);
     }
 
     #[test]

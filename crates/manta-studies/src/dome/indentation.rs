@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use manta_geometry::DesignMesh;
 use manta_solvers::{
-    linear_response, newton_solve, stability_certificate, trace_path, ArcLengthKind, NewtonOptions,
-    PathControl, PathOptions, Problem, StabilityOptions, StepDecision, Termination,
+    linear_response, minimize_energy, newton_solve, stability_certificate, trace_path,
+    ArcLengthKind, MinimizeOptions, NewtonOptions, PathControl, PathOptions, Problem,
+    StabilityOptions, StepDecision, Termination,
 };
 use serde::Serialize;
 
@@ -81,6 +82,14 @@ pub struct IndentationResult {
     pub min_angle_deg: f64,
 }
 
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
 }
@@ -88,6 +97,7 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
 /// Runs the indentation test.
 pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResult, StudyError> {
     let start = Instant::now();
+    let debug = std::env::var_os("MANTA_DEBUG").is_some();
     let (mut model, mesh, patch) = cell.indentation_model()?;
     let n = model.num_dofs();
     let depth = opts.depth_factor * cell.height;
@@ -98,7 +108,13 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         probe_limit_points: false,
         ..PathOptions::default()
     };
-    popts.newton.max_iter = 20;
+    // A displacement step that needs more than 12 corrections is near a limit of the
+    // displacement: cut it at most 3 times, then let the arc-length take over (each failed
+    // attempt costs its full iteration budget).
+    popts.newton.max_iter = 12;
+    popts.max_cuts = 3;
+    // Step norm of a regular displacement step, the scale of the arc-length steps.
+    let mut regular_step_norm: Option<f64> = None;
     // Displacement control; where it finds no nearby equilibrium (a snap-back in the
     // displacement) the snap-back is traced by arc-length until the displacement has passed
     // the failure point on a stable branch, then displacement control resumes.
@@ -121,6 +137,12 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             PathControl::Load { step },
             &popts,
             &mut |p| {
+                if debug {
+                    eprintln!(
+                        "disp  step {:4} lambda {:9.5} it {:3} ds {:.3e} neg {:?}",
+                        p.step, p.lambda, p.iterations, p.arc_length_step, p.negative_pivots
+                    );
+                }
                 seg.push((p.u.clone(), p.lambda, p.negative_pivots));
                 if p.lambda >= depth {
                     StepDecision::Stop
@@ -130,6 +152,9 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             },
         );
         total_iterations += result.total_iterations;
+        if regular_step_norm.is_none() && seg.len() >= 3 {
+            regular_step_norm = Some(distance(&seg[1].0, &seg[2].0));
+        }
         raw.extend(seg.into_iter().skip(1));
         let Termination::NotConverged {
             step: k,
@@ -143,32 +168,40 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         // snap-back: arc-length from the last converged point
         let (u1, l1, _) = raw.last().cloned().expect("converged point");
         let failed_at = l1;
-        let ds = if raw.len() >= 2 {
-            let (ua, _, _) = &raw[raw.len() - 2];
-            u1.iter()
-                .zip(ua)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-                .max(1e-9)
+        let last_step = if raw.len() >= 2 {
+            distance(&u1, &raw[raw.len() - 2].0).max(1e-9)
         } else {
             let u_lin = linear_response(&mut model, step)
                 .map_err(|e| StudyError::solve("indentation (linear response)", e.to_string()))?;
             u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-9)
         };
+        // Start with the (cut) last step, grow up to twice a regular displacement step: the
+        // unstable branch of a snap-back is long compared with the cut steps near its limit.
+        let ds = last_step;
+        let ds_max = regular_step_norm.map_or(ds, |r| (2.0 * r).max(ds));
         arc_segments += 1;
         let control = PathControl::ArcLength {
             initial_step: 0.5 * ds,
             min_step: 1e-4 * ds,
-            max_step: ds,
+            max_step: ds_max,
             kind: ArcLengthKind::Cylindrical,
         };
         let mut seg: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
         let arc_opts = PathOptions {
-            max_steps: 40,
+            max_steps: 30,
+            newton: NewtonOptions {
+                max_iter: 15,
+                ..popts.newton
+            },
             ..popts
         };
         let result = trace_path(&mut model, &u1, l1, control, &arc_opts, &mut |p| {
+            if debug {
+                eprintln!(
+                    "arc   step {:4} lambda {:9.5} it {:3} ds {:.3e} neg {:?}",
+                    p.step, p.lambda, p.iterations, p.arc_length_step, p.negative_pivots
+                );
+            }
             seg.push((p.u.clone(), p.lambda, p.negative_pivots));
             let passed = p.lambda >= failed_at + step && p.negative_pivots == Some(0);
             if passed || p.lambda >= depth || p.lambda < -0.5 * depth {
@@ -183,36 +216,26 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             raw.extend(seg.into_iter().skip(1));
             continue;
         }
-        // The arc-length could not follow the snap-back (branches too close): let the
-        // displacement-controlled corrector jump to the next stable branch, as a
-        // displacement-controlled test machine does, and say so.
-        let jump_opts = PathOptions {
-            check_jumps: false,
-            max_steps: 1,
-            ..popts
-        };
-        let mut seg: Vec<(Vec<f64>, f64, Option<usize>)> = Vec::new();
-        let result = trace_path(
-            &mut model,
-            &u1,
-            l1,
-            PathControl::Load { step },
-            &jump_opts,
-            &mut |p| {
-                seg.push((p.u.clone(), p.lambda, p.negative_pivots));
-                StepDecision::Continue
-            },
-        );
-        total_iterations += result.total_iterations;
-        if seg.len() >= 2 && !matches!(result.termination, Termination::NotConverged { .. }) {
+        // The arc-length could not follow the snap-back (branches too close or a long chain
+        // of loops): jump to the next stable state at the next displacement, as a
+        // displacement-controlled test machine does, by minimising the energy there (Newton
+        // alone would land on the nearest equilibrium, stable or not), and say so.
+        let mut u_jump = u1.clone();
+        let target = (l1 + step).min(depth);
+        let jump = minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
+        if debug {
+            eprintln!("jump from {l1:.5} to {target:.5}: {jump:?}");
+        }
+        if let Ok(report) = &jump {
+            total_iterations += report.iterations;
             jumps.push(l1);
             jump_ends.push(raw.len());
-            raw.extend(seg.into_iter().skip(1));
+            raw.push((u_jump, target, Some(0)));
             continue;
         }
+        let result = jump.map(|_| ()).unwrap_err();
         termination = format!(
-            "displacement control stopped at step {k}, displacement {lambda:.4} mm, residual {residual_norm:.3e} N ({reason}); neither arc-length nor a jump passed the snap-back: {:?}",
-            result.termination
+            "displacement control stopped at step {k}, displacement {lambda:.4} mm, residual {residual_norm:.3e} N ({reason}); neither arc-length nor a jump passed the snap-back: {result}"
         );
         break;
     }
@@ -278,7 +301,11 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             break;
         }
     }
-    let classification = classify(&features, inverted.as_ref().map(|s| s.stable));
+    let classification = classify(
+        &features,
+        inverted.as_ref().map(|s| s.stable),
+        termination.starts_with("completed"),
+    );
     // The unstable zero-force state tops the barrier; where the path jumped over it, the
     // highest strain energy of the traced states before the inverted state bounds it above.
     let energy_barrier_mj = features

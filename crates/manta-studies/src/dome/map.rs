@@ -47,10 +47,11 @@ pub const MAP_COLUMNS: [&str; 10] = [
 ];
 
 /// Classes of a map point, with their fill colours (Okabe–Ito).
-pub const MAP_CLASSES: [(&str, (u8, u8, u8)); 5] = [
+pub const MAP_CLASSES: [(&str, (u8, u8, u8)); 6] = [
     ("monostable", (86, 180, 233)),
     ("metastable", (230, 159, 0)),
     ("bistable", (0, 158, 115)),
+    ("inconclusive", (120, 120, 120)),
     ("invalid", (200, 200, 200)),
     ("failed", (213, 94, 0)),
 ];

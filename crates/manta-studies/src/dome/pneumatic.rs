@@ -4,15 +4,21 @@
 //! Three stages, each keeping what it computed when a later one fails:
 //!
 //! 1. **Pressure control**: the cavity pressure `p = lambda * 1 kPa` is traced from 0 by
-//!    cylindrical arc-length, stopping at the first critical point; a limit point (pressure
-//!    maximum) is the *inversion pressure*. No critical point up to `max_pressure_kpa` means no
-//!    snap (`None`).
+//!    cylindrical arc-length, stopping at the first critical point, where the pressurised dome
+//!    loses stability: that pressure is the *inversion pressure*, whether the point is a limit
+//!    point (pressure maximum of the symmetric branch) or an asymmetric bifurcation before it
+//!    (the kind is reported; with rigid base folds tall domes bifurcate first). No critical point
+//!    up to `max_pressure_kpa` means no snap (`None`). Just past it, the snap at fixed pressure
+//!    is followed by energy minimisation from the critical state pushed along its null vector.
 //! 2. **Volume control**: the cavity volume is prescribed step by step (the pressure is the free
 //!    Lagrange multiplier), which passes the pressure maximum; the p–V curve is recorded until
 //!    the apex is `2 h` down or the volume has grown by `volume_factor` cap volumes.
 //! 3. **Vent**: from the last volume-controlled state the pressure is lowered to 0 under load
 //!    control. A limit point on the way down means the dome snaps back (final state "ground",
 //!    `u = 0`); otherwise the state at `p = 0` is "inverted" if the apex is below the sheet.
+//!    When the volume-controlled path ends on an unstable branch, the snapped state of stage 1 is
+//!    vented instead: energy minimisation at `p = 0` from it finds the stable state the cell
+//!    settles in (inverted if that exists, ground otherwise).
 //!    The final state is certified vented (pressure model at `p = 0`) and sealed (isothermal gas
 //!    at ambient pressure and the final volume).
 //!
@@ -24,8 +30,8 @@ use std::time::Instant;
 use manta_geometry::DesignMesh;
 use manta_model::{cavity, ShellModel, VolumeControl};
 use manta_solvers::{
-    linear_response, newton_solve, stability_certificate, trace_path, ArcLengthKind,
-    ConstraintFactory, CriticalKind, CustomStep, NewtonOptions, PathControl, PathOptions,
+    linear_response, minimize_energy, stability_certificate, trace_path, ArcLengthKind,
+    ConstraintFactory, CriticalKind, CustomStep, MinimizeOptions, PathControl, PathOptions,
     PathResult, Problem, StabilityCertificate, StabilityOptions, StepConstraint, StepDecision,
     Termination,
 };
@@ -331,6 +337,37 @@ fn kind_name(k: CriticalKind) -> &'static str {
     }
 }
 
+/// The snap of the pressurised dome just past its first critical point `cp`: energy
+/// minimisation at 1.02 times the critical pressure from the critical state pushed along its
+/// first null vector (amplitude a tenth of the thickness; a symmetric limit point needs no
+/// push, an asymmetric bifurcation does). Returns the snapped state and its pressure (kPa).
+fn snap_at_pressure(
+    model: &mut ShellModel,
+    cp: &manta_solvers::CriticalPoint,
+    thickness: f64,
+    iterations: &mut usize,
+) -> Result<(Vec<f64>, f64), String> {
+    let (mut u, lambda_c) = cp
+        .nearest_state()
+        .or_else(|| {
+            (!cp.u_estimate.is_empty()).then(|| (cp.u_estimate.clone(), cp.lambda_estimate))
+        })
+        .ok_or_else(|| "no critical state to snap from".to_string())?;
+    if let Some(phi) = cp.null_vectors.first() {
+        let amax = phi.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if amax > 0.0 {
+            for (ui, pi) in u.iter_mut().zip(phi) {
+                *ui += 0.1 * thickness * pi / amax;
+            }
+        }
+    }
+    let p = 1.02 * lambda_c.max(cp.lambda_estimate);
+    let report = minimize_energy(model, &mut u, p, &MinimizeOptions::default())
+        .map_err(|e| format!("energy minimisation at {p:.2} kPa from the critical state: {e}"))?;
+    *iterations += report.iterations;
+    Ok((u, p))
+}
+
 /// Runs the pneumatic test.
 pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, StudyError> {
     let start = Instant::now();
@@ -355,6 +392,7 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
     // ---- 1. pressure control (arc-length) up to the first critical point
     let mut pressure_path = Vec::new();
     let (mut inversion, mut first_kind, mut first_p) = (None, None, None);
+    let mut snapped: Option<(Vec<f64>, f64)> = None;
     match linear_response(&mut model, 1.0) {
         Err(e) => stages.push(StageNote::new(
             "pressure",
@@ -387,9 +425,24 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
             if let Some(cp) = res.critical_points.first() {
                 first_kind = Some(kind_name(cp.kind).to_string());
                 first_p = Some(cp.lambda_estimate);
-                if cp.kind == CriticalKind::LimitPoint {
-                    inversion = Some(cp.lambda_estimate);
-                }
+                inversion = Some(cp.lambda_estimate);
+                snapped = snap_at_pressure(&mut model, cp, cell.thickness, &mut iterations)
+                    .map(|(u, p)| {
+                        let d = -u[3 * apex + 2];
+                        stages.push(StageNote::new(
+                            "snap",
+                            "completed",
+                            format!(
+                                "snap at {p:.2} kPa (energy minimisation from the critical \
+                                 state): apex displacement {d:.3} mm"
+                            ),
+                        ));
+                        (u, p)
+                    })
+                    .map_err(|e| {
+                        stages.push(StageNote::new("snap", "failed", e));
+                    })
+                    .ok();
                 if !cp.u_estimate.is_empty() {
                     states.push((
                         "pressure-critical".into(),
@@ -596,15 +649,12 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
                     final_u = Some(vec![0.0; n]);
                 }
                 _ => {
-                    // fall back: Newton at p = 0 from the last converged vent state
+                    // fall back: the stable state the cell settles in at p = 0 from the last
+                    // converged vent state (energy minimisation: a minimum, never a saddle)
                     if let Some(p) = res.points.last() {
                         let mut u = p.u.clone();
-                        let mut lambda = 0.0;
-                        let nopts = NewtonOptions {
-                            max_iter: 40,
-                            ..NewtonOptions::default()
-                        };
-                        match newton_solve(&mut model, &mut u, &mut lambda, None, &nopts) {
+                        match minimize_energy(&mut model, &mut u, 0.0, &MinimizeOptions::default())
+                        {
                             Ok(r) => {
                                 iterations += r.iterations;
                                 let d = -u[3 * apex + 2];
@@ -616,14 +666,14 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
                                 stages.push(StageNote::new(
                                     "vent",
                                     "completed",
-                                    "fallback Newton solve at p = 0 from the last vent state",
+                                    "fallback: energy minimisation at p = 0 from the last vent state",
                                 ));
                                 final_u = Some(u);
                             }
                             Err(e) => stages.push(StageNote::new(
                                 "vent",
                                 "failed",
-                                format!("fallback Newton solve at p = 0: {e}"),
+                                format!("fallback energy minimisation at p = 0: {e}"),
                             )),
                         }
                     }
@@ -650,6 +700,38 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
             final_state = None;
         }
     }
+    // Without a traced inverted branch, vent the state the dome snapped to under pressure.
+    if final_state.is_none() {
+        if let Some((u_snap, _)) = &snapped {
+            let mut u = u_snap.clone();
+            match minimize_energy(&mut model, &mut u, 0.0, &MinimizeOptions::default()) {
+                Ok(r) => {
+                    iterations += r.iterations;
+                    let d = -u[3 * apex + 2];
+                    final_state = Some(if d > h {
+                        VentedState::Inverted
+                    } else {
+                        VentedState::Ground
+                    });
+                    stages.push(StageNote::new(
+                        "vent",
+                        "completed",
+                        format!(
+                            "snapped state vented to p = 0 (energy minimisation, {} iterations): \
+                             apex displacement {d:.3} mm",
+                            r.iterations
+                        ),
+                    ));
+                    final_u = Some(u);
+                }
+                Err(e) => stages.push(StageNote::new(
+                    "vent",
+                    "failed",
+                    format!("energy minimisation at p = 0 from the snapped state: {e}"),
+                )),
+            }
+        }
+    }
     // Without a traced inverted branch, ask directly whether the inverted dome is an
     // equilibrium of the vented cell: start Newton from the mirror image of the dome
     // (z -> -z on the cap) at p = 0 and certify what it converges to.
@@ -672,20 +754,14 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
                 u[3 * k + 2] = -2.0 * x[2];
             }
         }
-        let mut lambda = 0.0;
-        // far from equilibrium: the directional line search keeps Newton from bouncing
-        let mut nopts = NewtonOptions {
-            max_iter: 100,
-            ..NewtonOptions::default()
-        };
-        nopts.line_search.ratio = 0.8;
-        match newton_solve(&mut model, &mut u, &mut lambda, None, &nopts) {
+        // Released from the mirror image, the vented cell settles in the nearest stable state
+        // (energy minimisation never stops at a saddle): inverted if that is stable.
+        match minimize_energy(&mut model, &mut u, 0.0, &MinimizeOptions::default()) {
             Ok(r) => {
                 iterations += r.iterations;
                 let d = -u[3 * apex + 2];
                 let inverted = d > h;
-                let stable = r.inertia.is_some_and(|i| i.negative == 0 && i.zero == 0);
-                final_state = Some(if inverted && stable {
+                final_state = Some(if inverted {
                     VentedState::Inverted
                 } else {
                     VentedState::Ground
@@ -694,18 +770,23 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
                     "vent",
                     "completed",
                     format!(
-                        "vented state from the mirrored dome at p = 0: apex displacement {d:.3} mm, {} ({})",
-                        if inverted { "inverted" } else { "back at ground" },
-                        if stable { "stable" } else { "not stable: the dome returns to ground" }
+                        "vented state released from the mirrored dome at p = 0 (energy \
+                         minimisation, {} iterations): apex displacement {d:.3} mm, {}",
+                        r.iterations,
+                        if inverted {
+                            "inverted"
+                        } else {
+                            "back at ground"
+                        },
                     ),
                 ));
-                final_u = Some(if inverted && stable { u } else { vec![0.0; n] });
+                final_u = Some(u);
             }
             Err(e) => {
                 stages.push(StageNote::new(
                     "vent",
                     "failed",
-                    format!("Newton from the mirrored dome at p = 0: {e}"),
+                    format!("energy minimisation from the mirrored dome at p = 0: {e}"),
                 ));
             }
         }

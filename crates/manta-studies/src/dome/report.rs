@@ -55,7 +55,8 @@ impl PneumaticSummary {
 /// values are `null`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DomeSummary {
-    /// `"monostable"`, `"metastable"` or `"bistable"`.
+    /// `"monostable"`, `"metastable"` or `"bistable"`; `"inconclusive"` when the path stopped
+    /// early without a stable inverted state (see `termination`).
     pub classification: String,
     #[serde(rename = "peak_force_N")]
     pub peak_force_n: Option<f64>,
