@@ -21,5 +21,6 @@ pub mod model;
 pub use cavity::{Cavity, CavityControl};
 pub use loads::Load;
 pub use model::{CavityState, ShellModel, ShellSpec};
+pub mod solid;
 pub mod volume_control;
 pub use volume_control::VolumeControl;
