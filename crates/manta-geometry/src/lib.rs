@@ -38,9 +38,11 @@ mod design;
 mod error;
 mod meshing;
 mod sizing;
+mod solid_mesh;
 
 pub use cap::Cap;
 pub use design::{ChamberSpec, DomeSpec, SheetDesign, PAPER_CELL, PAPER_THICKNESS};
 pub use error::DesignError;
 pub use meshing::{mesh_design, nodes_within, CavityMesh, DesignMesh};
 pub use sizing::{Sizing, GRADING};
+pub use solid_mesh::{extrude_shell, tet_quality, SolidMesh, TetQuality};
