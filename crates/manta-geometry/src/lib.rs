@@ -45,4 +45,4 @@ pub use design::{ChamberSpec, DomeSpec, SheetDesign, PAPER_CELL, PAPER_THICKNESS
 pub use error::DesignError;
 pub use meshing::{mesh_design, nodes_within, CavityMesh, DesignMesh};
 pub use sizing::{Sizing, GRADING};
-pub use solid_mesh::{extrude_shell, tet_quality, SolidMesh, TetQuality};
+pub use solid_mesh::{extrude_shell, extrude_shell_along, tet_quality, SolidMesh, TetQuality};

@@ -141,6 +141,22 @@ pub fn extrude_shell(
     thickness: f64,
     layers: usize,
 ) -> Result<SolidMesh, DesignError> {
+    let dirs = offset_directions(mesh)?;
+    let offsets: Vec<[f64; 3]> = dirs.iter().map(|(n, m)| n.map(|v| v * m)).collect();
+    let mut solid = extrude_shell_along(mesh, thickness, layers, &offsets)?;
+    solid.normals = dirs.iter().map(|d| d.0).collect();
+    Ok(solid)
+}
+
+/// Extrusion along given offset vectors per vertex (node of vertex `v` at level `k` is
+/// `X_v + zeta_k d_v`; `|d_v| = 1` offsets by exactly `zeta_k`), e.g. exact surface normals,
+/// or normals kept inside symmetry planes.
+pub fn extrude_shell_along(
+    mesh: &TriMesh,
+    thickness: f64,
+    layers: usize,
+    offsets: &[[f64; 3]],
+) -> Result<SolidMesh, DesignError> {
     if !(thickness.is_finite() && thickness > 0.0) {
         return Err(DesignError::invalid(
             "thickness",
@@ -152,16 +168,21 @@ pub fn extrude_shell(
         return Err(DesignError::invalid("layers", layers, "1 ..= 64"));
     }
     let nv = mesh.nodes.len();
-    let dirs = offset_directions(mesh)?;
+    if offsets.len() != nv || offsets.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(DesignError::invalid(
+            "offsets",
+            format!("{} vectors", offsets.len()),
+            format!("{nv} finite vectors (one per vertex)"),
+        ));
+    }
     let mut nodes = Vec::with_capacity(nv * (layers + 1));
     let mut through = Vec::with_capacity(nv * (layers + 1));
     let mut base = Vec::with_capacity(nv * (layers + 1));
     for k in 0..=layers {
         let zeta = (k as f64 / layers as f64 - 0.5) * thickness;
         for v in 0..nv {
-            let (n, miter) = dirs[v];
-            let p = mesh.nodes[v];
-            nodes.push(std::array::from_fn(|i| p[i] + zeta * miter * n[i]));
+            let (d, p) = (offsets[v], mesh.nodes[v]);
+            nodes.push(std::array::from_fn(|i| p[i] + zeta * d[i]));
             through.push(zeta);
             base.push(Some(v));
         }
@@ -219,7 +240,7 @@ pub fn extrude_shell(
         surface_vertices: nv,
         through_thickness: through,
         base_vertex: base,
-        normals: dirs.iter().map(|d| d.0).collect(),
+        normals: offsets.iter().map(|&d| unit(d)).collect(),
         quality,
     })
 }
