@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use manta_studies::dome::indentation::{self, IndentationOptions};
 use manta_studies::dome::pneumatic::{self, PneumaticOptions};
 use manta_studies::dome::report::{self, DomeSummary, PneumaticSummary};
+use manta_studies::dome::solid;
 use manta_studies::dome::{DomeCell, EdgeSupport, MaterialLaw};
 use manta_studies::StudyError;
 use serde::Deserialize;
@@ -21,6 +22,15 @@ const DEFAULT_OUT: &str = "out/dome";
 pub enum EdgeArg {
     Clamped,
     Pinned,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, clap::ValueEnum)]
+pub enum ElementArg {
+    /// Rotation-free Kirchhoff–Love shell triangles on the mid-surface.
+    #[default]
+    Shell,
+    /// 10-node tetrahedra (C3D10) through the thickness.
+    Solid,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -102,9 +112,15 @@ impl DomeFlags {
 pub struct DomeArgs {
     #[command(flatten)]
     cell: DomeFlags,
-    /// Also run the pneumatic inversion test (chamber pressurised, then vented).
+    /// Also run the pneumatic inversion test (chamber pressurised, then vented; shell only).
     #[arg(long)]
     pneumatic: bool,
+    /// Element of the indentation model [default: shell].
+    #[arg(long, value_enum, default_value_t)]
+    element: ElementArg,
+    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    layers: usize,
     /// Output directory [default: out/dome].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -145,7 +161,7 @@ pub fn run_dome(args: &DomeArgs) -> Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
-    study(&cell, args.pneumatic, &out, args.json, args.quiet)
+    study(&cell, args, args.pneumatic, &out)
 }
 
 /// `manta run FILE.toml`.
@@ -166,7 +182,7 @@ pub fn run_file(run: &RunArgs) -> Result<i32> {
         .clone()
         .or(scenario.out)
         .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
-    study(&cell, pneumatic, &out, args.json, args.quiet)
+    study(&cell, args, pneumatic, &out)
 }
 
 fn read_scenario(path: &Path) -> Result<Scenario> {
@@ -214,15 +230,29 @@ fn spinner(hidden: bool) -> ProgressBar {
     bar
 }
 
-fn study(cell: &DomeCell, pneumatic: bool, out: &Path, json: bool, quiet: bool) -> Result<i32> {
+fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Result<i32> {
+    let (json, quiet, solid) = (args.json, args.quiet, args.element == ElementArg::Solid);
     // StudyError's Display already holds the whole message (no source chain in the output)
     cell.validate(pneumatic).map_err(|e| anyhow!("{e}"))?;
+    if solid && pneumatic {
+        bail!("invalid --pneumatic with --element solid: the solid model has no chamber yet (shell only)");
+    }
     let bar = spinner(quiet || json);
     bar.set_message(format!(
         "indenting dome h = {} mm, t = {} mm, R = {} mm",
         cell.height, cell.thickness, cell.radius
     ));
-    let result = indentation::run(cell, &IndentationOptions::default());
+    let result = if solid {
+        solid::run(cell, args.layers, &IndentationOptions::default()).map(|(r, info)| {
+            eprintln!(
+                "solid mesh: {}",
+                manta_output::to_json_pretty(&info).replace('\n', " ")
+            );
+            r
+        })
+    } else {
+        indentation::run(cell, &IndentationOptions::default())
+    };
     bar.finish_and_clear();
     let result = match result {
         Ok(r) => r,

@@ -180,8 +180,7 @@ pub fn extrude_shell_along(
     let mut base = Vec::with_capacity(nv * (layers + 1));
     for k in 0..=layers {
         let zeta = (k as f64 / layers as f64 - 0.5) * thickness;
-        for v in 0..nv {
-            let (d, p) = (offsets[v], mesh.nodes[v]);
+        for (v, (d, p)) in offsets.iter().zip(&mesh.nodes).enumerate() {
             nodes.push(std::array::from_fn(|i| p[i] + zeta * d[i]));
             through.push(zeta);
             base.push(Some(v));

@@ -1,6 +1,9 @@
 //! The 10-node tetrahedron: shape functions, quadrature, energy derivatives against finite
 //! differences, objectivity, face-pressure derivatives and mass totals.
 
+// Index loops mirror the tensor formulas.
+#![allow(clippy::needless_range_loop)]
+
 use manta_model::solid::element::{SolidElementOutput, Tet10, DOFS};
 use manta_model::solid::face_pressure::{
     add_face_volume_gradient, add_face_volume_hessian, face_volume,

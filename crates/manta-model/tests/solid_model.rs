@@ -3,6 +3,9 @@
 //! exact cavity volume, mass totals, the patch test, a slender cantilever against
 //! Timoshenko beam theory and a thick sphere under internal pressure against Lamé.
 
+// Index loops mirror the tensor formulas.
+#![allow(clippy::needless_range_loop)]
+
 use manta_geometry::{extrude_shell, extrude_shell_along};
 use manta_linalg::LowRankTerm;
 use manta_mesh::{rectangle_structured, sphere_octant, DiagonalPattern};

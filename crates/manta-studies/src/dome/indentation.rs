@@ -9,12 +9,13 @@ use std::time::Instant;
 use manta_geometry::DesignMesh;
 use manta_solvers::{
     linear_response, newton_solve, stability_certificate, trace_path, ArcLengthKind, NewtonOptions,
-    PathControl, PathOptions, Problem, StabilityOptions, StepDecision, Termination,
+    PathControl, PathOptions, StabilityOptions, StepDecision, Termination,
 };
 use serde::Serialize;
 
 use super::cell::DomeCell;
 use super::classify::{classify, curve_features, Classification, CurveFeatures};
+use super::indentable::Indentable;
 use crate::StudyError;
 
 /// One converged point of the indentation path.
@@ -88,7 +89,23 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
 /// Runs the indentation test.
 pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResult, StudyError> {
     let start = Instant::now();
-    let (mut model, mesh, patch) = cell.indentation_model()?;
+    let (model, mesh, patch) = cell.indentation_model()?;
+    run_model(cell, opts, start, model, mesh, &patch, |m| {
+        cell.released_model(m)
+    })
+}
+
+/// The indentation test on any model of the cell (shell or solid): `patch` in the model's
+/// node numbering, `release` builds the model with the patch free.
+pub fn run_model<M: Indentable>(
+    cell: &DomeCell,
+    opts: &IndentationOptions,
+    start: Instant,
+    mut model: M,
+    mesh: DesignMesh,
+    patch: &[usize],
+    release: impl Fn(&DesignMesh) -> Result<M, StudyError>,
+) -> Result<IndentationResult, StudyError> {
     let n = model.num_dofs();
     let depth = opts.depth_factor * cell.height;
     let step = cell.height / opts.steps_per_height;
@@ -220,17 +237,17 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     let mut states = Vec::with_capacity(raw.len());
     for (u, lambda, negative_pivots) in &raw {
         let r = model
-            .full_residual(u, *lambda)
+            .reactions(u, *lambda)
             .map_err(|e| StudyError::solve("indentation (reaction)", e.to_string()))?;
-        let (em, eb) = model.strain_energy(u, *lambda)?;
+        let energy = model.strain_energy_mj(u, *lambda)?;
         let force: f64 = patch.iter().map(|&k| -r[3 * k + 2]).sum();
         curve.push(CurvePoint {
             displacement_mm: *lambda,
             force_n: force,
-            energy_mj: em + eb,
+            energy_mj: energy,
             negative_pivots: *negative_pivots,
         });
-        states.push(model.full_displacement(u, *lambda));
+        states.push(model.surface_displacement(u, *lambda));
     }
     if termination == "completed" && (arc_segments > 0 || !jumps.is_empty()) {
         termination = format!(
@@ -247,8 +264,9 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
     let mut inverted: Option<InvertedState> = None;
     // Release each zero-force candidate on the inverted side until one is a stable inverted state.
     for &(k, s) in &features.rising_crossings {
-        let guess = interpolate(&states[k], &states[k + 1], s);
-        let mut released = cell.released_model(&mesh)?;
+        let full = |(u, l, _): &(Vec<f64>, f64, Option<usize>)| model.full_displacement_of(u, *l);
+        let guess = interpolate(&full(&raw[k]), &full(&raw[k + 1]), s);
+        let mut released = release(&mesh)?;
         let mut u = guess;
         let mut lambda = 0.0;
         let nopts = NewtonOptions {
@@ -261,11 +279,10 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
         let cert = stability_certificate(&mut released, &u, 0.0, &StabilityOptions::default())
             .map_err(|e| StudyError::solve("stability certificate", e.to_string()))?;
         let apex = mesh.apex_nodes[0];
-        let apex_d = -u[3 * apex + 2];
-        let (em, eb) = released.strain_energy(&u, 0.0)?;
+        let apex_d = -released.surface_displacement(&u, 0.0)[3 * apex + 2];
         let state = InvertedState {
             apex_displacement_mm: apex_d,
-            energy_mj: em + eb,
+            energy_mj: released.strain_energy_mj(&u, 0.0)?,
             negative_pivots: cert.negative,
             smallest_eigenvalues: cert.eigenvalues.clone(),
             stable: cert.stable && apex_d > cell.height,
@@ -293,7 +310,7 @@ pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResu
             })
         });
     Ok(IndentationResult {
-        nodes: model.num_nodes(),
+        nodes: model.node_count(),
         dofs: n,
         newton_iterations: total_iterations,
         jump_ends,

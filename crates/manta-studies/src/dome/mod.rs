@@ -2,10 +2,12 @@
 
 pub mod cell;
 pub mod classify;
+pub mod indentable;
 pub mod indentation;
 pub mod map;
 pub mod pneumatic;
 pub mod report;
+pub mod solid;
 
 pub use cell::{DomeCell, EdgeSupport, MaterialLaw};
 pub use classify::{classify, curve_features, Classification, CurveFeatures};
