@@ -18,12 +18,10 @@ pub fn linear_response<P: Problem + ?Sized>(
     let mut q = vec![0.0; n];
     problem.residual(&zero, 0.0, &mut r, &mut q)?;
     let mut tangent = Tangent::new(problem.pattern()).map_err(SolveError::Linear)?;
-    tangent
-        .assemble(problem, &zero, 0.0)
-        .map_err(|e| match e {
-            TangentFailure::Linear(e) => SolveError::Linear(e),
-            TangentFailure::Problem(e) => SolveError::Problem(e),
-        })?;
+    tangent.assemble(problem, &zero, 0.0).map_err(|e| match e {
+        TangentFailure::Linear(e) => SolveError::Linear(e),
+        TangentFailure::Problem(e) => SolveError::Problem(e),
+    })?;
     for (v, qv) in r.iter_mut().zip(&q) {
         *v = lambda * qv - *v;
     }
