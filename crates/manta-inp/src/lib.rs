@@ -1,11 +1,12 @@
 //! ABAQUS/CalculiX input decks (`.inp`) for manta: a keyword reader with line numbers, the deck
-//! data model, builders of manta shell models from decks, step execution with ABAQUS-style
+//! data model, builders of manta shell and C3D10 solid models from decks, step execution with ABAQUS-style
 //! output requests, and a deck writer for the models manta builds.
 //!
 //! Supported subset: see [`parse`]. Unsupported keywords are errors naming the keyword and the
 //! line; keywords without effect on the result (`*PREPRINT`, ...) are warnings.
 
 pub mod build_shell;
+pub mod build_solid;
 pub mod deck;
 pub mod history;
 pub mod lexer;

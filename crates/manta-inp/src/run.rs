@@ -1,5 +1,6 @@
-//! Executes the steps of a deck: builds the model of each step, runs its procedure, and collects
-//! what `*NODE PRINT` / `*NODE FILE` asked for.
+//! Executes the steps of a deck: builds the model of each step (the shell model, or the C3D10
+//! solid model when the deck has solids; both behind [`DeckModel`]), runs its procedure, and
+//! collects what `*NODE PRINT` / `*NODE FILE` asked for.
 //!
 //! `*STATIC` with NLGEOM follows the load factor `lambda = A(t)` (ramp `t / T` or the step's
 //! `*AMPLITUDE`) by load control: `DIRECT` in fixed increments, otherwise adaptive increments
@@ -12,14 +13,18 @@
 
 use std::collections::BTreeMap;
 
+use std::collections::HashMap;
+
+use manta_model::solid::{boundary_faces, tet10::FACES, SolidModel};
 use manta_model::ShellModel;
 use manta_solvers::{
-    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, Problem, StepDecision,
-    Termination,
+    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, Problem, ProblemError,
+    StepDecision, Termination,
 };
 use serde::Serialize;
 
-use crate::build_shell::{build_shell_step, ShellBuild};
+use crate::build_shell::build_shell_step;
+use crate::build_solid::build_solid_step;
 use crate::deck::{Deck, NodeOutput, Procedure, StaticKind};
 use crate::InpError;
 
@@ -149,9 +154,87 @@ fn procedure_name(p: &Procedure) -> &'static str {
     }
 }
 
+/// What the step runner needs of a model beyond [`Problem`]: the full displacement and the
+/// full residual (reactions at fixed DOFs) with the fixed DOFs at `lambda ubar`.
+pub trait DeckModel: Problem {
+    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64>;
+    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError>;
+    fn is_fixed(&self) -> &[bool];
+}
+
+impl DeckModel for ShellModel {
+    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64> {
+        self.full_displacement(u, lambda)
+    }
+    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
+        self.full_residual(u, lambda)
+    }
+    fn is_fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+}
+
+impl DeckModel for SolidModel {
+    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64> {
+        self.full_displacement(u, lambda)
+    }
+    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
+        self.full_residual(u, lambda)
+    }
+    fn is_fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+}
+
+/// The model of one step (shell or solid) with its id maps.
+pub struct StepBuild {
+    pub model: Box<dyn DeckModel>,
+    /// Deck node id of each model node.
+    pub node_ids: Vec<i64>,
+    pub index_of: HashMap<i64, usize>,
+    pub amplitude: Option<String>,
+    /// Reference nodes and surface triangles (for VTU output).
+    pub nodes: Vec<[f64; 3]>,
+    pub triangles: Vec<[usize; 3]>,
+    pub warnings: Vec<String>,
+}
+
+/// Builds the model of step `step`: shells or C3D10 solids, whichever the deck has.
+pub fn build_step(deck: &Deck, step: usize) -> Result<StepBuild, InpError> {
+    if deck.has_solids() {
+        let b = build_solid_step(deck, step)?;
+        // the boundary surface, corner triangles of the exterior faces
+        let tets: Vec<[usize; 10]> = b.model.elements.iter().map(|e| e.nodes).collect();
+        let triangles = boundary_faces(&tets)
+            .into_iter()
+            .map(|(e, f)| std::array::from_fn(|k| tets[e][FACES[f][k]]))
+            .collect();
+        Ok(StepBuild {
+            nodes: b.model.nodes.clone(),
+            triangles,
+            model: Box::new(b.model),
+            node_ids: b.node_ids,
+            index_of: b.index_of,
+            amplitude: b.amplitude,
+            warnings: b.warnings,
+        })
+    } else {
+        let b = build_shell_step(deck, step)?;
+        Ok(StepBuild {
+            nodes: b.model.mesh.nodes.clone(),
+            triangles: b.model.mesh.triangles.clone(),
+            model: Box::new(b.model),
+            node_ids: b.node_ids,
+            index_of: b.index_of,
+            amplitude: b.amplitude,
+            warnings: b.warnings,
+        })
+    }
+}
+
 struct Printer<'a> {
     deck: &'a Deck,
-    build: &'a ShellBuild,
+    build: &'a StepBuild,
     step: usize,
     warnings: Vec<String>,
 }
@@ -168,7 +251,7 @@ impl Printer<'_> {
         reaction: &[f64],
         rows: &mut Vec<PrintRow>,
     ) {
-        let model = &self.build.model;
+        let fixed = self.build.model.is_fixed();
         for o in outputs.iter().filter(|o| !o.to_file) {
             let due = (o.frequency > 0 && increment.is_multiple_of(o.frequency)) || last;
             if !due {
@@ -190,7 +273,7 @@ impl Printer<'_> {
                 let pick = |v: &[f64], mask: bool| -> [f64; 3] {
                     std::array::from_fn(|c| {
                         let d = 3 * k + c;
-                        if mask && !model.fixed[d] {
+                        if mask && !fixed[d] {
                             0.0
                         } else {
                             v[d]
@@ -235,16 +318,11 @@ fn check_outputs(deck: &Deck) -> Result<(), InpError> {
     Ok(())
 }
 
-/// Runs every step of a shell deck.
+/// Runs every step of a shell or C3D10 solid deck.
 pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
     let start = std::time::Instant::now();
     if deck.steps.is_empty() {
         return Err(InpError::Model("deck has no *STEP".into()));
-    }
-    if deck.has_solids() {
-        return Err(InpError::Model(
-            "C3D10 solid decks need the solid model (not in this build)".into(),
-        ));
     }
     check_outputs(deck)?;
     let mut result = RunResult {
@@ -281,15 +359,15 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
             });
             break;
         }
-        let mut build = build_shell_step(deck, k)?;
+        let mut build = build_step(deck, k)?;
         result.warnings.append(&mut build.warnings);
         if result.nodes.is_empty() {
-            result.nodes = build.model.mesh.nodes.clone();
-            result.triangles = build.model.mesh.triangles.clone();
+            result.nodes = std::mem::take(&mut build.nodes);
+            result.triangles = std::mem::take(&mut build.triangles);
         }
         let n = build.model.num_dofs();
         let u0 = u_state.clone().unwrap_or_else(|| vec![0.0; n]);
-        if let Some(d) = (0..n).find(|&d| build.model.fixed[d] && u0[d].abs() > 1e-12) {
+        if let Some(d) = (0..n).find(|&d| build.model.is_fixed()[d] && u0[d].abs() > 1e-12) {
             return Err(InpError::at(&step.at, "STEP", format!(
                 "DOF {} of node {} is prescribed in this step but already displaced by {:.6e} mm at its start; manta prescribes u = lambda * ubar from zero in every step (hold it free or prescribe it in one step)",
                 d % 3 + 1,
@@ -324,8 +402,8 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
             let err = |e: manta_solvers::SolveError| {
                 InpError::Model(format!("step {}: linear solve failed: {e}", step.name))
             };
-            let ua = linear_response(&mut build.model, 0.0).map_err(err)?;
-            let ub = linear_response(&mut build.model, 1.0).map_err(err)?;
+            let ua = linear_response(&mut *build.model, 0.0).map_err(err)?;
+            let ub = linear_response(&mut *build.model, 1.0).map_err(err)?;
             let dt = match kind {
                 StaticKind::Direct { dt } => dt,
                 StaticKind::Automatic { dt0, .. } => dt0,
@@ -373,7 +451,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                     max,
                     max_lpf,
                 } => {
-                    let u_lin = linear_response(&mut build.model, 1.0)
+                    let u_lin = linear_response(&mut *build.model, 1.0)
                         .map_err(|e| InpError::Model(format!("step {}: {e}", step.name)))?;
                     let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
                     let control = PathControl::ArcLength {
@@ -385,7 +463,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                     let goal = max_lpf.unwrap_or(f64::INFINITY);
                     popts.lambda_max = goal;
                     let mut seen = Vec::new();
-                    let r = trace_path(&mut build.model, &u0, 0.0, control, &popts, &mut |p| {
+                    let r = trace_path(&mut *build.model, &u0, 0.0, control, &popts, &mut |p| {
                         seen.push((p.lambda, p.lambda, p.u.clone()));
                         StepDecision::Continue
                     });
@@ -409,7 +487,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                     popts.lambda_max = 1.0;
                     let mut seen = Vec::new();
                     let r = trace_path(
-                        &mut build.model,
+                        &mut *build.model,
                         &u0,
                         0.0,
                         PathControl::Load { step: step_l },
@@ -446,7 +524,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                             };
                             let mut got = None;
                             let r = trace_path(
-                                &mut build.model,
+                                &mut *build.model,
                                 &u,
                                 l,
                                 PathControl::Load { step: dl },
@@ -492,10 +570,10 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
         let count = points.len();
         let mut last_full = None;
         for (i, (t, l, u)) in points.iter().enumerate() {
-            let full = build.model.full_displacement(u, *l);
+            let full = build.model.full_displacement_of(u, *l);
             let r = build
                 .model
-                .full_residual(u, *l)
+                .full_residual_of(u, *l)
                 .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
             printer.print(
                 &step.node_outputs,

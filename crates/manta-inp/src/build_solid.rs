@@ -1,0 +1,423 @@
+//! Deck -> [`SolidModel`] for one step.
+//!
+//! Elements: C3D10 in ABAQUS node order; every tetrahedron must have positive corner
+//! orientation `(x2-x1).((x3-x1)x(x4-x1)) > 0` (ABAQUS rejects the others too), an inverted one
+//! is an error naming the element and its line. Materials: `*ELASTIC` is St. Venant–Kirchhoff
+//! (what CalculiX uses for linear elasticity with NLGEOM), one `*SOLID SECTION` per element.
+//!
+//! Supports: solid nodes carry displacements only, so DOFs 1-3 are prescribed displacements
+//! `u = lambda ubar` and an explicit DOF 4-6 on a solid node (also via ENCASTRE) is an error;
+//! XSYMM/YSYMM/ZSYMM fix the normal displacement (the rotations they also name do not exist).
+//!
+//! Loads ramp from the previous step's values (dead part) to the new ones (part scaled by the
+//! load factor): `*CLOAD` forces on DOFs 1-3, `*DLOAD Pn` pressures on face `Sn` (local face
+//! `n - 1`) — with NLGEOM a follower pressure ([`FacePressure`], the enclosed-volume potential),
+//! without it the consistent nodal forces `p int N_a n dA` of the reference face — and
+//! `*DLOAD GRAV` as consistent body forces `rho int N_a g dV`.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use manta_model::solid::tet10::{face_rule, orientation, triangle6, FACES};
+use manta_model::solid::{mass::element_volume_weights, FacePressure, SolidModel, SolidSpec};
+use manta_model::{CavityControl, Load, Material};
+
+use crate::deck::{DLoadKind, Deck, ElementKind, Target};
+use crate::history::{conditions, dload_kind, Conditions};
+use crate::InpError;
+
+/// The solid model of a step with the id maps back to the deck.
+pub struct SolidBuild {
+    pub model: SolidModel,
+    /// Deck node id of each model node.
+    pub node_ids: Vec<i64>,
+    pub index_of: HashMap<i64, usize>,
+    /// Deck element id of each model tetrahedron.
+    pub tet_elements: Vec<i64>,
+    /// The amplitude the step's changing loads and displacements follow (`None`: ramp).
+    pub amplitude: Option<String>,
+    pub warnings: Vec<String>,
+}
+
+/// Mesh of the C3D10 elements: used nodes (deck id order), tetrahedra, owning element ids.
+pub struct SolidMesh {
+    pub nodes: Vec<[f64; 3]>,
+    pub tets: Vec<[usize; 10]>,
+    pub node_ids: Vec<i64>,
+    pub index_of: HashMap<i64, usize>,
+    pub tet_elements: Vec<i64>,
+}
+
+pub fn solid_mesh(deck: &Deck) -> Result<SolidMesh, InpError> {
+    if deck.has_shells() {
+        return Err(InpError::Model(
+            "deck mixes shells with C3D10 solids: not supported".into(),
+        ));
+    }
+    let mut used = BTreeSet::new();
+    for e in &deck.elements {
+        for id in &e.nodes {
+            if !deck.nodes.contains_key(id) {
+                return Err(InpError::at(
+                    &e.at,
+                    "ELEMENT",
+                    format!("element {} uses undefined node {id}", e.id),
+                ));
+            }
+            used.insert(*id);
+        }
+    }
+    let node_ids: Vec<i64> = used.into_iter().collect();
+    let index_of: HashMap<i64, usize> = node_ids
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let nodes: Vec<[f64; 3]> = node_ids.iter().map(|id| deck.nodes[id]).collect();
+    let mut tets = Vec::with_capacity(deck.elements.len());
+    let mut tet_elements = Vec::with_capacity(deck.elements.len());
+    for e in &deck.elements {
+        debug_assert_eq!(e.kind, ElementKind::Tet10);
+        let t: [usize; 10] = std::array::from_fn(|k| index_of[&e.nodes[k]]);
+        let x: Vec<[f64; 3]> = t.iter().map(|&n| nodes[n]).collect();
+        let o = orientation(&x);
+        if !(o > 0.0) {
+            return Err(InpError::at(
+                &e.at,
+                "ELEMENT",
+                format!(
+                    "C3D10 element {} has corner orientation (x2-x1).((x3-x1)x(x4-x1)) = {o:.6e} mm^3, expected > 0: swap two corner nodes (and their mid-edge nodes) to renumber it",
+                    e.id
+                ),
+            ));
+        }
+        tets.push(t);
+        tet_elements.push(e.id);
+    }
+    if tets.is_empty() {
+        return Err(InpError::Model("deck has no C3D10 elements".into()));
+    }
+    Ok(SolidMesh {
+        nodes,
+        tets,
+        node_ids,
+        index_of,
+        tet_elements,
+    })
+}
+
+/// Material and density (tonne/mm^3) of every tetrahedron from the `*SOLID SECTION`s.
+fn sections(deck: &Deck, sm: &SolidMesh) -> Result<(Vec<Material>, Vec<f64>), InpError> {
+    let mut by_element: HashMap<i64, (Material, f64)> = HashMap::new();
+    for s in &deck.solid_sections {
+        let ids = deck.elsets.get(&s.elset).ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SOLID SECTION",
+                format!("ELSET={} is not defined", s.elset),
+            )
+        })?;
+        let m = deck.materials.get(&s.material).ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SOLID SECTION",
+                format!("MATERIAL={} is not defined", s.material),
+            )
+        })?;
+        let (e, nu) = m.elastic.ok_or_else(|| {
+            InpError::at(
+                &s.at,
+                "SOLID SECTION",
+                format!("material {} has no *ELASTIC", s.material),
+            )
+        })?;
+        if !(e > 0.0 && nu > -1.0 && nu < 0.5) {
+            return Err(InpError::at(
+                m.at.as_ref().unwrap_or(&s.at),
+                "ELASTIC",
+                format!(
+                    "material {}: E = {e} MPa, nu = {nu}: a solid needs E > 0 and -1 < nu < 0.5",
+                    s.material
+                ),
+            ));
+        }
+        let mat = Material::StVenantKirchhoff {
+            youngs: e,
+            poisson: nu,
+        };
+        for &id in ids {
+            by_element.insert(id, (mat, m.density.unwrap_or(0.0)));
+        }
+    }
+    let mut mats = Vec::with_capacity(sm.tets.len());
+    let mut rho = Vec::with_capacity(sm.tets.len());
+    for &id in &sm.tet_elements {
+        let (m, r) = by_element
+            .get(&id)
+            .ok_or_else(|| InpError::Model(format!("element {id} has no *SOLID SECTION")))?;
+        mats.push(*m);
+        rho.push(*r);
+    }
+    Ok((mats, rho))
+}
+
+/// Consistent nodal forces `p int N_a n dA` of a pressure `p` on the reference 6-node face
+/// `x` (normal `x_s x x_t` into the solid, ABAQUS face order), per face node.
+pub fn face_pressure_forces(x: &[[f64; 3]; 6], p: f64) -> [[f64; 3]; 6] {
+    let mut out = [[0.0; 3]; 6];
+    for (q, w) in face_rule() {
+        let (n, d) = triangle6(q[0], q[1]);
+        let mut xs = [0.0; 3];
+        let mut xt = [0.0; 3];
+        for a in 0..6 {
+            for i in 0..3 {
+                xs[i] += d[a][0] * x[a][i];
+                xt[i] += d[a][1] * x[a][i];
+            }
+        }
+        let nda = [
+            xs[1] * xt[2] - xs[2] * xt[1],
+            xs[2] * xt[0] - xs[0] * xt[2],
+            xs[0] * xt[1] - xs[1] * xt[0],
+        ];
+        for a in 0..6 {
+            for i in 0..3 {
+                out[a][i] += w * p * n[a] * nda[i];
+            }
+        }
+    }
+    out
+}
+
+/// Deck nodes named by explicit rotational DOFs (4-6) of `*BOUNDARY` lines in force up to
+/// `step`, with the line (symmetry keywords excluded: their rotations are implied).
+fn rotation_boundaries(
+    deck: &Deck,
+    step: usize,
+) -> impl Iterator<Item = &crate::deck::Boundary> + '_ {
+    deck.initial_boundaries
+        .iter()
+        .chain(deck.steps[..=step].iter().flat_map(|s| s.boundaries.iter()))
+        .filter(|b| b.symmetry.is_none() && b.last >= 4)
+}
+
+/// Builds the model of step `step` (0-based).
+pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError> {
+    let sm = solid_mesh(deck)?;
+    let (materials, densities) = sections(deck, &sm)?;
+    for b in rotation_boundaries(deck, step) {
+        let ids = deck.nodes_of(&b.target).unwrap_or_default();
+        if let Some(id) = ids.iter().find(|id| sm.index_of.contains_key(id)) {
+            let what = match &b.target {
+                Target::Set(s) => format!("node set {s} (node {id})"),
+                Target::Node(n) => format!("node {n}"),
+            };
+            return Err(InpError::at(&b.at, "BOUNDARY", format!(
+                "DOFs {}-{} on {what}: C3D10 nodes have displacement DOFs 1-3 only, rotations 4-6 do not exist (write DOFs 1, 3 or PINNED)",
+                b.first, b.last
+            )));
+        }
+    }
+    let now = conditions(deck, Some(step))?;
+    let prev = if step == 0 {
+        Conditions::default()
+    } else {
+        conditions(deck, Some(step - 1))?
+    };
+    let s = &deck.steps[step];
+    let mut warnings = Vec::new();
+    let mut skipped = 0usize;
+    let mut amplitudes: BTreeSet<Option<String>> = BTreeSet::new();
+
+    let mut spec = SolidSpec::new(sm.nodes.clone(), sm.tets.clone(), materials[0]);
+    spec.material = materials;
+    let mut distinct = densities.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    if distinct.len() > 1 {
+        warnings.push(format!(
+            "materials have {} different densities; the mass uses the largest, {:e} tonne/mm^3 (gravity uses each element's own)",
+            distinct.len(),
+            distinct[distinct.len() - 1]
+        ));
+    }
+    spec.density = distinct.last().copied().unwrap_or(0.0);
+
+    for (&(id, d), f) in &now.fixed {
+        if d > 3 {
+            // implied by XSYMM/YSYMM/ZSYMM (explicit rotations were refused above)
+            continue;
+        }
+        let Some(&k) = sm.index_of.get(&id) else {
+            skipped += 1;
+            continue;
+        };
+        spec.constraints.push((k, d - 1, f.value));
+        if f.value != 0.0 {
+            amplitudes.insert(f.amplitude.clone());
+        }
+    }
+
+    // concentrated loads: dead previous value + scaled change
+    let mut cl: BTreeMap<(i64, usize), (f64, f64)> = BTreeMap::new();
+    for (k, v) in &prev.cloads {
+        cl.entry(*k).or_default().0 = v.magnitude;
+    }
+    for (k, v) in &now.cloads {
+        cl.entry(*k).or_default().1 = v.magnitude;
+        if prev.cloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
+            amplitudes.insert(v.amplitude.clone());
+        }
+        if v.magnitude != 0.0 && k.1 > 3 {
+            return Err(InpError::at(&v.at, "CLOAD", format!(
+                "moment on DOF {} of node {}: C3D10 nodes have no rotational DOFs (apply a couple of forces)",
+                k.1, k.0
+            )));
+        }
+    }
+    for (&(id, d), &(p, n)) in &cl {
+        let Some(&k) = sm.index_of.get(&id) else {
+            skipped += 1;
+            continue;
+        };
+        let mut force = [0.0; 3];
+        for (value, scaled) in [(p, false), (n - p, true)] {
+            if value != 0.0 {
+                force[d - 1] = value;
+                spec.loads.push(Load::NodalForce {
+                    node: k,
+                    force,
+                    scaled,
+                });
+            }
+        }
+    }
+
+    // distributed loads
+    let tet_of: HashMap<i64, usize> = sm
+        .tet_elements
+        .iter()
+        .enumerate()
+        .map(|(t, &e)| (e, t))
+        .collect();
+    let mut dl: BTreeMap<_, (f64, f64)> = BTreeMap::new();
+    for (k, v) in &prev.dloads {
+        dl.entry(*k).or_default().0 = v.magnitude;
+    }
+    for (k, v) in &now.dloads {
+        dl.entry(*k).or_default().1 = v.magnitude;
+        if prev.dloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
+            amplitudes.insert(v.amplitude.clone());
+        }
+    }
+    let mut nodal = vec![[[0.0; 3]; 2]; sm.nodes.len()];
+    // (scaled, magnitude bits) -> faces, for follower pressures
+    let mut pressure_groups: BTreeMap<(bool, u64), Vec<(usize, usize)>> = BTreeMap::new();
+    for (key, &(p, n)) in &dl {
+        let (eid, kind) = (key.0, dload_kind(key));
+        let at = now
+            .dloads
+            .get(key)
+            .or(prev.dloads.get(key))
+            .map(|v| v.at.clone())
+            .expect("a load entry has a location");
+        let &t = tet_of.get(&eid).ok_or_else(|| {
+            InpError::at(
+                &at,
+                "DLOAD",
+                format!("element {eid} is not a C3D10 element of the model"),
+            )
+        })?;
+        let tet = sm.tets[t];
+        for (value, scaled) in [(p, false), (n - p, true)] {
+            if value == 0.0 {
+                continue;
+            }
+            match kind {
+                DLoadKind::Pressure { face: None } => {
+                    return Err(InpError::at(
+                        &at,
+                        "DLOAD",
+                        format!("element {eid} is a solid: name the face, P1..P4 (faces S1..S4)"),
+                    ))
+                }
+                DLoadKind::Pressure { face: Some(f) } if s.nlgeom => pressure_groups
+                    .entry((scaled, value.to_bits()))
+                    .or_default()
+                    .push((t, f - 1)),
+                DLoadKind::Pressure { face: Some(f) } => {
+                    let x: [[f64; 3]; 6] = std::array::from_fn(|a| sm.nodes[tet[FACES[f - 1][a]]]);
+                    let forces = face_pressure_forces(&x, value);
+                    for a in 0..6 {
+                        for i in 0..3 {
+                            nodal[tet[FACES[f - 1][a]]][scaled as usize][i] += forces[a][i];
+                        }
+                    }
+                }
+                DLoadKind::Gravity { direction } => {
+                    let x: Vec<[f64; 3]> = tet.iter().map(|&k| sm.nodes[k]).collect();
+                    let w = element_volume_weights(&x);
+                    for a in 0..10 {
+                        for i in 0..3 {
+                            nodal[tet[a]][scaled as usize][i] +=
+                                densities[t] * w[a] * value * direction[i];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for (k, f) in nodal.iter().enumerate() {
+        for (part, scaled) in [(0, false), (1, true)] {
+            if f[part] != [0.0; 3] {
+                spec.loads.push(Load::NodalForce {
+                    node: k,
+                    force: f[part],
+                    scaled,
+                });
+            }
+        }
+    }
+    for ((scaled, bits), faces) in pressure_groups {
+        spec.pressures.push(FacePressure {
+            name: format!("pressure {}", f64::from_bits(bits)),
+            faces,
+            control: CavityControl::Pressure {
+                reference_pressure: f64::from_bits(bits),
+                scaled,
+            },
+        });
+    }
+    if skipped > 0 {
+        warnings.push(format!(
+            "step {}: {skipped} boundary/load entries on nodes outside the solid model ignored",
+            s.name
+        ));
+    }
+    if amplitudes.len() > 1 {
+        return Err(InpError::at(&s.at, "STEP", format!(
+            "the loads and displacements changed in this step follow different amplitudes ({:?}); manta drives one load factor per step",
+            amplitudes.iter().map(|a| a.clone().unwrap_or_else(|| "RAMP".into())).collect::<Vec<_>>()
+        )));
+    }
+    let model =
+        SolidModel::new(spec).map_err(|e| InpError::Model(format!("step {}: {e}", s.name)))?;
+    // The follower pressure is the gradient of the enclosed volume p V: exact inside the
+    // loaded surface and at fixed nodes, wrong at free nodes on its open boundary.
+    let fixed_all = |k: usize| (0..3).all(|c| model.fixed[3 * k + c]);
+    for (c, rim) in model.open_rims.iter().enumerate() {
+        if let Some(&k) = rim.iter().find(|&&k| !fixed_all(k)) {
+            return Err(InpError::Model(format!(
+                "step {}: follower pressure ({}, *DLOAD Pn with NLGEOM) on a face set whose boundary has free nodes (node {}) is not supported; fix the boundary of the loaded surface, close it, or run without NLGEOM",
+                s.name, model.pressures[c].name, sm.node_ids[k]
+            )));
+        }
+    }
+    Ok(SolidBuild {
+        model,
+        node_ids: sm.node_ids,
+        index_of: sm.index_of,
+        tet_elements: sm.tet_elements,
+        amplitude: amplitudes.into_iter().next().flatten(),
+        warnings,
+    })
+}
