@@ -15,6 +15,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use manta_output::{to_json_pretty, write_plot, LinePlot, Series, SeriesStyle};
 use manta_studies::dome::indentation::{self, IndentationOptions};
+use manta_studies::dome::solid;
 use manta_studies::dome::{curve_features, DomeCell};
 use serde::Serialize;
 
@@ -40,6 +41,9 @@ pub struct CrosscheckDomeArgs {
     /// Element family: shell (manta KL triangle vs CalculiX S6) or solid (C3D10 in both).
     #[arg(long, value_enum, default_value_t = ElementArg::Shell)]
     pub element: ElementArg,
+    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub layers: usize,
     /// Fixed increments of the CalculiX step over the depth 2.2 h.
     #[arg(long, default_value_t = 88)]
     pub increments: usize,
@@ -207,13 +211,20 @@ pub fn run(args: &CrosscheckArgs) -> Result<i32> {
     let cell = a.cell.apply(DomeCell::default());
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let quadratic = a.element == ElementArg::Shell;
-    let d = dome_deck(&cell, a.element, quadratic, a.increments)?;
+    let d = dome_deck(&cell, a.element, quadratic, a.layers, a.increments)?;
     let name = "dome_ccx";
     let deck_path = a.out.join(format!("{name}.inp"));
     std::fs::write(&deck_path, manta_inp::writer::render(&d.deck))?;
 
     // manta on the same model
-    let res = indentation::run(&cell, &IndentationOptions::default())?;
+    let res = match a.element {
+        ElementArg::Shell => indentation::run(&cell, &IndentationOptions::default())?,
+        ElementArg::Solid => {
+            solid::run(&cell, a.layers, &IndentationOptions::default())
+                .map_err(|e| anyhow::anyhow!("{e}"))?
+                .0
+        }
+    };
     let curve: Vec<(f64, f64)> = res
         .curve
         .iter()
@@ -248,7 +259,12 @@ pub fn run(args: &CrosscheckArgs) -> Result<i32> {
         ..Default::default()
     };
     plot.series.push(Series {
-        label: "manta (KL shell)".into(),
+        label: if quadratic {
+            "manta (KL shell)"
+        } else {
+            "manta (C3D10)"
+        }
+        .into(),
         points: manta.curve.clone(),
         style: SeriesStyle::Solid,
     });

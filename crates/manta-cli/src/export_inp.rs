@@ -8,7 +8,8 @@ use anyhow::{bail, Context, Result};
 use manta_inp::writer::{
     midside_nodes_of, quadratic_triangles, render, ExportBoundary, ExportDeck, ExportElements,
 };
-use manta_studies::dome::{DomeCell, EdgeSupport};
+use manta_studies::dome::solid::SolidCell;
+use manta_studies::dome::{DomeCell, EdgeSupport, MaterialLaw};
 
 use crate::dome::DomeFlags;
 
@@ -43,6 +44,9 @@ pub struct DomeExportArgs {
     /// Element family [default: shell].
     #[arg(long, value_enum, default_value_t = ElementArg::Shell)]
     pub element: ElementArg,
+    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub layers: usize,
     /// Quadratic shells (S6, mid-side nodes on the sphere for dome edges, on the chord
     /// elsewhere) instead of S3.
     #[arg(long)]
@@ -75,18 +79,88 @@ pub struct DomeDeck {
     pub patch_nodes: usize,
 }
 
-/// The dome cell indentation model as a deck.
+fn heading(cell: &DomeCell, what: &str) -> String {
+    format!(
+        "manta dome cell indentation{what}: h={} t={} R={} UC={} E={} nu={} patch={} mesh={} ({:?} edges, St.Venant-Kirchhoff)",
+        cell.height, cell.thickness, cell.radius, cell.cell, cell.youngs, cell.poisson, cell.patch_radius, cell.mesh_size, cell.edge
+    )
+}
+
+/// The solid (C3D10) dome cell of `manta dome --element solid --layers N` as a deck: the same
+/// nodes, tetrahedra, side-face supports (DOFs 1-3) and top-surface indenter nodes.
+pub fn solid_dome_deck(cell: &DomeCell, layers: usize, increments: usize) -> Result<DomeDeck> {
+    if increments == 0 {
+        bail!("invalid --increments 0: expected >= 1");
+    }
+    let setup = SolidCell::new(cell, layers).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let depth = 2.2 * cell.height;
+    let mut edge: Vec<usize> = setup.spec.constraints.iter().map(|c| c.0).collect();
+    edge.sort_unstable();
+    edge.dedup();
+    let deck = ExportDeck {
+        heading: vec![heading(cell, &format!(", C3D10 with {layers} layers"))],
+        nodes: setup.spec.nodes.clone(),
+        elements: ExportElements::C3D10(setup.spec.tets.clone()),
+        thickness: cell.thickness,
+        youngs: cell.youngs,
+        poisson: cell.poisson,
+        density: cell.density,
+        nsets: vec![("EDGE".into(), edge), ("PATCH".into(), setup.patch.clone())],
+        supports: vec![ExportBoundary {
+            nset: "EDGE".into(),
+            first: 1,
+            last: 3,
+            value: 0.0,
+        }],
+        step_boundaries: vec![ExportBoundary {
+            nset: "PATCH".into(),
+            first: 3,
+            last: 3,
+            value: -depth,
+        }],
+        step_cloads: vec![],
+        nlgeom: true,
+        increment: 1.0 / increments as f64,
+        max_increments: increments + 10,
+        print_sets: vec!["PATCH".into()],
+    };
+    Ok(DomeDeck {
+        deck,
+        depth_mm: depth,
+        corner_nodes: {
+            let mut c: Vec<usize> = setup
+                .spec
+                .tets
+                .iter()
+                .flat_map(|t| t[..4].to_vec())
+                .collect();
+            c.sort_unstable();
+            c.dedup();
+            c.len()
+        },
+        patch_nodes: setup.patch.len(),
+    })
+}
+
+/// The dome cell indentation model as a deck (`layers`: solid elements through the thickness).
 pub fn dome_deck(
     cell: &DomeCell,
     element: ElementArg,
     quadratic: bool,
+    layers: usize,
     increments: usize,
 ) -> Result<DomeDeck> {
     if increments == 0 {
         bail!("invalid --increments 0: expected >= 1");
     }
+    if cell.material != MaterialLaw::Svk {
+        bail!("invalid --material {:?} for a deck: the decks carry *ELASTIC, i.e. St. Venant-Kirchhoff (svk) under NLGEOM", cell.material);
+    }
     if element == ElementArg::Solid {
-        bail!("--element solid needs the C3D10 dome mesher (branch `solid`), not merged in this build");
+        if quadratic {
+            bail!("invalid --quadratic with --element solid: C3D10 is already quadratic");
+        }
+        return solid_dome_deck(cell, layers, increments);
     }
     let mesh = cell.mesh(false)?;
     let patch = cell.patch_nodes(&mesh);
@@ -152,19 +226,29 @@ pub fn dome_deck(
         EdgeSupport::Pinned => 3,
     };
     let deck = ExportDeck {
-        heading: vec![format!(
-            "manta dome cell indentation: h={} t={} R={} UC={} E={} nu={} patch={} mesh={} ({:?} edges, St.Venant-Kirchhoff)",
-            cell.height, cell.thickness, cell.radius, cell.cell, cell.youngs, cell.poisson, cell.patch_radius, cell.mesh_size, cell.edge
-        )],
+        heading: vec![heading(cell, "")],
         nodes: all_nodes,
         elements,
         thickness: cell.thickness,
         youngs: cell.youngs,
         poisson: cell.poisson,
         density: cell.density,
-        nsets: vec![("EDGE".into(), edge_set), ("PATCH".into(), patch_set.clone())],
-        supports: vec![ExportBoundary { nset: "EDGE".into(), first: 1, last: support_last, value: 0.0 }],
-        step_boundaries: vec![ExportBoundary { nset: "PATCH".into(), first: 3, last: 3, value: -depth }],
+        nsets: vec![
+            ("EDGE".into(), edge_set),
+            ("PATCH".into(), patch_set.clone()),
+        ],
+        supports: vec![ExportBoundary {
+            nset: "EDGE".into(),
+            first: 1,
+            last: support_last,
+            value: 0.0,
+        }],
+        step_boundaries: vec![ExportBoundary {
+            nset: "PATCH".into(),
+            first: 3,
+            last: 3,
+            value: -depth,
+        }],
         step_cloads: vec![],
         nlgeom: true,
         increment: 1.0 / increments as f64,
@@ -190,7 +274,7 @@ pub fn run(args: &ExportArgs) -> Result<i32> {
     match &args.what {
         ExportWhat::Dome(a) => {
             let cell = a.cell.apply(DomeCell::default());
-            let d = dome_deck(&cell, a.element, a.quadratic, a.increments)?;
+            let d = dome_deck(&cell, a.element, a.quadratic, a.layers, a.increments)?;
             write(&a.out, &render(&d.deck))?;
             println!(
                 "wrote {} ({} nodes, {} corner nodes, patch {} nodes, depth {} mm in {} increments)",
@@ -232,7 +316,7 @@ mod tests {
             mesh_size: 2.0,
             ..DomeCell::default()
         };
-        let mut d = dome_deck(&cell, ElementArg::Shell, false, 5).unwrap();
+        let mut d = dome_deck(&cell, ElementArg::Shell, false, 2, 5).unwrap();
         d.deck.step_boundaries[0].value = -1.0;
         let text = render(&d.deck);
         let deck = manta_inp::parse_str(&text, "dome.inp").unwrap();
@@ -268,6 +352,64 @@ mod tests {
                 .map(|row| row.rf.unwrap()[2])
                 .sum::<f64>();
             println!("d = {lambda:.1} mm: native {f_native:.6} N, deck {f_deck:.6} N");
+            assert!(
+                (f_native - f_deck).abs() <= 1e-6 * f_native.abs(),
+                "{f_native} vs {f_deck}"
+            );
+        }
+    }
+
+    /// Exported solid (C3D10) dome deck back through the deck runner: the same indenter force
+    /// as the study's solid model at every increment (coarse mesh, 2 layers, first 1 mm).
+    #[test]
+    fn solid_dome_deck_round_trip_matches_solid_model() {
+        let cell = DomeCell {
+            height: 3.2,
+            mesh_size: 2.0,
+            ..DomeCell::default()
+        };
+        let mut d = dome_deck(&cell, ElementArg::Solid, false, 2, 4).unwrap();
+        d.deck.step_boundaries[0].value = -1.0;
+        let text = render(&d.deck);
+        assert!(text.contains("*ELEMENT, TYPE=C3D10") && text.contains("EDGE, 1, 3, 0.0"));
+        let deck = manta_inp::parse_str(&text, "solid_dome.inp").unwrap();
+        let res = run_deck(&deck).unwrap();
+        assert!(res.completed(), "{:?}", res.steps);
+        let setup = SolidCell::new(&cell, 2).unwrap();
+        let mut model = setup.indentation_model().unwrap();
+        let n = model.num_dofs();
+        let opts = PathOptions {
+            lambda_max: 1.0,
+            adaptive: false,
+            locate_critical: false,
+            probe_limit_points: false,
+            check_jumps: false,
+            ..PathOptions::default()
+        };
+        let mut native = Vec::new();
+        trace_path(
+            &mut model,
+            &vec![0.0; n],
+            0.0,
+            PathControl::Load { step: 0.25 },
+            &opts,
+            &mut |p| {
+                native.push((p.lambda, p.u.clone()));
+                StepDecision::Continue
+            },
+        );
+        assert_eq!(native.len(), 5);
+        for (inc, (lambda, u)) in native.iter().enumerate().skip(1) {
+            let r = model.model.full_residual(u, *lambda).unwrap();
+            let f_native: f64 = setup.patch.iter().map(|&k| -r[3 * k + 2]).sum();
+            let f_deck: f64 = -res
+                .rows
+                .iter()
+                .filter(|row| row.increment == inc && row.set == "PATCH")
+                .map(|row| row.rf.unwrap()[2])
+                .sum::<f64>();
+            println!("d = {lambda:.2} mm: native {f_native:.6} N, deck {f_deck:.6} N");
+            assert!(f_native > 0.0);
             assert!(
                 (f_native - f_deck).abs() <= 1e-6 * f_native.abs(),
                 "{f_native} vs {f_deck}"
