@@ -80,7 +80,7 @@ pub fn solid_mesh(deck: &Deck) -> Result<SolidMesh, InpError> {
         let t: [usize; 10] = std::array::from_fn(|k| index_of[&e.nodes[k]]);
         let x: Vec<[f64; 3]> = t.iter().map(|&n| nodes[n]).collect();
         let o = orientation(&x);
-        if !(o > 0.0) {
+        if o.is_nan() || o <= 0.0 {
             return Err(InpError::at(
                 &e.at,
                 "ELEMENT",

@@ -335,3 +335,35 @@ fn inverted_tet_and_rotations_on_solid_nodes_are_errors() {
         "{err}"
     );
 }
+
+/// `*DLOAD GRAV` on a solid: the supports carry the weight `rho g V`, in two NLGEOM steps
+/// (gravity, then doubled) the second starting from the first.
+#[test]
+fn gravity_on_solid_is_carried_by_the_supports() {
+    let (l, w, h) = (2.0, 1.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [2, 1, 1]);
+    // 1000 g: with 1 g the weight (2e-5 N) is below the Newton tolerance's reach (the
+    // residual round-off of the internal forces is ~1e-12 N)
+    let g = 9.81e6;
+    let mut text = deck_text(&nodes, &tets, l);
+    text.push_str(&format!(
+        "*BOUNDARY\nROOT, 1, 3\n*STEP, NLGEOM\n*STATIC\n0.5, 1.\n*DLOAD\nEALL, GRAV, {g:?}, 0., 0., -1.\n*NODE PRINT, NSET=ROOT, TOTALS=YES\nRF\n*END STEP\n*STEP, NLGEOM\n*STATIC\n0.5, 1.\n*DLOAD\nEALL, GRAV, {:?}, 0., 0., -1.\n*NODE PRINT, NSET=ROOT, TOTALS=YES\nRF\n*END STEP\n",
+        2.0 * g
+    ));
+    let res = run_deck(&parse_str(&text, "grav.inp").unwrap()).unwrap();
+    assert!(res.completed(), "{:?}", res.steps);
+    let weight = 1e-9 * g * l * w * h;
+    for (step, factor) in [(1, 1.0), (2, 2.0)] {
+        let rf: f64 = res
+            .rows
+            .iter()
+            .filter(|r| r.step == step && r.increment == 2 && r.set == "ROOT")
+            .map(|r| r.rf.unwrap()[2])
+            .sum();
+        println!(
+            "step {step}: root RF_z {rf:.6e} N, weight {:.6e} N",
+            factor * weight
+        );
+        assert!((rf - factor * weight).abs() < 1e-9 * weight, "{rf}");
+    }
+}
