@@ -64,7 +64,8 @@ pub fn curve_features(
     }
     for k in 1..n {
         let (f0, f1) = (force[k - 1], force[k]);
-        if breaks.contains(&k) {
+        // the unloaded start (force zero up to round-off) is not a crossing
+        if breaks.contains(&k) || (k == 1 && f0.abs() <= tolerance * fmax_abs) {
             continue;
         }
         if (f0 > 0.0 && f1 <= 0.0) || (f0 < 0.0 && f1 >= 0.0) {
@@ -150,6 +151,14 @@ mod tests {
         let d: Vec<f64> = (0..=200).map(|k| k as f64 * 0.05).collect();
         let v = d.iter().map(|&x| f(x)).collect();
         (d, v)
+    }
+
+    #[test]
+    fn round_off_force_at_the_start_is_not_a_zero_crossing() {
+        let (d, mut f) = sample(|x| x * (x - 3.0) * (x - 7.0));
+        f[0] = -2.3e-15;
+        let c = curve_features(&d, &f, 1e-3, &[]);
+        assert_eq!(c.zero_crossings.len(), 2, "{:?}", c.zero_crossings);
     }
 
     #[test]
