@@ -1,0 +1,745 @@
+//! The time-stepping driver: Newton on the step balance of the chosen [`Scheme`], effective
+//! tangent `c_K K + c_M M + c_C C` factorised with [`LdltSolver`] (symbolic analysis once),
+//! step-size control, and the energy audit after every accepted step.
+//!
+//! Non-convergence at the minimum step ends the run with [`DynamicResult::failure`] set; the
+//! result keeps the last converged state.
+
+use manta_linalg::{solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix};
+use manta_model::ShellModel;
+use manta_solvers::Problem;
+use serde::{Deserialize, Serialize};
+
+use crate::adaptive::{local_error, AdaptiveOptions};
+use crate::damping::{Damping, Rayleigh};
+use crate::energy::{EnergyAudit, EnergyRecord};
+use crate::error::{check_positive, DynamicsError};
+use crate::loading::Loading;
+use crate::mass::{Mass, MassSolver};
+use crate::scheme::Scheme;
+
+/// A [`Problem`] that can split its potential into strain energy and load potential (for the
+/// energy audit). The default gives no split (`U = Π`).
+pub trait DynamicProblem: Problem {
+    fn strain_energy_of(&self, _u: &[f64], _lambda: f64) -> Option<f64> {
+        None
+    }
+}
+
+impl DynamicProblem for ShellModel {
+    fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
+        self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
+    }
+}
+
+/// Options of a dynamic analysis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicOptions {
+    pub scheme: Scheme,
+    pub rayleigh: Rayleigh,
+    /// End time (s).
+    pub end_time: f64,
+    /// Initial (and, without `adaptive`, fixed) time step (s).
+    pub step: f64,
+    pub adaptive: Option<AdaptiveOptions>,
+    /// Smallest step a divergence cut may reach (s).
+    pub min_step: f64,
+    pub max_steps: usize,
+    pub newton_max_iter: usize,
+    /// Relative force tolerance of the step balance.
+    pub newton_tolerance: f64,
+}
+
+impl Default for DynamicOptions {
+    fn default() -> Self {
+        DynamicOptions {
+            scheme: Scheme::default(),
+            rayleigh: Rayleigh::default(),
+            end_time: 1.0,
+            step: 1e-3,
+            adaptive: None,
+            min_step: 1e-12,
+            max_steps: 1_000_000,
+            newton_max_iter: 25,
+            newton_tolerance: 1e-9,
+        }
+    }
+}
+
+impl DynamicOptions {
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        self.scheme.validate()?;
+        self.rayleigh.validate()?;
+        check_positive("end time", self.end_time, "s")?;
+        check_positive("time step", self.step, "s")?;
+        check_positive("min step", self.min_step, "s")?;
+        if let Some(a) = &self.adaptive {
+            a.validate()?;
+        }
+        if self.newton_max_iter == 0 {
+            return Err(DynamicsError::invalid("newton max iterations", 0, ">= 1"));
+        }
+        if !(self.newton_tolerance > 0.0 && self.newton_tolerance < 1.0) {
+            return Err(DynamicsError::invalid(
+                "newton tolerance",
+                self.newton_tolerance,
+                "0 < tol < 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the observer sees after every accepted step (and once for the initial state, with
+/// `step = 0`).
+pub struct StepRecord<'a> {
+    pub step: usize,
+    pub time: f64,
+    pub dt: f64,
+    pub lambda: f64,
+    pub u: &'a [f64],
+    pub v: &'a [f64],
+    pub a: &'a [f64],
+    pub energy: EnergyRecord,
+    pub iterations: usize,
+    /// Local error ratio of the step (`err / tolerance`; 0 without adaptive control).
+    pub error_ratio: f64,
+}
+
+/// Observer verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Observation {
+    Continue,
+    Stop,
+}
+
+/// Outcome of [`integrate`].
+#[derive(Debug)]
+pub struct DynamicResult {
+    pub time: f64,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Steps rejected by the error estimate.
+    pub rejected: usize,
+    /// Steps cut after a Newton divergence.
+    pub cuts: usize,
+    pub newton_iterations: usize,
+    pub factorizations: usize,
+    pub audit: EnergyAudit,
+    /// True when the observer stopped the run.
+    pub stopped: bool,
+    /// Why the run ended early (the state above is the last converged one).
+    pub failure: Option<DynamicsError>,
+}
+
+struct Context<'a, P: ?Sized, L: ?Sized> {
+    problem: &'a mut P,
+    loading: &'a L,
+    mass: &'a Mass,
+    damping: Damping,
+    fixed: Vec<bool>,
+    matrix: SymmetricMatrix,
+    solver: LdltSolver,
+    low_rank: Vec<LowRankTerm>,
+    force_scale: f64,
+    iterations: usize,
+    factorizations: usize,
+}
+
+struct Converged {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    /// `Π(u_{n+1}, t_{n+1})`
+    potential: f64,
+    lambda: f64,
+    time_work: f64,
+    dissipation: f64,
+    error: f64,
+    iterations: usize,
+}
+
+struct StepFailure {
+    residual: f64,
+    reason: String,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn free_norm(a: &[f64], fixed: &[bool]) -> f64 {
+    a.iter()
+        .zip(fixed)
+        .filter(|(_, &f)| !f)
+        .map(|(x, _)| x * x)
+        .sum::<f64>()
+        .sqrt()
+}
+
+impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
+    /// `(r(u, t), Π(u, t), λ(t))`.
+    fn eval(&mut self, u: &[f64], t: f64) -> Result<(Vec<f64>, Option<f64>, f64), StepFailure> {
+        let n = u.len();
+        let lambda = self.loading.apply(self.problem, t);
+        let mut r = vec![0.0; n];
+        let mut q = vec![0.0; n];
+        let pi = self
+            .problem
+            .residual(u, lambda, &mut r, &mut q)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("residual: {e}"),
+            })?;
+        for (ri, &f) in r.iter_mut().zip(&self.fixed) {
+            if f {
+                *ri = 0.0;
+            }
+        }
+        if r.iter().any(|v| !v.is_finite()) {
+            return Err(StepFailure {
+                residual: f64::NAN,
+                reason: "non-finite residual".into(),
+            });
+        }
+        Ok((r, pi, lambda))
+    }
+
+    fn potential(&mut self, u: &[f64], t: f64) -> Result<f64, StepFailure> {
+        Ok(self.eval(u, t)?.1.unwrap_or(0.0))
+    }
+
+    /// Factorises `c_k K(u, λ(t)) + c_m M + c_c C` and solves `δ = -rhs`.
+    fn newton_solve(
+        &mut self,
+        u: &[f64],
+        t: f64,
+        c_k: f64,
+        c_m: f64,
+        c_c: f64,
+        rhs: &[f64],
+    ) -> Result<Vec<f64>, StepFailure> {
+        let lambda = self.loading.apply(self.problem, t);
+        self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
+        self.low_rank.clear();
+        self.problem
+            .tangent(u, lambda, &mut self.matrix.values, &mut self.low_rank)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("tangent: {e}"),
+            })?;
+        self.matrix.values.iter_mut().for_each(|v| *v *= c_k);
+        for t in &mut self.low_rank {
+            t.coefficient *= c_k;
+        }
+        self.mass
+            .add_scaled_to(c_m, &mut self.matrix)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: e.to_string(),
+            })?;
+        self.damping
+            .add_scaled_to(c_c, self.mass, &mut self.matrix)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: e.to_string(),
+            })?;
+        self.matrix.apply_fixed(&self.fixed, 1.0);
+        self.factorizations += 1;
+        self.solver
+            .factorize(&self.matrix.values)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("effective tangent: {e}"),
+            })?;
+        let mut x: Vec<f64> = rhs.iter().map(|v| -v).collect();
+        for (xi, &f) in x.iter_mut().zip(&self.fixed) {
+            if f {
+                *xi = 0.0;
+            }
+        }
+        let res = if self.low_rank.is_empty() {
+            self.solver.solve_in_place(&mut x)
+        } else {
+            solve_low_rank_updated(&self.solver, &self.low_rank, &mut x)
+        };
+        res.map_err(|e| StepFailure {
+            residual: f64::NAN,
+            reason: format!("solve: {e}"),
+        })?;
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(StepFailure {
+                residual: f64::NAN,
+                reason: "non-finite Newton correction".into(),
+            });
+        }
+        Ok(x)
+    }
+
+    fn masked(&self, mut x: Vec<f64>) -> Vec<f64> {
+        for (xi, &f) in x.iter_mut().zip(&self.fixed) {
+            if f {
+                *xi = 0.0;
+            }
+        }
+        x
+    }
+
+    /// Equilibrium acceleration `M^{-1} (-(C v + r(u, t)))`.
+    fn acceleration(
+        &mut self,
+        msolver: &MassSolver,
+        r: &[f64],
+        v: &[f64],
+    ) -> Result<Vec<f64>, StepFailure> {
+        let mut cv = vec![0.0; v.len()];
+        self.damping.apply(self.mass, v, &mut cv, Some(&self.fixed));
+        let mut b: Vec<f64> = r.iter().zip(&cv).map(|(x, y)| -(x + y)).collect();
+        msolver.solve(&mut b).map_err(|e| StepFailure {
+            residual: f64::NAN,
+            reason: e.to_string(),
+        })?;
+        Ok(b)
+    }
+
+    fn converged(&self, res: f64, scale: f64, du: f64, u: f64, it: usize, tol: f64) -> bool {
+        res <= tol * scale || (it > 0 && du <= 1e-13 * u.max(1e-300))
+    }
+
+    /// One step of the alpha family (generalized-alpha / Newmark).
+    #[allow(clippy::too_many_arguments)]
+    fn alpha_step(
+        &mut self,
+        scheme: &Scheme,
+        opts: &DynamicOptions,
+        t: f64,
+        h: f64,
+        un: &[f64],
+        vn: &[f64],
+        an: &[f64],
+        pi_n: f64,
+    ) -> Result<Converged, StepFailure> {
+        let c = scheme.coefficients();
+        let n = un.len();
+        let t_a = t + (1.0 - c.alpha_f) * h;
+        let mut u: Vec<f64> = (0..n)
+            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
+            .collect();
+        u = self.masked(u);
+        let kin = |u: &[f64]| -> (Vec<f64>, Vec<f64>) {
+            let a1: Vec<f64> = (0..n)
+                .map(|i| {
+                    (u[i] - un[i] - h * vn[i] - h * h * (0.5 - c.beta) * an[i]) / (c.beta * h * h)
+                })
+                .collect();
+            let v1: Vec<f64> = (0..n)
+                .map(|i| vn[i] + h * ((1.0 - c.gamma) * an[i] + c.gamma * a1[i]))
+                .collect();
+            (a1, v1)
+        };
+        // dR/du_{n+1} = (1 - αf) K + (1 - αm) / (β h²) M + (1 - αf) γ / (β h) C
+        let c_k = 1.0 - c.alpha_f;
+        let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
+        let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
+        let mut last_res = f64::INFINITY;
+        let mut last_du = f64::INFINITY;
+        for it in 0..=opts.newton_max_iter {
+            let (a1, v1) = kin(&u);
+            let (a1, v1) = (self.masked(a1), self.masked(v1));
+            let ua: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i]).collect();
+            let va: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i]).collect();
+            let am: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i]).collect();
+            let (r, _, lambda) = self.eval(&ua, t_a)?;
+            let mut ma = vec![0.0; n];
+            self.mass.apply(&am, &mut ma, Some(&self.fixed));
+            let mut cv = vec![0.0; n];
+            self.damping.apply(self.mass, &va, &mut cv, Some(&self.fixed));
+            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + r[i]).collect();
+            let rr = self.masked(rr);
+            let res = free_norm(&rr, &self.fixed);
+            let scale = free_norm(&ma, &self.fixed)
+                .max(free_norm(&cv, &self.fixed))
+                .max(self.force_scale * lambda.abs())
+                .max(1e-30);
+            let unorm = free_norm(&u, &self.fixed).max(free_norm(un, &self.fixed));
+            if self.converged(res, scale, last_du, unorm, it, opts.newton_tolerance) {
+                self.iterations += it;
+                let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
+                let _ = r1;
+                let pi1 = pi1.unwrap_or(0.0);
+                let p_n1 = self.potential(un, t + h)?;
+                let p_1n = self.potential(&u, t)?;
+                let time_work = 0.5 * ((p_n1 - pi_n) + (pi1 - p_1n));
+                let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
+                let mut cvb = vec![0.0; n];
+                self.damping.apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
+                let dissipation = h * dot(&vbar, &cvb);
+                let error = local_error(c.beta, h, an, &a1, Some(&self.fixed));
+                return Ok(Converged {
+                    u,
+                    v: v1,
+                    a: a1,
+                    potential: pi1,
+                    lambda: lambda1,
+                    time_work,
+                    dissipation,
+                    error,
+                    iterations: it,
+                });
+            }
+            if it == opts.newton_max_iter {
+                return Err(StepFailure {
+                    residual: res / scale,
+                    reason: format!("no convergence in {it} Newton iterations"),
+                });
+            }
+            if it > 3 && res > 1e3 * last_res {
+                return Err(StepFailure {
+                    residual: res / scale,
+                    reason: "Newton iteration diverges".into(),
+                });
+            }
+            last_res = res;
+            let du = self.newton_solve(&ua, t_a, c_k, c_m, c_c, &rr)?;
+            last_du = free_norm(&du, &self.fixed);
+            for (ui, d) in u.iter_mut().zip(&du) {
+                *ui += d;
+            }
+        }
+        unreachable!("the loop returns")
+    }
+
+    /// One step of the energy-consistent midpoint scheme.
+    #[allow(clippy::too_many_arguments)]
+    fn midpoint_step(
+        &mut self,
+        msolver: &MassSolver,
+        opts: &DynamicOptions,
+        t: f64,
+        h: f64,
+        un: &[f64],
+        vn: &[f64],
+        an: &[f64],
+        pi_n: f64,
+    ) -> Result<Converged, StepFailure> {
+        let n = un.len();
+        let t_m = t + 0.5 * h;
+        let (_, pi_nm, _) = self.eval(un, t_m)?;
+        let Some(pi_nm) = pi_nm else {
+            return Err(StepFailure {
+                residual: f64::NAN,
+                reason: "the energy-consistent scheme needs a problem with a potential".into(),
+            });
+        };
+        let mut u: Vec<f64> = (0..n)
+            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
+            .collect();
+        u = self.masked(u);
+        let unorm0 = free_norm(un, &self.fixed);
+        let mut last_res = f64::INFINITY;
+        let mut last_du = f64::INFINITY;
+        for it in 0..=opts.newton_max_iter {
+            let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
+            let du = self.masked(du);
+            let um: Vec<f64> = (0..n).map(|i| un[i] + 0.5 * du[i]).collect();
+            let (rm, _, lambda) = self.eval(&um, t_m)?;
+            let pi_1m = self.potential(&u, t_m)?;
+            let dd = dot(&du, &du);
+            let floor = 1e-24 * unorm0.max(1.0).powi(2);
+            let corr = if dd > floor {
+                (pi_1m - pi_nm - dot(&rm, &du)) / dd
+            } else {
+                0.0
+            };
+            let v1: Vec<f64> = (0..n).map(|i| 2.0 * du[i] / h - vn[i]).collect();
+            let v1 = self.masked(v1);
+            let vm: Vec<f64> = du.iter().map(|d| d / h).collect();
+            let dv: Vec<f64> = (0..n).map(|i| (v1[i] - vn[i]) / h).collect();
+            let mut ma = vec![0.0; n];
+            self.mass.apply(&dv, &mut ma, Some(&self.fixed));
+            let mut cv = vec![0.0; n];
+            self.damping.apply(self.mass, &vm, &mut cv, Some(&self.fixed));
+            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + rm[i] + corr * du[i]).collect();
+            let rr = self.masked(rr);
+            let res = free_norm(&rr, &self.fixed);
+            let scale = free_norm(&ma, &self.fixed)
+                .max(free_norm(&cv, &self.fixed))
+                .max(self.force_scale * lambda.abs())
+                .max(1e-30);
+            let unorm = free_norm(&u, &self.fixed).max(unorm0);
+            if self.converged(res, scale, last_du, unorm, it, opts.newton_tolerance) {
+                self.iterations += it;
+                let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
+                let pi1 = pi1.unwrap_or(0.0);
+                // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
+                let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
+                let mut cvm = vec![0.0; n];
+                self.damping.apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
+                let dissipation = h * dot(&vm, &cvm);
+                let a1 = self.acceleration(msolver, &r1, &v1)?;
+                let error = local_error(0.25, h, an, &a1, Some(&self.fixed));
+                return Ok(Converged {
+                    u,
+                    v: v1,
+                    a: a1,
+                    potential: pi1,
+                    lambda: lambda1,
+                    time_work,
+                    dissipation,
+                    error,
+                    iterations: it,
+                });
+            }
+            if it == opts.newton_max_iter {
+                return Err(StepFailure {
+                    residual: res / scale,
+                    reason: format!("no convergence in {it} Newton iterations"),
+                });
+            }
+            if it > 3 && res > 1e3 * last_res {
+                return Err(StepFailure {
+                    residual: res / scale,
+                    reason: "Newton iteration diverges".into(),
+                });
+            }
+            last_res = res;
+            // d/du of [2/h^2 M du + C du/h + r(un + du/2)] (correction term frozen)
+            let step = self.newton_solve(&um, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
+            last_du = free_norm(&step, &self.fixed);
+            for (ui, d) in u.iter_mut().zip(&step) {
+                *ui += d;
+            }
+        }
+        unreachable!("the loop returns")
+    }
+}
+
+/// Integrates `M a + C v + r(u, t) = 0` from `(u0, v0)` at `t0` to `opts.end_time`.
+///
+/// `loading` sets the time-dependent data, `mass` is lumped or consistent (on the problem's
+/// pattern), Rayleigh damping uses the tangent at `(u0, λ(t0))` as `K0`. `observer` is called
+/// for the initial state and after every accepted step; returning [`Observation::Stop`] ends
+/// the run. Errors are returned for invalid input only; a step that cannot converge ends the
+/// run with `failure` set (the last converged state kept).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate<P, L>(
+    problem: &mut P,
+    loading: &L,
+    mass: &Mass,
+    u0: &[f64],
+    v0: &[f64],
+    t0: f64,
+    opts: &DynamicOptions,
+    observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+) -> Result<DynamicResult, DynamicsError>
+where
+    P: DynamicProblem + ?Sized,
+    L: Loading<P> + ?Sized,
+{
+    opts.validate()?;
+    let n = problem.num_dofs();
+    for (name, len) in [("u0", u0.len()), ("v0", v0.len()), ("mass", mass.n())] {
+        if len != n {
+            return Err(DynamicsError::invalid(
+                &format!("length of {name}"),
+                len,
+                &format!("{n} (the problem's DOFs)"),
+            ));
+        }
+    }
+    if !(t0.is_finite() && t0 < opts.end_time) {
+        return Err(DynamicsError::invalid(
+            "start time",
+            t0,
+            &format!("finite and < end time {}", opts.end_time),
+        ));
+    }
+    let fixed: Vec<bool> = problem
+        .fixed_dofs()
+        .map(|f| f.to_vec())
+        .unwrap_or_else(|| vec![false; n]);
+    mass.validate(Some(&fixed))?;
+    let lambda0 = loading.apply(problem, t0);
+    let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+    let pattern = problem.pattern();
+    let mut solver =
+        LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
+    solver.set_parallel(false);
+    let msolver = MassSolver::new(mass, &fixed)?;
+    let force_scale = problem.force_scale();
+    let mut ctx = Context {
+        problem,
+        loading,
+        mass,
+        damping,
+        fixed,
+        matrix: SymmetricMatrix::zeros(pattern),
+        solver,
+        low_rank: Vec::new(),
+        force_scale,
+        iterations: 0,
+        factorizations: 0,
+    };
+    let to_err = |f: StepFailure, t: f64| DynamicsError::Problem {
+        time: t,
+        message: f.reason,
+    };
+    let mut u = ctx.masked(u0.to_vec());
+    let mut v = ctx.masked(v0.to_vec());
+    let (r0, pi0, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
+    let mut a = ctx
+        .acceleration(&msolver, &r0, &v)
+        .map_err(|f| to_err(f, t0))?;
+    let mut pi = pi0.unwrap_or(0.0);
+    let strain = |ctx: &Context<'_, P, L>, u: &[f64], lambda: f64, pi: f64| {
+        ctx.problem.strain_energy_of(u, lambda).unwrap_or(pi)
+    };
+    let t_kin = |m: &Mass, v: &[f64], f: &[bool]| 0.5 * m.quadratic(v, Some(f));
+    let mut audit = EnergyAudit::new(
+        t0,
+        t_kin(mass, &v, &ctx.fixed),
+        pi,
+        strain(&ctx, &u, lambda0, pi),
+    );
+    let mut stopped = observer(&StepRecord {
+        step: 0,
+        time: t0,
+        dt: 0.0,
+        lambda: lambda0,
+        u: &u,
+        v: &v,
+        a: &a,
+        energy: audit.current,
+        iterations: 0,
+        error_ratio: 0.0,
+    }) == Observation::Stop;
+
+    let mut t = t0;
+    let mut h = opts.step;
+    let (mut steps, mut rejected, mut cuts) = (0usize, 0usize, 0usize);
+    let mut failure = None;
+    let max_step = opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY);
+    let min_step = opts
+        .adaptive
+        .map(|a| a.min_step.max(opts.min_step))
+        .unwrap_or(opts.min_step);
+    let t_end = opts.end_time;
+    while !stopped && t < t_end - 1e-12 * (t_end - t0) {
+        if steps >= opts.max_steps {
+            failure = Some(DynamicsError::NotConverged {
+                step: steps,
+                time: t,
+                dt: h,
+                residual: 0.0,
+                reason: format!("maximum number of steps {} reached", opts.max_steps),
+            });
+            break;
+        }
+        let wanted = h.min(max_step);
+        let mut h_try = wanted.min(t_end - t);
+        if let Some(&b) = ctx
+            .loading
+            .breakpoints(t, t + h_try)
+            .iter()
+            .find(|&&b| b > t + 1e-9 * h_try)
+        {
+            h_try = b - t;
+        }
+        let clipped = h_try < wanted * (1.0 - 1e-12);
+        let outcome = match opts.scheme {
+            Scheme::EnergyConsistent => {
+                ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi)
+            }
+            s => ctx.alpha_step(&s, opts, t, h_try, &u, &v, &a, pi),
+        };
+        match outcome {
+            Err(fail) => {
+                cuts += 1;
+                h = 0.25 * h_try;
+                if h < min_step {
+                    failure = Some(DynamicsError::NotConverged {
+                        step: steps + 1,
+                        time: t,
+                        dt: h_try,
+                        residual: fail.residual,
+                        reason: fail.reason,
+                    });
+                    break;
+                }
+            }
+            Ok(step) => {
+                let ratio = opts
+                    .adaptive
+                    .map(|ad| step.error / ad.tolerance)
+                    .unwrap_or(0.0);
+                if let Some(ad) = &opts.adaptive {
+                    if ratio > 1.0 && h_try > min_step * 1.0001 {
+                        rejected += 1;
+                        h = (h_try * ad.factor(ratio).min(1.0)).max(min_step);
+                        continue;
+                    }
+                }
+                steps += 1;
+                t += h_try;
+                u = step.u;
+                v = step.v;
+                a = step.a;
+                pi = step.potential;
+                let st = strain(&ctx, &u, step.lambda, pi);
+                let rec = audit.record(
+                    t,
+                    t_kin(mass, &v, &ctx.fixed),
+                    pi,
+                    st,
+                    step.time_work,
+                    step.dissipation,
+                );
+                h = match &opts.adaptive {
+                    Some(ad) => {
+                        if clipped {
+                            // a step shortened to land on a load corner says little about
+                            // the step the solution allows: keep the one wanted
+                            wanted
+                        } else {
+                            h_try * ad.factor(ratio)
+                        }
+                    }
+                    // fixed steps: recover from cuts by doubling back to the nominal step
+                    None => (2.0 * h_try)
+                        .max(if clipped { wanted } else { 0.0 })
+                        .min(opts.step),
+                };
+                stopped = observer(&StepRecord {
+                    step: steps,
+                    time: t,
+                    dt: h_try,
+                    lambda: step.lambda,
+                    u: &u,
+                    v: &v,
+                    a: &a,
+                    energy: rec,
+                    iterations: step.iterations,
+                    error_ratio: ratio,
+                }) == Observation::Stop;
+            }
+        }
+    }
+    Ok(DynamicResult {
+        time: t,
+        u,
+        v,
+        a,
+        steps,
+        rejected,
+        cuts,
+        newton_iterations: ctx.iterations,
+        factorizations: ctx.factorizations,
+        audit,
+        stopped,
+        failure,
+    })
+}
