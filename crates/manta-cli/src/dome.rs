@@ -67,7 +67,7 @@ pub struct DomeFlags {
 
 impl DomeFlags {
     /// `base` with every given flag applied.
-    fn apply(&self, mut base: DomeCell) -> DomeCell {
+    pub(crate) fn apply(&self, mut base: DomeCell) -> DomeCell {
         let set = |dst: &mut f64, v: Option<f64>| {
             if let Some(v) = v {
                 *dst = v;

@@ -2,7 +2,9 @@
 
 mod bench;
 mod dome;
+mod dome_dynamic;
 mod dome_map;
+mod modes;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +31,8 @@ enum Command {
     Dome(DomeCommand),
     /// Run a scenario file (TOML, `study = "dome"` with a `[dome]` table); flags override it.
     Run(dome::RunArgs),
+    /// Lowest natural frequencies of the dome cell about the flat (and inverted) state.
+    Modes(modes::ModesArgs),
 }
 
 #[derive(clap::Args)]
@@ -45,6 +49,9 @@ enum DomeSub {
     /// Classification map over ranges of h and t (points in parallel, resumable), CSV and a
     /// PNG/SVG map with the shallow-shell lambda contours.
     Map(dome_map::MapArgs),
+    /// Snap dynamics: pressure pulse, hold, venting and ring-down (or --quasi-static); CSV,
+    /// PNG plots, a ParaView animation and a JSON summary.
+    Dynamic(dome_dynamic::DynamicArgs),
 }
 
 #[derive(clap::Args)]
@@ -68,6 +75,11 @@ fn main() {
             sub: Some(DomeSub::Map(map)),
             ..
         }) => dome_map::run(&map),
+        Command::Dome(DomeCommand {
+            sub: Some(DomeSub::Dynamic(d)),
+            ..
+        }) => dome_dynamic::run(&d),
+        Command::Modes(args) => modes::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
         Command::Bench(args) => {

@@ -61,7 +61,7 @@ pub fn run(args: &VerifyArgs) -> Result<i32> {
         args.problems.clone()
     };
     if let Some(bad) = problems.iter().find(|p| !PROBLEMS.contains(p)) {
-        bail!("invalid --problem {bad}: expected one of 1..=10");
+        bail!("invalid --problem {bad}: expected one of 1..=11");
     }
     let fidelity = if args.fast {
         Fidelity::Test

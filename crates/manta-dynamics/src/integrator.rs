@@ -306,8 +306,11 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         Ok(b)
     }
 
-    fn converged(&self, res: f64, scale: f64, du: f64, u: f64, it: usize, tol: f64) -> bool {
-        res <= tol * scale || (it > 0 && du <= 1e-13 * u.max(1e-300))
+    /// Force test, or (after a correction) a correction below `1e-10` of the step's
+    /// increment: round-off in the energy differences of the discrete gradient can keep the
+    /// force residual just above a tight tolerance.
+    fn converged(&self, res: f64, scale: f64, du: f64, step: f64, it: usize, tol: f64) -> bool {
+        res <= tol * scale || (it > 0 && du <= 1e-10 * step.max(1e-300))
     }
 
     /// One step of the alpha family (generalized-alpha / Newmark).
@@ -346,6 +349,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
         let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
         let mut last_res = f64::INFINITY;
+        let mut tiny = false;
         let mut last_du = f64::INFINITY;
         for it in 0..=opts.newton_max_iter {
             let (a1, v1) = kin(&u);
@@ -365,15 +369,27 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 .max(free_norm(&cv, &self.fixed))
                 .max(self.force_scale * lambda.abs())
                 .max(1e-30);
-            let unorm = free_norm(&u, &self.fixed).max(free_norm(un, &self.fixed));
-            if self.converged(res, scale, last_du, unorm, it, opts.newton_tolerance) {
+            let inc: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
+            let inc = free_norm(&inc, &self.fixed);
+            // stagnation at round-off level (energy differences of the discrete gradient,
+            // positions much larger than displacements) counts as converged
+            let stagnated = it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
+            if tiny || stagnated || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance) {
                 self.iterations += it;
                 let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
                 let _ = r1;
                 let pi1 = pi1.unwrap_or(0.0);
-                let p_n1 = self.potential(un, t + h)?;
-                let p_1n = self.potential(&u, t)?;
-                let time_work = 0.5 * ((p_n1 - pi_n) + (pi1 - p_1n));
+                let same = matches!(
+                    (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
+                    (Some(a), Some(b)) if a == b
+                );
+                let time_work = if same {
+                    0.0
+                } else {
+                    let p_n1 = self.potential(un, t + h)?;
+                    let p_1n = self.potential(&u, t)?;
+                    0.5 * ((p_n1 - pi_n) + (pi1 - p_1n))
+                };
                 let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
                 let mut cvb = vec![0.0; n];
                 self.damping.apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
@@ -409,6 +425,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             for (ui, d) in u.iter_mut().zip(&du) {
                 *ui += d;
             }
+            // a negligible correction ends the iteration (no further tangent)
+            tiny = it > 0 && last_du <= 1e-7 * inc.max(1e-300);
         }
         unreachable!("the loop returns")
     }
@@ -441,6 +459,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         u = self.masked(u);
         let unorm0 = free_norm(un, &self.fixed);
         let mut last_res = f64::INFINITY;
+        let mut tiny = false;
         let mut last_du = f64::INFINITY;
         for it in 0..=opts.newton_max_iter {
             let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
@@ -470,8 +489,11 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 .max(free_norm(&cv, &self.fixed))
                 .max(self.force_scale * lambda.abs())
                 .max(1e-30);
-            let unorm = free_norm(&u, &self.fixed).max(unorm0);
-            if self.converged(res, scale, last_du, unorm, it, opts.newton_tolerance) {
+            let inc = free_norm(&du, &self.fixed);
+            // stagnation at round-off level (energy differences of the discrete gradient,
+            // positions much larger than displacements) counts as converged
+            let stagnated = it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
+            if tiny || stagnated || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance) {
                 self.iterations += it;
                 let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
                 let pi1 = pi1.unwrap_or(0.0);
@@ -510,6 +532,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             // d/du of [2/h^2 M du + C du/h + r(un + du/2)] (correction term frozen)
             let step = self.newton_solve(&um, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
             last_du = free_norm(&step, &self.fixed);
+            tiny = it > 0 && last_du <= 1e-7 * inc.max(1e-300);
             for (ui, d) in u.iter_mut().zip(&step) {
                 *ui += d;
             }
@@ -658,6 +681,12 @@ where
         };
         match outcome {
             Err(fail) => {
+                if std::env::var_os("MANTA_DEBUG").is_some() {
+                    eprintln!(
+                        "dynamics: step at t = {t:.6e} s, dt = {h_try:.3e} s cut: {} (residual {:.3e})",
+                        fail.reason, fail.residual
+                    );
+                }
                 cuts += 1;
                 h = 0.25 * h_try;
                 if h < min_step {

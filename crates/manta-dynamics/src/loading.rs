@@ -16,6 +16,11 @@ pub trait Loading<P: ?Sized> {
     fn breakpoints(&self, _t0: f64, _t1: f64) -> Vec<f64> {
         Vec::new()
     }
+    /// Every amplitude the loading sets at `t`, when it can list them: equal lists at two
+    /// times mean the same loads (the audit then skips the work of their change).
+    fn amplitudes(&self, _t: f64) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 /// `λ(t) = history(t)`: every scaled load / pressure / prescribed displacement of the problem
@@ -29,6 +34,9 @@ impl<P: Problem + ?Sized> Loading<P> for LoadFactorLoading {
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.0.breakpoints(t0, t1)
+    }
+    fn amplitudes(&self, t: f64) -> Option<Vec<f64>> {
+        Some(vec![self.0.value(t)])
     }
 }
 
@@ -89,5 +97,10 @@ impl Loading<ShellModel> for CavityPressureLoading {
         v.sort_by(f64::total_cmp);
         v.dedup();
         v
+    }
+    fn amplitudes(&self, t: f64) -> Option<Vec<f64>> {
+        let mut v = vec![self.load_factor.value(t)];
+        v.extend(self.cavities.iter().map(|(_, h)| h.value(t)));
+        Some(v)
     }
 }

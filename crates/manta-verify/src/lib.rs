@@ -100,7 +100,7 @@ pub enum VerifyError {
 }
 
 /// Identifiers of the problems, in BENCHMARKS.md order.
-pub const PROBLEMS: [u32; 10] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
+pub const PROBLEMS: [u32; 11] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Runs one problem.
 pub fn run(problem: u32, fidelity: Fidelity) -> Result<Vec<VerifyRecord>, VerifyError> {
@@ -116,9 +116,10 @@ pub fn run(problem: u32, fidelity: Fidelity) -> Result<Vec<VerifyRecord>, Verify
         8 => spherical_cap::run_asymmetric(fidelity),
         9 => sphere::run_inflation(fidelity),
         10 => sphere::run_external_pressure(fidelity),
+        11 => clamped_plate::run(fidelity),
         other => Err(VerifyError::Solve {
             problem: other.to_string(),
-            message: "no such problem (1..=10)".into(),
+            message: "no such problem (1..=11)".into(),
         }),
     }
 }

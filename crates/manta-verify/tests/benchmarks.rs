@@ -1,4 +1,4 @@
-//! BENCHMARKS.md problems 1-10 on the test-suite meshes; every record must be within its
+//! BENCHMARKS.md problems 1-11 on the test-suite meshes; every record must be within its
 //! tolerance (the `manta verify` command runs the same problems on finer meshes).
 
 use manta_verify::{run, Fidelity};
@@ -72,6 +72,11 @@ fn p10_sphere_external_pressure() {
 }
 
 #[test]
+fn p11_clamped_plate_first_frequency() {
+    check(11);
+}
+
+#[test]
 fn unknown_problem_is_an_error() {
-    assert!(run(11, Fidelity::Test).is_err());
+    assert!(run(12, Fidelity::Test).is_err());
 }

@@ -2,6 +2,7 @@
 
 pub mod cell;
 pub mod classify;
+pub mod dynamic;
 pub mod indentation;
 pub mod map;
 pub mod pneumatic;

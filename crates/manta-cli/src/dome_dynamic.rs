@@ -1,0 +1,336 @@
+//! `manta dome dynamic`: snap dynamics of the pneumatic dome cell (pressure pulse, hold,
+//! venting, ring-down) or the strongly dissipative quasi-static mode; CSV time histories, PNG
+//! plots, a ParaView animation and a JSON summary.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use manta_dynamics::Scheme;
+use manta_output::{write_plot, LinePlot, PvdSeries, Series, SeriesStyle, SurfaceFrame, Table};
+use manta_studies::dome::dynamic::{self, DynamicDomeOptions, DynamicDomeResult, MassKind, Protocol};
+use manta_studies::dome::DomeCell;
+use serde::Serialize;
+
+use crate::dome::DomeFlags;
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SchemeArg {
+    /// Energy-consistent midpoint (discrete gradient): the audit closes to the Newton tolerance.
+    EnergyConsistent,
+    /// Generalized-alpha with --rho-inf.
+    Alpha,
+    /// Newmark average acceleration (trapezoidal).
+    Newmark,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum MassArg {
+    Lumped,
+    Consistent,
+}
+
+/// Flags of `manta dome dynamic`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct DynamicArgs {
+    #[command(flatten)]
+    cell: DomeFlags,
+    /// Peak pulse pressure (kPa); default: --pulse-factor x the static inversion pressure.
+    #[arg(long, allow_negative_numbers = true, value_name = "KPA")]
+    pulse_pressure: Option<f64>,
+    /// Peak pressure as a multiple of the static inversion pressure [default: 1.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pulse_factor: Option<f64>,
+    /// Rise time of the pulse (s) [default: 2e-3].
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    rise: Option<f64>,
+    /// Venting time (s) [default: 2e-3].
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    vent: Option<f64>,
+    /// Rayleigh damping ratio at f1 and 10 f1 [default: 0.02].
+    #[arg(long, allow_negative_numbers = true)]
+    damping: Option<f64>,
+    /// Integrator [default: energy-consistent].
+    #[arg(long, value_enum)]
+    scheme: Option<SchemeArg>,
+    /// Spectral radius at infinity of generalized-alpha, 0..1 [default: 0.8].
+    #[arg(long, allow_negative_numbers = true)]
+    rho_inf: Option<f64>,
+    /// Mass matrix [default: lumped].
+    #[arg(long, value_enum)]
+    mass: Option<MassArg>,
+    /// Local error tolerance of the adaptive steps (mm) [default: 2e-3].
+    #[arg(long, allow_negative_numbers = true, value_name = "MM")]
+    tolerance: Option<f64>,
+    /// Fixed steps of this fraction of the lowest period instead of adaptive steps.
+    #[arg(long, allow_negative_numbers = true)]
+    fixed_step_fraction: Option<f64>,
+    /// Strongly dissipative quasi-static mode (slow ramp up and down, rho_inf = 0, heavy mass
+    /// damping) instead of the pulse.
+    #[arg(long)]
+    quasi_static: bool,
+    /// Scenario file (TOML) with a `[dome]` table (cell) and a `[dynamic]` table (options);
+    /// flags override it.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Output directory [default: out/dome-dynamic].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct Config {
+    #[serde(default)]
+    dome: DomeCell,
+    #[serde(default)]
+    dynamic: DynamicDomeOptions,
+}
+
+/// JSON summary.
+#[derive(Serialize)]
+struct Summary<'a> {
+    final_state: &'a str,
+    snap_time_s: Option<f64>,
+    #[serde(rename = "ringing_frequency_Hz")]
+    ringing_frequency_hz_: Option<f64>,
+    energy_balance_error: f64,
+    steps: usize,
+    wall_s: f64,
+    #[serde(flatten)]
+    result: &'a DynamicDomeResult,
+    height_mm: f64,
+    thickness_mm: f64,
+    files: Vec<String>,
+}
+
+pub fn run(args: &DynamicArgs) -> Result<i32> {
+    let cfg: Config = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            toml::from_str(&text).with_context(|| format!("parsing {}", p.display()))?
+        }
+        None => Config::default(),
+    };
+    let cell = args.cell.apply(cfg.dome);
+    let mut o = cfg.dynamic;
+    if args.pulse_pressure.is_some() {
+        o.pulse_pressure_kpa = args.pulse_pressure;
+    }
+    if let Some(v) = args.pulse_factor {
+        o.pulse_factor = v;
+    }
+    if let Some(v) = args.rise {
+        o.rise_s = v;
+    }
+    if let Some(v) = args.vent {
+        o.vent_s = v;
+    }
+    if let Some(v) = args.damping {
+        o.damping_ratio = v;
+    }
+    if let Some(s) = args.scheme {
+        o.scheme = match s {
+            SchemeArg::EnergyConsistent => Scheme::EnergyConsistent,
+            SchemeArg::Alpha => Scheme::GeneralizedAlpha {
+                rho_inf: args.rho_inf.unwrap_or(0.8),
+            },
+            SchemeArg::Newmark => Scheme::Newmark {
+                beta: 0.25,
+                gamma: 0.5,
+            },
+        };
+    } else if let Some(r) = args.rho_inf {
+        o.scheme = Scheme::GeneralizedAlpha { rho_inf: r };
+    }
+    if let Some(m) = args.mass {
+        o.mass = match m {
+            MassArg::Lumped => MassKind::Lumped,
+            MassArg::Consistent => MassKind::Consistent,
+        };
+    }
+    if let Some(t) = args.tolerance {
+        o.adaptive_tolerance_mm = Some(t);
+    }
+    if let Some(f) = args.fixed_step_fraction {
+        o.adaptive_tolerance_mm = None;
+        o.step_fraction = f;
+    }
+    if args.quasi_static {
+        o.protocol = Protocol::QuasiStatic;
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/dome-dynamic"));
+    let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let files = write_outputs(&result, &cell, &out)?;
+    let summary = Summary {
+        final_state: &result.final_state,
+        snap_time_s: result.snap_time_s,
+        ringing_frequency_hz_: result.ringing_frequency_hz,
+        energy_balance_error: result.energy_balance_error,
+        steps: result.steps,
+        wall_s: result.wall_s,
+        result: &result,
+        height_mm: cell.height,
+        thickness_mm: cell.thickness,
+        files: files.iter().map(|f| f.display().to_string()).collect(),
+    };
+    let json = manta_output::to_json_pretty(&summary);
+    std::fs::write(out.join("summary.json"), &json)?;
+    if args.json {
+        println!("{json}");
+    } else {
+        let f = |v: Option<f64>, unit: &str| v.map(|x| format!("{x:.4e} {unit}")).unwrap_or("-".into());
+        println!("dome dynamic (h = {} mm, t = {} mm, {:?})", cell.height, cell.thickness, result.protocol);
+        println!("  scheme                 {}", result.scheme);
+        println!("  first frequency        {:.1} Hz (flat state)", result.first_frequency_hz);
+        println!("  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s", result.rayleigh.alpha, result.rayleigh.beta);
+        println!("  static inversion       {}", f(result.static_inversion_pressure_kpa, "kPa"));
+        println!("  peak pressure          {:.3} kPa", result.peak_pressure_kpa);
+        println!("  snap time              {}", f(result.snap_time_s, "s"));
+        println!("  snap duration          {}", f(result.snap_duration_s, "s"));
+        println!("  snap pressure          {}", f(result.snap_pressure_kpa, "kPa"));
+        println!("  snap-back pressure     {}", f(result.snap_back_pressure_kpa, "kPa"));
+        println!("  peak apex velocity     {:.4e} mm/s", result.peak_apex_velocity_mm_s);
+        println!("  ringing                {} , damping ratio {}", f(result.ringing_frequency_hz, "Hz"), result.ringing_damping_ratio.map(|z| format!("{z:.4}")).unwrap_or("-".into()));
+        println!("  final state            {} (apex {:.4} mm down)", result.final_state, result.final_apex_displacement_mm);
+        println!("  energy balance error   {:.3e} (work {:.4e} mJ, dissipated {:.4e} mJ)", result.energy_balance_error, result.external_work_mj, result.dissipated_mj);
+        println!("  steps                  {} ({} rejected, {} cuts, {} Newton iterations), {} DOFs", result.steps, result.rejected_steps, result.step_cuts, result.newton_iterations, result.dofs);
+        println!("  wall                   {:.2} s ({:.1} steps/s)", result.wall_s, result.steps_per_second);
+        if let Some(fl) = &result.failure {
+            println!("  FAILURE                {fl}");
+        }
+        println!("files written to {}", out.display());
+    }
+    Ok(if result.failure.is_some() { 1 } else { 0 })
+}
+
+fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut t = Table::new(&[
+        "time_s",
+        "pressure_kpa",
+        "apex_displacement_mm",
+        "apex_velocity_mm_per_s",
+        "dt_s",
+        "kinetic_mJ",
+        "strain_mJ",
+        "external_work_mJ",
+        "dissipated_mJ",
+        "balance_mJ",
+    ]);
+    for s in &r.history {
+        t.push(vec![
+            s.time_s,
+            s.pressure_kpa,
+            s.apex_displacement_mm,
+            s.apex_velocity_mm_s,
+            s.dt_s,
+            s.energy.kinetic,
+            s.energy.strain,
+            s.energy.external_work,
+            s.energy.dissipated,
+            s.energy.balance,
+        ])?;
+    }
+    let csv = out.join("history.csv");
+    t.write_csv(&csv)?;
+    files.push(csv);
+    let ms = |x: f64| 1e3 * x;
+    let line = |label: &str, pts: Vec<(f64, f64)>| Series {
+        label: label.into(),
+        points: pts,
+        style: SeriesStyle::default(),
+    };
+    let apex = LinePlot {
+        title: format!("apex displacement, h = {} mm", cell.height),
+        x_label: "time [ms]".into(),
+        y_label: "apex displacement (down) [mm]".into(),
+        series: vec![line(
+            "apex",
+            r.history.iter().map(|s| (ms(s.time_s), s.apex_displacement_mm)).collect(),
+        )],
+        hlines: vec![(cell.height, "sheet plane".into())],
+        ..LinePlot::default()
+    };
+    let p = out.join("apex.png");
+    write_plot(&apex, &p, None)?;
+    files.push(p);
+    let pressure = LinePlot {
+        title: "chamber pressure".into(),
+        x_label: "time [ms]".into(),
+        y_label: "pressure [kPa]".into(),
+        series: vec![line(
+            "pressure",
+            r.history.iter().map(|s| (ms(s.time_s), s.pressure_kpa)).collect(),
+        )],
+        ..LinePlot::default()
+    };
+    let p = out.join("pressure.png");
+    write_plot(&pressure, &p, None)?;
+    files.push(p);
+    let energy = LinePlot {
+        title: "energy audit".into(),
+        x_label: "time [ms]".into(),
+        y_label: "energy [mJ]".into(),
+        series: vec![
+            line("kinetic", r.history.iter().map(|s| (ms(s.time_s), s.energy.kinetic)).collect()),
+            line("strain", r.history.iter().map(|s| (ms(s.time_s), s.energy.strain)).collect()),
+            line("work of pressure", r.history.iter().map(|s| (ms(s.time_s), s.energy.external_work)).collect()),
+            line("dissipated", r.history.iter().map(|s| (ms(s.time_s), s.energy.dissipated)).collect()),
+            line("balance", r.history.iter().map(|s| (ms(s.time_s), s.energy.balance)).collect()),
+        ],
+        ..LinePlot::default()
+    };
+    let p = out.join("energy.png");
+    write_plot(&energy, &p, None)?;
+    files.push(p);
+    if r.protocol == Protocol::QuasiStatic {
+        let path = LinePlot {
+            title: "quasi-static dynamics: pressure vs apex".into(),
+            x_label: "apex displacement (down) [mm]".into(),
+            y_label: "pressure [kPa]".into(),
+            series: vec![line(
+                "quasi-static",
+                r.history.iter().map(|s| (s.apex_displacement_mm, s.pressure_kpa)).collect(),
+            )],
+            hlines: r
+                .static_inversion_pressure_kpa
+                .map(|p| vec![(p, "static inversion (arc-length)".into())])
+                .unwrap_or_default(),
+            ..LinePlot::default()
+        };
+        let p = out.join("pressure_apex.png");
+        write_plot(&path, &p, None)?;
+        files.push(p);
+    }
+    // animation
+    let mesh = &r.mesh.mesh;
+    let mut pvd = PvdSeries::new(out, "dome_dynamic")?;
+    for (time, u) in &r.frames {
+        let nn = mesh.nodes.len();
+        let disp: Vec<[f64; 3]> = (0..nn).map(|k| [u[3 * k], u[3 * k + 1], u[3 * k + 2]]).collect();
+        let nodes: Vec<[f64; 3]> = (0..nn)
+            .map(|k| {
+                let x = mesh.nodes[k];
+                [x[0] + disp[k][0], x[1] + disp[k][1], x[2] + disp[k][2]]
+            })
+            .collect();
+        pvd.add(
+            *time,
+            &SurfaceFrame {
+                nodes: &nodes,
+                triangles: &mesh.triangles,
+                point_vectors: vec![("displacement_mm", &disp)],
+                ..SurfaceFrame::default()
+            },
+        )?;
+    }
+    files.push(pvd.finish()?);
+    Ok(files)
+}
