@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use manta_dynamics::Scheme;
 use manta_output::{write_plot, LinePlot, PvdSeries, Series, SeriesStyle, SurfaceFrame, Table};
-use manta_studies::dome::dynamic::{self, DynamicDomeOptions, DynamicDomeResult, MassKind, Protocol};
+use manta_studies::dome::dynamic::{
+    self, DynamicDomeOptions, DynamicDomeResult, MassKind, Protocol,
+};
 use manta_studies::dome::DomeCell;
 use serde::Serialize;
 
@@ -109,7 +111,8 @@ struct Summary<'a> {
 pub fn run(args: &DynamicArgs) -> Result<i32> {
     let cfg: Config = match &args.config {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             toml::from_str(&text).with_context(|| format!("parsing {}", p.display()))?
         }
         None => Config::default(),
@@ -185,23 +188,74 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
     if args.json {
         println!("{json}");
     } else {
-        let f = |v: Option<f64>, unit: &str| v.map(|x| format!("{x:.4e} {unit}")).unwrap_or("-".into());
-        println!("dome dynamic (h = {} mm, t = {} mm, {:?})", cell.height, cell.thickness, result.protocol);
+        let f =
+            |v: Option<f64>, unit: &str| v.map(|x| format!("{x:.4e} {unit}")).unwrap_or("-".into());
+        println!(
+            "dome dynamic (h = {} mm, t = {} mm, {:?})",
+            cell.height, cell.thickness, result.protocol
+        );
         println!("  scheme                 {}", result.scheme);
-        println!("  first frequency        {:.1} Hz (flat state)", result.first_frequency_hz);
-        println!("  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s", result.rayleigh.alpha, result.rayleigh.beta);
-        println!("  static inversion       {}", f(result.static_inversion_pressure_kpa, "kPa"));
-        println!("  peak pressure          {:.3} kPa", result.peak_pressure_kpa);
+        println!(
+            "  first frequency        {:.1} Hz (flat state)",
+            result.first_frequency_hz
+        );
+        println!(
+            "  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s",
+            result.rayleigh.alpha, result.rayleigh.beta
+        );
+        println!(
+            "  static inversion       {}",
+            f(result.static_inversion_pressure_kpa, "kPa")
+        );
+        println!(
+            "  peak pressure          {:.3} kPa",
+            result.peak_pressure_kpa
+        );
         println!("  snap time              {}", f(result.snap_time_s, "s"));
-        println!("  snap duration          {}", f(result.snap_duration_s, "s"));
-        println!("  snap pressure          {}", f(result.snap_pressure_kpa, "kPa"));
-        println!("  snap-back pressure     {}", f(result.snap_back_pressure_kpa, "kPa"));
-        println!("  peak apex velocity     {:.4e} mm/s", result.peak_apex_velocity_mm_s);
-        println!("  ringing                {} , damping ratio {}", f(result.ringing_frequency_hz, "Hz"), result.ringing_damping_ratio.map(|z| format!("{z:.4}")).unwrap_or("-".into()));
-        println!("  final state            {} (apex {:.4} mm down)", result.final_state, result.final_apex_displacement_mm);
-        println!("  energy balance error   {:.3e} (work {:.4e} mJ, dissipated {:.4e} mJ)", result.energy_balance_error, result.external_work_mj, result.dissipated_mj);
-        println!("  steps                  {} ({} rejected, {} cuts, {} Newton iterations), {} DOFs", result.steps, result.rejected_steps, result.step_cuts, result.newton_iterations, result.dofs);
-        println!("  wall                   {:.2} s ({:.1} steps/s)", result.wall_s, result.steps_per_second);
+        println!(
+            "  snap duration          {}",
+            f(result.snap_duration_s, "s")
+        );
+        println!(
+            "  snap pressure          {}",
+            f(result.snap_pressure_kpa, "kPa")
+        );
+        println!(
+            "  snap-back pressure     {}",
+            f(result.snap_back_pressure_kpa, "kPa")
+        );
+        println!(
+            "  peak apex velocity     {:.4e} mm/s",
+            result.peak_apex_velocity_mm_s
+        );
+        println!(
+            "  ringing                {} , damping ratio {}",
+            f(result.ringing_frequency_hz, "Hz"),
+            result
+                .ringing_damping_ratio
+                .map(|z| format!("{z:.4}"))
+                .unwrap_or("-".into())
+        );
+        println!(
+            "  final state            {} (apex {:.4} mm down)",
+            result.final_state, result.final_apex_displacement_mm
+        );
+        println!(
+            "  energy balance error   {:.3e} (work {:.4e} mJ, dissipated {:.4e} mJ)",
+            result.energy_balance_error, result.external_work_mj, result.dissipated_mj
+        );
+        println!(
+            "  steps                  {} ({} rejected, {} cuts, {} Newton iterations), {} DOFs",
+            result.steps,
+            result.rejected_steps,
+            result.step_cuts,
+            result.newton_iterations,
+            result.dofs
+        );
+        println!(
+            "  wall                   {:.2} s ({:.1} steps/s)",
+            result.wall_s, result.steps_per_second
+        );
         if let Some(fl) = &result.failure {
             println!("  FAILURE                {fl}");
         }
@@ -253,7 +307,10 @@ fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<V
         y_label: "apex displacement (down) [mm]".into(),
         series: vec![line(
             "apex",
-            r.history.iter().map(|s| (ms(s.time_s), s.apex_displacement_mm)).collect(),
+            r.history
+                .iter()
+                .map(|s| (ms(s.time_s), s.apex_displacement_mm))
+                .collect(),
         )],
         hlines: vec![(cell.height, "sheet plane".into())],
         ..LinePlot::default()
@@ -267,7 +324,10 @@ fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<V
         y_label: "pressure [kPa]".into(),
         series: vec![line(
             "pressure",
-            r.history.iter().map(|s| (ms(s.time_s), s.pressure_kpa)).collect(),
+            r.history
+                .iter()
+                .map(|s| (ms(s.time_s), s.pressure_kpa))
+                .collect(),
         )],
         ..LinePlot::default()
     };
@@ -279,11 +339,41 @@ fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<V
         x_label: "time [ms]".into(),
         y_label: "energy [mJ]".into(),
         series: vec![
-            line("kinetic", r.history.iter().map(|s| (ms(s.time_s), s.energy.kinetic)).collect()),
-            line("strain", r.history.iter().map(|s| (ms(s.time_s), s.energy.strain)).collect()),
-            line("work of pressure", r.history.iter().map(|s| (ms(s.time_s), s.energy.external_work)).collect()),
-            line("dissipated", r.history.iter().map(|s| (ms(s.time_s), s.energy.dissipated)).collect()),
-            line("balance", r.history.iter().map(|s| (ms(s.time_s), s.energy.balance)).collect()),
+            line(
+                "kinetic",
+                r.history
+                    .iter()
+                    .map(|s| (ms(s.time_s), s.energy.kinetic))
+                    .collect(),
+            ),
+            line(
+                "strain",
+                r.history
+                    .iter()
+                    .map(|s| (ms(s.time_s), s.energy.strain))
+                    .collect(),
+            ),
+            line(
+                "work of pressure",
+                r.history
+                    .iter()
+                    .map(|s| (ms(s.time_s), s.energy.external_work))
+                    .collect(),
+            ),
+            line(
+                "dissipated",
+                r.history
+                    .iter()
+                    .map(|s| (ms(s.time_s), s.energy.dissipated))
+                    .collect(),
+            ),
+            line(
+                "balance",
+                r.history
+                    .iter()
+                    .map(|s| (ms(s.time_s), s.energy.balance))
+                    .collect(),
+            ),
         ],
         ..LinePlot::default()
     };
@@ -297,7 +387,10 @@ fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<V
             y_label: "pressure [kPa]".into(),
             series: vec![line(
                 "quasi-static",
-                r.history.iter().map(|s| (s.apex_displacement_mm, s.pressure_kpa)).collect(),
+                r.history
+                    .iter()
+                    .map(|s| (s.apex_displacement_mm, s.pressure_kpa))
+                    .collect(),
             )],
             hlines: r
                 .static_inversion_pressure_kpa
@@ -314,7 +407,9 @@ fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<V
     let mut pvd = PvdSeries::new(out, "dome_dynamic")?;
     for (time, u) in &r.frames {
         let nn = mesh.nodes.len();
-        let disp: Vec<[f64; 3]> = (0..nn).map(|k| [u[3 * k], u[3 * k + 1], u[3 * k + 2]]).collect();
+        let disp: Vec<[f64; 3]> = (0..nn)
+            .map(|k| [u[3 * k], u[3 * k + 1], u[3 * k + 2]])
+            .collect();
         let nodes: Vec<[f64; 3]> = (0..nn)
             .map(|k| {
                 let x = mesh.nodes[k];

@@ -51,7 +51,7 @@ enum DomeSub {
     Map(dome_map::MapArgs),
     /// Snap dynamics: pressure pulse, hold, venting and ring-down (or --quasi-static); CSV,
     /// PNG plots, a ParaView animation and a JSON summary.
-    Dynamic(dome_dynamic::DynamicArgs),
+    Dynamic(Box<dome_dynamic::DynamicArgs>),
 }
 
 #[derive(clap::Args)]

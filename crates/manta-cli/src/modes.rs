@@ -45,7 +45,9 @@ pub fn run(args: &ModesArgs) -> Result<i32> {
     }
     let cell = args.cell.apply(Default::default());
     let mesh = cell.mesh(true).map_err(|e| anyhow!("{e}"))?;
-    let mut model = cell.pneumatic_model(&mesh, None).map_err(|e| anyhow!("{e}"))?;
+    let mut model = cell
+        .pneumatic_model(&mesh, None)
+        .map_err(|e| anyhow!("{e}"))?;
     let n = model.num_dofs();
     let mass = match args.mass {
         MassArg::Lumped => Mass::Lumped(model.lumped_mass()),
@@ -54,15 +56,25 @@ pub fn run(args: &ModesArgs) -> Result<i32> {
     let mut states = vec![("flat".to_string(), vec![0.0; n])];
     if args.inverted {
         let p = pneumatic::run(&cell, &PneumaticOptions::default()).map_err(|e| anyhow!("{e}"))?;
-        match (p.vented_final_state, p.states.iter().rev().find(|s| s.0 == "final")) {
+        match (
+            p.vented_final_state,
+            p.states.iter().rev().find(|s| s.0 == "final"),
+        ) {
             (Some(VentedState::Inverted), Some(s)) => states.push(("inverted".into(), s.2.clone())),
             (st, _) => eprintln!("note: no vented inverted state (static pneumatic test: {st:?})"),
         }
     }
     let mut out = Vec::new();
     for (name, u) in states {
-        let modes = natural_frequencies(&mut model, &mass, &u, 0.0, args.count, &ModeOptions::default())
-            .map_err(|e| anyhow!("modes about the {name} state: {e}"))?;
+        let modes = natural_frequencies(
+            &mut model,
+            &mass,
+            &u,
+            0.0,
+            args.count,
+            &ModeOptions::default(),
+        )
+        .map_err(|e| anyhow!("modes about the {name} state: {e}"))?;
         out.push(ModesSummary {
             state: name,
             frequencies_hz: modes.iter().map(|m| m.frequency_hz).collect(),
@@ -74,7 +86,10 @@ pub fn run(args: &ModesArgs) -> Result<i32> {
         println!("{}", manta_output::to_json_pretty(&out));
     } else {
         for s in &out {
-            println!("natural frequencies about the {} state ({} DOFs):", s.state, s.dofs);
+            println!(
+                "natural frequencies about the {} state ({} DOFs):",
+                s.state, s.dofs
+            );
             for (k, f) in s.frequencies_hz.iter().enumerate() {
                 println!("  {:>3}  {:>12.3} Hz", k + 1, f);
             }

@@ -43,10 +43,14 @@ impl AdaptiveOptions {
     pub fn validate(&self) -> Result<(), DynamicsError> {
         check_positive("adaptive tolerance", self.tolerance, "mm")?;
         if !(self.growth.is_finite() && self.growth > 1.0) {
-            return Err(DynamicsError::invalid("adaptive growth", self.growth, "a finite factor > 1"));
+            return Err(DynamicsError::invalid(
+                "adaptive growth",
+                self.growth,
+                "a finite factor > 1",
+            ));
         }
         check_positive("adaptive min_step", self.min_step, "s")?;
-        if !(self.max_step > self.min_step) {
+        if self.max_step.partial_cmp(&self.min_step) != Some(std::cmp::Ordering::Greater) {
             return Err(DynamicsError::invalid(
                 "adaptive max_step",
                 self.max_step,

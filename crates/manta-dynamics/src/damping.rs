@@ -24,7 +24,10 @@ impl Rayleigh {
         check_non_negative("damping ratio", zeta, "")?;
         check_positive("f1", f1, "Hz")?;
         check_positive("f2", f2, "Hz")?;
-        let (w1, w2) = (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2);
+        let (w1, w2) = (
+            2.0 * std::f64::consts::PI * f1,
+            2.0 * std::f64::consts::PI * f2,
+        );
         if (w2 - w1).abs() < 1e-12 * w2 {
             // one frequency: split equally between mass and stiffness terms
             return Ok(Rayleigh {

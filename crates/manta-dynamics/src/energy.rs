@@ -83,10 +83,8 @@ impl EnergyAudit {
         let omega = potential - strain;
         let work = -(omega - self.load_potential0) + self.time_work;
         let dissipated = self.current.dissipated + step_dissipation;
-        let balance = kinetic + strain + dissipated
-            - self.initial.kinetic
-            - self.initial.strain
-            - work;
+        let balance =
+            kinetic + strain + dissipated - self.initial.kinetic - self.initial.strain - work;
         self.current = EnergyRecord {
             time,
             kinetic,

@@ -45,7 +45,11 @@ pub(crate) fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), Dyna
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(DynamicsError::invalid(field, v, &format!("a finite value > 0 {unit}")))
+        Err(DynamicsError::invalid(
+            field,
+            v,
+            &format!("a finite value > 0 {unit}"),
+        ))
     }
 }
 
@@ -54,6 +58,10 @@ pub(crate) fn check_non_negative(field: &str, v: f64, unit: &str) -> Result<(), 
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(DynamicsError::invalid(field, v, &format!("a finite value >= 0 {unit}")))
+        Err(DynamicsError::invalid(
+            field,
+            v,
+            &format!("a finite value >= 0 {unit}"),
+        ))
     }
 }

@@ -68,7 +68,11 @@ impl History {
             History::Constant { value } => finite("value", *value),
             History::Table { points } => {
                 if points.is_empty() {
-                    return Err(DynamicsError::invalid("points", "[]", "at least one (t, f) pair"));
+                    return Err(DynamicsError::invalid(
+                        "points",
+                        "[]",
+                        "at least one (t, f) pair",
+                    ));
                 }
                 for (i, w) in points.iter().enumerate() {
                     finite("points.t", w.0)?;
@@ -211,7 +215,11 @@ impl History {
                 fall,
                 peak,
             } => {
-                let (t1, t2, t3) = (start + rise, start + rise + hold, start + rise + hold + fall);
+                let (t1, t2, t3) = (
+                    start + rise,
+                    start + rise + hold,
+                    start + rise + hold + fall,
+                );
                 if t <= *start {
                     0.0
                 } else if t < t1 {
@@ -249,7 +257,12 @@ impl History {
                 let mut v = Vec::new();
                 for k in first..=last.min(first + 100_000) {
                     let base = start + k as f64 * period;
-                    v.extend([base, base + rise, base + duty * period, base + duty * period + rise]);
+                    v.extend([
+                        base,
+                        base + rise,
+                        base + duty * period,
+                        base + duty * period + rise,
+                    ]);
                 }
                 v
             }
@@ -322,7 +335,7 @@ mod tests {
         assert!((s.value(0.035) - 0.5).abs() < 1e-12);
         assert_eq!(s.value(0.08), 0.0);
         assert_eq!(s.value(0.12), 1.0); // second period
-        // time average = duty * (high - low) (symmetric edges)
+                                        // time average = duty * (high - low) (symmetric edges)
         let n = 100_000;
         let mean: f64 = (0..n).map(|k| s.value(k as f64 * 1e-5)).sum::<f64>() / n as f64;
         assert!((mean - 0.3).abs() < 1e-3, "mean {mean}");

@@ -354,14 +354,21 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         for it in 0..=opts.newton_max_iter {
             let (a1, v1) = kin(&u);
             let (a1, v1) = (self.masked(a1), self.masked(v1));
-            let ua: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i]).collect();
-            let va: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i]).collect();
-            let am: Vec<f64> = (0..n).map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i]).collect();
+            let ua: Vec<f64> = (0..n)
+                .map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i])
+                .collect();
+            let va: Vec<f64> = (0..n)
+                .map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i])
+                .collect();
+            let am: Vec<f64> = (0..n)
+                .map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i])
+                .collect();
             let (r, _, lambda) = self.eval(&ua, t_a)?;
             let mut ma = vec![0.0; n];
             self.mass.apply(&am, &mut ma, Some(&self.fixed));
             let mut cv = vec![0.0; n];
-            self.damping.apply(self.mass, &va, &mut cv, Some(&self.fixed));
+            self.damping
+                .apply(self.mass, &va, &mut cv, Some(&self.fixed));
             let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + r[i]).collect();
             let rr = self.masked(rr);
             let res = free_norm(&rr, &self.fixed);
@@ -374,7 +381,10 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             // stagnation at round-off level (energy differences of the discrete gradient,
             // positions much larger than displacements) counts as converged
             let stagnated = it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
-            if tiny || stagnated || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance) {
+            if tiny
+                || stagnated
+                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+            {
                 self.iterations += it;
                 let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
                 let _ = r1;
@@ -392,7 +402,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 };
                 let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
                 let mut cvb = vec![0.0; n];
-                self.damping.apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
+                self.damping
+                    .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
                 let dissipation = h * dot(&vbar, &cvb);
                 let error = local_error(c.beta, h, an, &a1, Some(&self.fixed));
                 return Ok(Converged {
@@ -481,8 +492,11 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let mut ma = vec![0.0; n];
             self.mass.apply(&dv, &mut ma, Some(&self.fixed));
             let mut cv = vec![0.0; n];
-            self.damping.apply(self.mass, &vm, &mut cv, Some(&self.fixed));
-            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + rm[i] + corr * du[i]).collect();
+            self.damping
+                .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
+            let rr: Vec<f64> = (0..n)
+                .map(|i| ma[i] + cv[i] + rm[i] + corr * du[i])
+                .collect();
             let rr = self.masked(rr);
             let res = free_norm(&rr, &self.fixed);
             let scale = free_norm(&ma, &self.fixed)
@@ -493,14 +507,18 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             // stagnation at round-off level (energy differences of the discrete gradient,
             // positions much larger than displacements) counts as converged
             let stagnated = it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
-            if tiny || stagnated || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance) {
+            if tiny
+                || stagnated
+                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+            {
                 self.iterations += it;
                 let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
                 let pi1 = pi1.unwrap_or(0.0);
                 // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
                 let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
                 let mut cvm = vec![0.0; n];
-                self.damping.apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
+                self.damping
+                    .apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
                 let dissipation = h * dot(&vm, &cvm);
                 let a1 = self.acceleration(msolver, &r1, &v1)?;
                 let error = local_error(0.25, h, an, &a1, Some(&self.fixed));
@@ -589,8 +607,7 @@ where
     let lambda0 = loading.apply(problem, t0);
     let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
     let pattern = problem.pattern();
-    let mut solver =
-        LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
+    let mut solver = LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
     solver.set_parallel(false);
     let msolver = MassSolver::new(mass, &fixed)?;
     let force_scale = problem.force_scale();
@@ -674,9 +691,7 @@ where
         }
         let clipped = h_try < wanted * (1.0 - 1e-12);
         let outcome = match opts.scheme {
-            Scheme::EnergyConsistent => {
-                ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi)
-            }
+            Scheme::EnergyConsistent => ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi),
             s => ctx.alpha_step(&s, opts, t, h_try, &u, &v, &a, pi),
         };
         match outcome {

@@ -88,7 +88,9 @@ impl Mass {
     /// `1^T M 1` restricted to that direction.
     pub fn total(&self, dir: usize, fixed: Option<&[bool]>) -> f64 {
         let n = self.n();
-        let one: Vec<f64> = (0..n).map(|i| if i % 3 == dir { 1.0 } else { 0.0 }).collect();
+        let one: Vec<f64> = (0..n)
+            .map(|i| if i % 3 == dir { 1.0 } else { 0.0 })
+            .collect();
         self.quadratic(&one, fixed)
     }
 
@@ -150,7 +152,8 @@ impl MassSolver {
             Mass::Consistent(m) => {
                 let mut a = m.clone();
                 a.apply_fixed(fixed, 1.0);
-                let mut s = LdltSolver::new(&a.pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
+                let mut s = LdltSolver::new(&a.pattern)
+                    .map_err(|e| DynamicsError::Linear(e.to_string()))?;
                 s.set_parallel(false);
                 s.factorize(&a.values)
                     .map_err(|e| DynamicsError::Linear(format!("mass matrix: {e}")))?;

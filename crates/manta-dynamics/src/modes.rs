@@ -144,7 +144,11 @@ pub fn natural_frequencies<P: Problem + ?Sized>(
         return Err(DynamicsError::invalid("number of modes", 0, ">= 1"));
     }
     if !opts.shift_hz.is_finite() {
-        return Err(DynamicsError::invalid("shift", opts.shift_hz, "a finite frequency (Hz)"));
+        return Err(DynamicsError::invalid(
+            "shift",
+            opts.shift_hz,
+            "a finite frequency (Hz)",
+        ));
     }
     let fixed: Vec<bool> = problem
         .fixed_dofs()

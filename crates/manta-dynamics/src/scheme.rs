@@ -57,11 +57,15 @@ impl Scheme {
         match *self {
             Scheme::GeneralizedAlpha { rho_inf } => {
                 if !(rho_inf.is_finite() && (0.0..=1.0).contains(&rho_inf)) {
-                    return Err(DynamicsError::invalid("rho_inf", rho_inf, "0 <= rho_inf <= 1"));
+                    return Err(DynamicsError::invalid(
+                        "rho_inf",
+                        rho_inf,
+                        "0 <= rho_inf <= 1",
+                    ));
                 }
             }
             Scheme::Newmark { beta, gamma } => {
-                if !(gamma.is_finite() && gamma >= 0.5 && gamma <= 1.0) {
+                if !(gamma.is_finite() && (0.5..=1.0).contains(&gamma)) {
                     return Err(DynamicsError::invalid(
                         "newmark gamma",
                         gamma,
@@ -123,7 +127,9 @@ impl Scheme {
 
     pub fn name(&self) -> String {
         match *self {
-            Scheme::GeneralizedAlpha { rho_inf } => format!("generalized-alpha (rho_inf = {rho_inf})"),
+            Scheme::GeneralizedAlpha { rho_inf } => {
+                format!("generalized-alpha (rho_inf = {rho_inf})")
+            }
             Scheme::Newmark { beta, gamma } => format!("Newmark (beta = {beta}, gamma = {gamma})"),
             Scheme::EnergyConsistent => "energy-consistent midpoint (discrete gradient)".into(),
         }
@@ -155,7 +161,11 @@ impl Scheme {
         let a_row = [a_u, a_v, a_a];
         let mut m = [[0.0; 3]; 3];
         for j in 0..3 {
-            let e = [(j == 0) as u8 as f64, (j == 1) as u8 as f64, (j == 2) as u8 as f64];
+            let e = [
+                (j == 0) as u8 as f64,
+                (j == 1) as u8 as f64,
+                (j == 2) as u8 as f64,
+            ];
             let a1 = a_row[j];
             m[0][j] = e[0] + e[1] + (0.5 - c.beta) * e[2] + c.beta * a1;
             m[1][j] = e[1] + (1.0 - c.gamma) * e[2] + c.gamma * a1;
@@ -163,8 +173,7 @@ impl Scheme {
         }
         // principal (complex) eigenvalue pair of the 3x3 matrix: characteristic polynomial
         let tr = m[0][0] + m[1][1] + m[2][2];
-        let minors = m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2]
-            - m[0][2] * m[2][0]
+        let minors = m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2] - m[0][2] * m[2][0]
             + m[1][1] * m[2][2]
             - m[1][2] * m[2][1];
         let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
@@ -215,6 +224,8 @@ mod tests {
         assert!((s.period_error_coefficient() - 1.0 / 12.0).abs() < 1e-4);
         let ga = Scheme::GeneralizedAlpha { rho_inf: 1.0 };
         assert!((ga.discrete_period_ratio(0.3) - s.discrete_period_ratio(0.3)).abs() < 1e-10);
-        assert!(Scheme::GeneralizedAlpha { rho_inf: 1.5 }.validate().is_err());
+        assert!(Scheme::GeneralizedAlpha { rho_inf: 1.5 }
+            .validate()
+            .is_err());
     }
 }

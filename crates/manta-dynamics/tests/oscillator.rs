@@ -25,11 +25,8 @@ struct Chain {
 impl Chain {
     fn new(n: usize, k: f64, k3: f64, force: f64) -> Self {
         let elements: Vec<[usize; 2]> = (0..n - 1).map(|i| [i, i + 1]).collect();
-        let pattern = SparsityPattern::from_element_nodes(
-            n,
-            1,
-            elements.iter().map(|e| e.as_slice()),
-        );
+        let pattern =
+            SparsityPattern::from_element_nodes(n, 1, elements.iter().map(|e| e.as_slice()));
         let mut fixed = vec![false; n];
         fixed[0] = true;
         Chain {
@@ -172,7 +169,10 @@ fn period_error_has_the_order_of_the_scheme() {
             scheme.name(),
             errors
         );
-        assert!((order2 - scheme.order() as f64).abs() < 0.05, "order {order2}");
+        assert!(
+            (order2 - scheme.order() as f64).abs() < 0.05,
+            "order {order2}"
+        );
     }
 }
 
@@ -209,9 +209,16 @@ fn undamped_trapezoidal_energy_drift_over_100_periods() {
         let e0 = res.audit.initial.kinetic + res.audit.initial.strain;
         let e1 = res.audit.current.kinetic + res.audit.current.strain;
         let drift = (e1 - e0).abs() / e0;
-        println!("{}: {} steps, energy drift {drift:.3e}", scheme.name(), res.steps);
+        println!(
+            "{}: {} steps, energy drift {drift:.3e}",
+            scheme.name(),
+            res.steps
+        );
         assert!(drift < 1e-3, "drift {drift}");
-        assert!(drift < 1e-9, "trapezoidal rule conserves quadratic energy: {drift}");
+        assert!(
+            drift < 1e-9,
+            "trapezoidal rule conserves quadratic energy: {drift}"
+        );
     }
 }
 
@@ -360,7 +367,10 @@ fn adaptive_steps_follow_the_tolerance_and_land_on_load_corners() {
         // growth limited to 1.25 per step (except the recovery after a corner)
         for w in dts[1..].windows(2) {
             if w[0] > 0.0 {
-                assert!(w[1] <= 1.25 * w[0] * (1.0 + 1e-9) || w[1] <= dts.iter().cloned().fold(0.0, f64::max));
+                assert!(
+                    w[1] <= 1.25 * w[0] * (1.0 + 1e-9)
+                        || w[1] <= dts.iter().cloned().fold(0.0, f64::max)
+                );
             }
         }
         counts.push((tol, res.steps, res.rejected, res.u[n - 1]));
@@ -394,7 +404,8 @@ fn chain_modes_match_closed_form() {
     .unwrap();
     let free = (n - 1) as f64;
     for (j, mode) in modes.iter().enumerate() {
-        let w = 2.0 * (k / m).sqrt() * (((2 * j + 1) as f64) * PI / (2.0 * (2.0 * free + 1.0))).sin();
+        let w =
+            2.0 * (k / m).sqrt() * (((2 * j + 1) as f64) * PI / (2.0 * (2.0 * free + 1.0))).sin();
         let f = w / (2.0 * PI);
         assert!(
             (mode.frequency_hz - f).abs() < 1e-9 * f,

@@ -109,7 +109,11 @@ impl DynamicDomeOptions {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(StudyError::invalid(f, v, &format!("a finite value > 0 {unit}")))
+                Err(StudyError::invalid(
+                    f,
+                    v,
+                    &format!("a finite value > 0 {unit}"),
+                ))
             }
         };
         if let Some(p) = self.pulse_pressure_kpa {
@@ -208,7 +212,8 @@ pub fn static_inversion_pressure(
     max_kpa: f64,
 ) -> Result<Option<f64>, StudyError> {
     let n = model.num_dofs();
-    let u_lin = linear_response(model, 1.0).map_err(|e| StudyError::solve("inversion", e.to_string()))?;
+    let u_lin =
+        linear_response(model, 1.0).map_err(|e| StudyError::solve("inversion", e.to_string()))?;
     let a1 = u_lin[3 * apex + 2].abs().max(1e-300);
     let norm = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
     let ds = norm * (cell.height / 20.0) / a1;
@@ -274,7 +279,11 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
     let mesh = cell.mesh(true)?;
     let mut model = cell.pneumatic_model(&mesh, None)?;
     if cell.density <= 0.0 {
-        return Err(StudyError::invalid("density", cell.density, "> 0 tonne/mm^3 for dynamics"));
+        return Err(StudyError::invalid(
+            "density",
+            cell.density,
+            "> 0 tonne/mm^3 for dynamics",
+        ));
     }
     let n = model.num_dofs();
     let apex = mesh.apex_nodes[0];
@@ -283,8 +292,15 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
         MassKind::Lumped => Mass::Lumped(model.lumped_mass()),
         MassKind::Consistent => Mass::Consistent(model.consistent_mass()),
     };
-    let modes = natural_frequencies(&mut model, &mass, &vec![0.0; n], 0.0, 1, &ModeOptions::default())
-        .map_err(|e| StudyError::solve("modes", e.to_string()))?;
+    let modes = natural_frequencies(
+        &mut model,
+        &mass,
+        &vec![0.0; n],
+        0.0,
+        1,
+        &ModeOptions::default(),
+    )
+    .map_err(|e| StudyError::solve("modes", e.to_string()))?;
     let f1 = modes[0].frequency_hz;
     let period = 1.0 / f1;
 
@@ -484,7 +500,11 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
         ..NewtonOptions::default()
     };
     let settled = newton_solve(&mut model, &mut uf, &mut lam, None, &nopts).is_ok();
-    let final_apex = if settled { -uf[3 * apex + 2] } else { -u[3 * apex + 2] };
+    let final_apex = if settled {
+        -uf[3 * apex + 2]
+    } else {
+        -u[3 * apex + 2]
+    };
     let final_state = if final_apex > h { "inverted" } else { "ground" }.to_string();
 
     let times: Vec<f64> = history.iter().map(|s| s.time_s).collect();
@@ -497,7 +517,10 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
             _ => None,
         }
     };
-    let snap_time = crossings(&times, &apex_d, h).first().copied().or(snap_cross);
+    let snap_time = crossings(&times, &apex_d, h)
+        .first()
+        .copied()
+        .or(snap_cross);
     let pressure_at = |tq: f64| {
         history
             .iter()

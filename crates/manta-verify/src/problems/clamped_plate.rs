@@ -13,8 +13,8 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use manta_dynamics::{
-    integrate, natural_frequencies, DynamicOptions, History, LoadFactorLoading, Mass,
-    ModeOptions, Observation, Scheme,
+    integrate, natural_frequencies, DynamicOptions, History, LoadFactorLoading, Mass, ModeOptions,
+    Observation, Scheme,
 };
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain};
 use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
@@ -156,7 +156,15 @@ pub fn run(fidelity: Fidelity) -> Result<Vec<VerifyRecord>, VerifyError> {
     let wall_hist = start.elapsed().as_secs_f64();
     let balance = res.audit.max_relative_error();
     Ok(vec![
-        VerifyRecord::new(NAME, "f1 (Hz), modes", f_ref, f_modes, 0.01, &label, wall_modes),
+        VerifyRecord::new(
+            NAME,
+            "f1 (Hz), modes",
+            f_ref,
+            f_modes,
+            0.01,
+            &label,
+            wall_modes,
+        ),
         VerifyRecord::new(
             NAME,
             "f1 (Hz), free vibration (period-corrected)",
