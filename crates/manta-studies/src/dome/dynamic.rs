@@ -204,7 +204,9 @@ pub struct DynamicDomeResult {
 }
 
 /// The inversion pressure (kPa) of the static pneumatic test: first limit point of the
-/// pressure-controlled path (arc-length), `None` when none is found below `max_kpa`.
+/// pressure-controlled path (arc-length), `None` when none is found below `max_kpa` or the
+/// first critical point is not a limit point at a positive pressure (the traced path can turn
+/// back to negative pressures on coarse meshes of tall domes: then give the pulse pressure).
 pub fn static_inversion_pressure(
     cell: &DomeCell,
     model: &mut ShellModel,
@@ -236,7 +238,7 @@ pub fn static_inversion_pressure(
     Ok(res
         .critical_points
         .first()
-        .filter(|c| c.kind == CriticalKind::LimitPoint)
+        .filter(|c| c.kind == CriticalKind::LimitPoint && c.lambda_estimate > 0.0)
         .map(|c| c.lambda_estimate))
 }
 
