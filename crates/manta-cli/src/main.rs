@@ -3,8 +3,10 @@
 mod bench;
 mod crosscheck;
 mod dome;
+mod dome_dynamic;
 mod dome_map;
 mod export_inp;
+mod modes;
 mod solve;
 mod verify;
 
@@ -38,6 +40,8 @@ enum Command {
     ExportInp(export_inp::ExportArgs),
     /// Run a model in manta and in CalculiX (ccx) and compare curve features and wall times.
     Crosscheck(crosscheck::CrosscheckArgs),
+    /// Lowest natural frequencies of the dome cell about the flat (and inverted) state.
+    Modes(modes::ModesArgs),
 }
 
 #[derive(clap::Args)]
@@ -54,6 +58,9 @@ enum DomeSub {
     /// Classification map over ranges of h and t (points in parallel, resumable), CSV and a
     /// PNG/SVG map with the shallow-shell lambda contours.
     Map(dome_map::MapArgs),
+    /// Snap dynamics: pressure pulse, hold, venting and ring-down (or --quasi-static); CSV,
+    /// PNG plots, a ParaView animation and a JSON summary.
+    Dynamic(Box<dome_dynamic::DynamicArgs>),
 }
 
 #[derive(clap::Args)]
@@ -77,6 +84,11 @@ fn main() {
             sub: Some(DomeSub::Map(map)),
             ..
         }) => dome_map::run(&map),
+        Command::Dome(DomeCommand {
+            sub: Some(DomeSub::Dynamic(d)),
+            ..
+        }) => dome_dynamic::run(&d),
+        Command::Modes(args) => modes::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
         Command::Solve(args) => solve::run(&args),
