@@ -14,6 +14,8 @@
 //!   `G_ab = 1/A sym(sum_i ...)`, `b_ab = n . G_ab` with `n` the unit normal of the deformed triangle,
 //!   `kappa = b - b_ref`. Because `G` is linear in the positions and the edge gradients are shared,
 //!   curvature sums telescope between neighbours (constant-curvature patch test on any mesh).
+//!   A moment-free boundary edge has no `d_nu`: it is eliminated from the energy, which leaves
+//!   condensed bending moduli `D~` for the element ([`KlTriangle::condense_free_edges`]).
 //!
 //! Voigt form with engineering shear everywhere: `E = (E11, E22, 2E12)`, `kappa = (k11, k22, 2k12)`.
 
@@ -52,6 +54,9 @@ pub struct KlTriangle {
     pub b_ref: [f64; 3],
     /// Compact form of the curvature operator, see [`CurvatureOperator`].
     pub operator: CurvatureOperator,
+    /// Bending moduli (Voigt, per unit `t^3/12`): the material's initial plane-stress tangent,
+    /// condensed for moment-free edges (see [`KlTriangle::condense_free_edges`]).
+    pub bending_moduli: [[f64; 3]; 3],
 }
 
 /// `G_c = sum_k M_kc x_k` with `M_kc = s_kc I + sum_(projected terms of k) a_c u u^T`: scalar
@@ -152,7 +157,9 @@ impl KlTriangle {
         edges: [EdgeStencil; 3],
     ) -> Self {
         let operator = CurvatureOperator::from_edges(&edges, nodes.len());
+        let bending_moduli = material.linear_tangent();
         KlTriangle {
+            bending_moduli,
             nodes,
             grad_n,
             area,
@@ -162,6 +169,36 @@ impl KlTriangle {
             b_ref: [0.0; 3],
             operator,
         }
+    }
+
+    /// Makes the conormal derivatives of moment-free edges independent variables and eliminates
+    /// them. Such an edge enters `b` only through `s = n . d_nu` as `b = b_0 + beta s` (`beta` its
+    /// Voigt coefficients, the edge itself left out of `b_0`), so minimising the bending energy
+    /// over `s` is exact at every configuration: `W_b = 1/2 kappa_0^T D~ kappa_0` with
+    /// `D~ = D - D beta beta^T D / (beta^T D beta)`, one rank-one update per free edge. The
+    /// element then carries no moment `m_nu nu` across the edge, the edge's natural condition,
+    /// instead of the O(h) error of a slope taken from the element's own linear interpolation.
+    pub fn condense_free_edges(&mut self, betas: &[[f64; 3]]) {
+        let mut d = self.bending_moduli;
+        let scale = (0..3).map(|i| d[i][i].abs()).fold(0.0_f64, f64::max);
+        for beta in betas {
+            let mut db = [0.0; 3];
+            for i in 0..3 {
+                db[i] = d[i][0] * beta[0] + d[i][1] * beta[1] + d[i][2] * beta[2];
+            }
+            let bdb = db[0] * beta[0] + db[1] * beta[1] + db[2] * beta[2];
+            let bb = dot(*beta, *beta);
+            // already condensed along beta (three free edges leave nothing to bend)
+            if !(bdb > 1e-12 * scale * bb) {
+                continue;
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    d[i][j] -= db[i] * db[j] / bdb;
+                }
+            }
+        }
+        self.bending_moduli = d;
     }
 
     /// `G` (Voigt, three 3-vectors) at positions `x` (local order).
@@ -234,7 +271,7 @@ impl KlTriangle {
                 b[2] - self.b_ref[2],
             ]
         };
-        let wb = crate::material::linear_state(&self.material.linear_tangent(), kappa).energy;
+        let wb = crate::material::linear_state(&self.bending_moduli, kappa).energy;
         let t = self.thickness;
         Ok(EnergySplit {
             membrane: self.area * t * wm,
@@ -289,7 +326,7 @@ impl KlTriangle {
             dot(n, g[1]) - self.b_ref[1],
             dot(n, g[2]) - self.b_ref[2],
         ];
-        let cb = self.material.linear_tangent();
+        let cb = self.bending_moduli;
         let wb = a0 * t * t * t / 12.0;
         let mut dbend = [[0.0; 3]; 3];
         for i in 0..3 {

@@ -10,8 +10,12 @@
 //! ill-conditioned the average of the two linear-triangle gradients (the classical BST/EBST
 //! choice) is used and counted.
 //!
-//! Boundary edge: free or hinged edges take the conormal derivative of the element itself
-//! (`F nu`, zero moment is then natural). Clamped edges project it on the fixed reference conormal
+//! Boundary edge: on free or hinged edges the conormal derivative is an independent variable
+//! eliminated from the element energy ([`KlTriangle::condense_free_edges`]), which imposes the
+//! natural condition (no moment across the edge) exactly. Taking the element's own `F nu`
+//! instead, a slope of the linear interpolation, is an O(h) perturbation of the boundary
+//! condition: simply supported plates then converged at O(h) (structured) or erratically
+//! (unstructured), see `tests/plate_convergence.rs`. Clamped edges project it on the fixed reference conormal
 //! `u` of the surface, symmetry edges on the plane normal: `d_nu = u (u . F nu)`, so the deformed
 //! surface keeps its tangent plane (clamped) or meets the plane at a right angle (symmetry).
 //!
@@ -474,6 +478,7 @@ pub fn build_elements_with_creases(
         let frame = &frames[e];
         // Stencils with global node numbers first, then localised.
         let mut global: Vec<EdgeStencil> = Vec::with_capacity(3);
+        let mut free_betas: Vec<[f64; 3]> = Vec::new();
         for i in 0..3 {
             let (a, b, l, t, nu) = frame.edge(i);
             let alpha = [
@@ -515,11 +520,18 @@ pub fn build_elements_with_creases(
                 }
                 None => {
                     stats.boundary_edges += 1;
-                    let cw = frame.conormal_weights(nu);
-                    let w: Vec<(usize, f64)> = (0..3).map(|v| (tri[v], cw[v])).collect();
+                    let condition = edge_condition(edge);
+                    let w: Vec<(usize, f64)> = if condition == EdgeCondition::Free {
+                        // the edge's conormal derivative is eliminated (natural condition)
+                        free_betas.push(beta);
+                        Vec::new()
+                    } else {
+                        let cw = frame.conormal_weights(nu);
+                        (0..3).map(|v| (tri[v], cw[v])).collect()
+                    };
                     let re = region_of(e);
                     let same = |t: usize| region_of(t) == re;
-                    let projector = match edge_condition(edge) {
+                    let projector = match condition {
                         EdgeCondition::Free => None,
                         EdgeCondition::Clamped => Some(boundary_conormal(
                             mesh, topo, frame, tri[a], tri[b], nu, &same,
@@ -579,6 +591,7 @@ pub fn build_elements_with_creases(
             material[e],
             [edges[0].clone(), edges[1].clone(), edges[2].clone()],
         );
+        element.condense_free_edges(&free_betas);
         let x_ref: Vec<[f64; 3]> = element.nodes.iter().map(|&n| mesh.nodes[n]).collect();
         element.b_ref = element.second_form(&x_ref)?;
         elements.push(element);
