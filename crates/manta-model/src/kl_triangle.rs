@@ -189,7 +189,7 @@ impl KlTriangle {
             let bdb = db[0] * beta[0] + db[1] * beta[1] + db[2] * beta[2];
             let bb = dot(*beta, *beta);
             // already condensed along beta (three free edges leave nothing to bend)
-            if !(bdb > 1e-12 * scale * bb) {
+            if bdb.is_nan() || bdb <= 1e-12 * scale * bb {
                 continue;
             }
             for i in 0..3 {
