@@ -24,6 +24,11 @@ use crate::deck::{DLoadKind, Deck, ElementKind};
 use crate::history::{conditions, dload_kind, Conditions};
 use crate::InpError;
 
+/// Edges whose two triangles meet at more than this angle (degrees) are folds (rigid kinks of
+/// the deck's 6-DOF shell, e.g. a dome's base circle); smoother edges are fitted across. A
+/// smooth surface meshed coarser than about a fifth of its radius of curvature would exceed it.
+pub const FOLD_FEATURE_ANGLE_DEG: f64 = 20.0;
+
 /// The shell model of a step with the id maps back to the deck.
 pub struct ShellBuild {
     pub model: ShellModel,
@@ -290,6 +295,8 @@ pub fn build_shell_step(deck: &Deck, step: usize) -> Result<ShellBuild, InpError
     }
     spec.density = distinct.last().copied().unwrap_or(0.0);
     spec.constraints = constraints;
+    // A kink of a 6-DOF shell mesh is rigid; the rotation-free element needs it as a fold.
+    spec.detect_folds(FOLD_FEATURE_ANGLE_DEG);
     spec.edge_rules.push(Box::new(move |pa, pb| {
         let a = *positions.get(&key(pa))?;
         let b = *positions.get(&key(pb))?;

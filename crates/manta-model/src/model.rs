@@ -103,6 +103,67 @@ impl ShellSpec {
         self.edges_where(on, EdgeCondition::Symmetry { normal });
         self.fix_nodes_where(on, &[axis])
     }
+
+    /// Sets [`Self::regions`] from the geometry: triangles of one part joined by an edge whose
+    /// dihedral angle (between the two triangle normals) is below `feature_angle_deg` belong to
+    /// the same smooth region (union–find over the edges); sharper edges become folds. For
+    /// meshes without design information, e.g. read from an input deck, where every kink of a
+    /// 6-DOF shell mesh is rigid. Returns the number of regions.
+    pub fn detect_folds(&mut self, feature_angle_deg: f64) -> usize {
+        let tris = &self.mesh.triangles;
+        let part = |t: usize| self.parts.as_ref().map_or(0, |p| p[t]);
+        let normal = |t: usize| {
+            let [a, b, c] = tris[t].map(|i| self.mesh.nodes[i]);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-300);
+            n.map(|x| x / l)
+        };
+        let mut by_edge: std::collections::BTreeMap<[usize; 2], Vec<usize>> =
+            std::collections::BTreeMap::new();
+        for (t, tri) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                by_edge.entry([a.min(b), a.max(b)]).or_default().push(t);
+            }
+        }
+        let mut root: Vec<usize> = (0..tris.len()).collect();
+        fn find(root: &mut [usize], mut i: usize) -> usize {
+            while root[i] != i {
+                root[i] = root[root[i]];
+                i = root[i];
+            }
+            i
+        }
+        let cos_limit = feature_angle_deg.to_radians().cos();
+        for ts in by_edge.values() {
+            let same_part: Vec<usize> = ts.clone();
+            if same_part.len() != 2 || part(same_part[0]) != part(same_part[1]) {
+                continue;
+            }
+            let (n0, n1) = (normal(same_part[0]), normal(same_part[1]));
+            if n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] >= cos_limit {
+                let (r0, r1) = (find(&mut root, same_part[0]), find(&mut root, same_part[1]));
+                root[r0.max(r1)] = r0.min(r1);
+            }
+        }
+        let mut ids = std::collections::BTreeMap::new();
+        let regions: Vec<usize> = (0..tris.len())
+            .map(|t| {
+                let r = find(&mut root, t);
+                let next = ids.len();
+                *ids.entry(r).or_insert(next)
+            })
+            .collect();
+        let count = ids.len();
+        self.regions = Some(regions);
+        count
+    }
 }
 
 enum Extra {

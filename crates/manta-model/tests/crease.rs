@@ -284,3 +284,30 @@ fn rigid_fold_frames_match_beam_theory_and_the_smooth_fit_does_not() {
         "{ds} {df} {exact}"
     );
 }
+
+#[test]
+fn folds_detected_by_feature_angle_match_the_designed_regions() {
+    let (mesh, region) = folded_strip(2.0, 2.0, 1.0, 4, 4, 3, 0.7);
+    let mut spec = ShellSpec::new(
+        mesh.clone(),
+        0.1,
+        Material::StVenantKirchhoff {
+            youngs: 1000.0,
+            poisson: 0.3,
+        },
+    );
+    assert_eq!(spec.detect_folds(20.0), 2);
+    assert_eq!(spec.regions.as_ref().unwrap(), &region);
+    // a 0.7 rad (40 degree) fold is smooth for a 50 degree feature angle
+    assert_eq!(spec.detect_folds(50.0), 1);
+    let flat = folded_strip(2.0, 2.0, 1.0, 4, 4, 3, 0.0).0;
+    let mut spec = ShellSpec::new(
+        flat,
+        0.1,
+        Material::StVenantKirchhoff {
+            youngs: 1000.0,
+            poisson: 0.3,
+        },
+    );
+    assert_eq!(spec.detect_folds(1.0), 1);
+}
