@@ -294,6 +294,8 @@ fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Resul
                 summary.pneumatic = Some(PneumaticSummary {
                     inversion_pressure_kpa: None,
                     vented_final_state: None,
+                    inversion_kind: None,
+                    pneumatic_stages: Vec::new(),
                 });
                 code = 1;
             }

@@ -123,7 +123,7 @@ pub enum VentedState {
 }
 
 /// How one stage ended.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StageNote {
     /// "pressure", "volume", "vent" or "certify".
     pub stage: String,

@@ -36,6 +36,12 @@ pub struct PneumaticSummary {
     pub inversion_pressure_kpa: Option<f64>,
     /// State the dome ends in after the chamber is vented (e.g. `"inverted"` / `"reverted"`).
     pub vented_final_state: Option<String>,
+    /// Kind of the first critical point under pressure control (`"limit-point"`,
+    /// `"bifurcation"`, ...), where the inversion pressure was taken.
+    pub inversion_kind: Option<String>,
+    /// What each stage did (pressure, snap, volume, vent, certify), in order: how the vented
+    /// state was reached and why a value may be missing.
+    pub pneumatic_stages: Vec<super::pneumatic::StageNote>,
 }
 
 impl PneumaticSummary {
@@ -47,6 +53,8 @@ impl PneumaticSummary {
                     .ok()
                     .and_then(|v| v.as_str().map(str::to_string))
             }),
+            inversion_kind: result.first_critical_kind.clone(),
+            pneumatic_stages: result.stages.clone(),
         }
     }
 }
