@@ -9,12 +9,16 @@
 //! Each step starts from the state the previous one reached. Prescribed displacements are
 //! `u = lambda ubar` in every step, so a DOF that is displaced at the start of a step cannot
 //! become prescribed in it (an error says so). Reactions follow ABAQUS: `RF = f_int - f_ext` at
-//! fixed DOFs (the force the support applies), zero elsewhere.
+//! fixed DOFs (the force the support applies), zero elsewhere. `*FREQUENCY` computes natural
+//! frequencies (consistent mass, shift-invert, `manta_dynamics::natural_frequencies`) about
+//! the state at the start of the step and leaves that state to the next step; `*DYNAMIC` is
+//! reported as not executed.
 
 use std::collections::BTreeMap;
 
 use std::collections::HashMap;
 
+use manta_dynamics::{natural_frequencies, Mass, ModeOptions};
 use manta_model::solid::{boundary_faces, tet10::FACES, SolidModel};
 use manta_model::ShellModel;
 use manta_solvers::{
@@ -160,6 +164,8 @@ pub trait DeckModel: Problem {
     fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64>;
     fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError>;
     fn is_fixed(&self) -> &[bool];
+    /// Consistent mass (tonne) on the tangent's pattern.
+    fn mass(&self) -> Mass;
 }
 
 impl DeckModel for ShellModel {
@@ -172,6 +178,9 @@ impl DeckModel for ShellModel {
     fn is_fixed(&self) -> &[bool] {
         &self.fixed
     }
+    fn mass(&self) -> Mass {
+        Mass::Consistent(self.consistent_mass())
+    }
 }
 
 impl DeckModel for SolidModel {
@@ -183,6 +192,9 @@ impl DeckModel for SolidModel {
     }
     fn is_fixed(&self) -> &[bool] {
         &self.fixed
+    }
+    fn mass(&self) -> Mass {
+        Mass::Consistent(self.consistent_mass())
     }
 }
 
@@ -339,12 +351,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
     for (k, step) in deck.steps.iter().enumerate() {
         let procedure = step.procedure.clone().expect("parser requires a procedure");
         let name = procedure_name(&procedure).to_string();
-        if let Procedure::Dynamic { .. } | Procedure::Frequency { .. } = procedure {
-            let keyword = if name == "dynamic" {
-                "*DYNAMIC"
-            } else {
-                "*FREQUENCY"
-            };
+        if let Procedure::Dynamic { .. } = procedure {
             result.steps.push(StepReport {
                 name: step.name.clone(),
                 procedure: name,
@@ -352,12 +359,33 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                 increments: 0,
                 final_time: 0.0,
                 message: Some(format!(
-                    "{}: {keyword} step not executed: dynamic and modal analysis are not available in this build of manta solve",
+                    "{}: *DYNAMIC step not executed: implicit dynamics of decks is not available in this build of manta solve (manta dome-dynamic runs the dome's)",
                     step.at
                 )),
                 frequencies_hz: None,
             });
             break;
+        }
+        if let Procedure::Frequency { count, shift } = procedure {
+            let mut build = build_step(deck, k)?;
+            result.warnings.append(&mut build.warnings);
+            if result.nodes.is_empty() {
+                result.nodes = std::mem::take(&mut build.nodes);
+                result.triangles = std::mem::take(&mut build.triangles);
+            }
+            let frequencies =
+                frequency_step(deck, k, &mut build, u_state.as_deref(), count, shift)?;
+            result.steps.push(StepReport {
+                name: step.name.clone(),
+                procedure: name,
+                completed: true,
+                increments: 1,
+                final_time: 0.0,
+                message: None,
+                frequencies_hz: Some(frequencies),
+            });
+            // a perturbation step: the next step starts from the same base state
+            continue;
         }
         let mut build = build_step(deck, k)?;
         result.warnings.append(&mut build.warnings);
@@ -613,6 +641,59 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
     }
     result.wall_s = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// `*FREQUENCY`: the lowest `count` natural frequencies (Hz, ascending; nearest `shift` Hz
+/// when given) of the consistent-mass model about the base state, the state at the start of
+/// the step (the end of the previous step, or the reference). The step is a perturbation: its
+/// own loads would have no effect (refused), prescribed values must be those already reached.
+fn frequency_step(
+    deck: &Deck,
+    k: usize,
+    build: &mut StepBuild,
+    u_state: Option<&[f64]>,
+    count: usize,
+    shift: Option<f64>,
+) -> Result<Vec<f64>, InpError> {
+    let step = &deck.steps[k];
+    if let Some(at) = step
+        .cloads
+        .iter()
+        .map(|l| &l.at)
+        .chain(step.dloads.iter().map(|l| &l.at))
+        .next()
+    {
+        return Err(InpError::at(at, "FREQUENCY", "loads in a *FREQUENCY step have no effect on the natural frequencies: move them to a *STATIC step before it"));
+    }
+    let n = build.model.num_dofs();
+    let u = u_state.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    // At lambda = 1 the step's model holds every load and prescribed value of the previous step
+    // (nothing changes in this step); before the first step the reference state is lambda = 0.
+    let lambda = if k == 0 { 0.0 } else { 1.0 };
+    let full = build.model.full_displacement_of(&u, lambda);
+    let fixed = build.model.is_fixed().to_vec();
+    if let Some(d) =
+        (0..n).find(|&d| fixed[d] && (full[d] - u[d]).abs() > 1e-9 * (1.0 + u[d].abs()))
+    {
+        return Err(InpError::at(&step.at, "STEP", format!(
+            "*FREQUENCY step prescribes DOF {} of node {} to {:.6e} mm, but the base state has {:.6e} mm: a frequency step is a perturbation about the state reached (prescribe displacements in a *STATIC step before it)",
+            d % 3 + 1, build.node_ids[d / 3], full[d], u[d]
+        )));
+    }
+    let mass = build.model.mass();
+    let opts = ModeOptions {
+        shift_hz: shift.unwrap_or(0.0),
+        ..ModeOptions::default()
+    };
+    let modes =
+        natural_frequencies(&mut *build.model, &mass, &u, lambda, count, &opts).map_err(|e| {
+            InpError::at(
+                &step.at,
+                "FREQUENCY",
+                format!("modal analysis failed: {e} (a *DENSITY is needed for the mass)"),
+            )
+        })?;
+    Ok(modes.iter().map(|m| m.frequency_hz).collect())
 }
 
 /// Convenience for tests and tools: the shell model of step 1.

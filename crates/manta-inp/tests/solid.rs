@@ -367,3 +367,35 @@ fn gravity_on_solid_is_carried_by_the_supports() {
         assert!((rf - factor * weight).abs() < 1e-9 * weight, "{rf}");
     }
 }
+
+/// `*FREQUENCY` on the C3D10 cantilever: the two lowest (bending, degenerate on the square
+/// section) frequencies against Timoshenko beam theory within 3 %.
+#[test]
+fn cantilever_frequencies_match_beam_theory() {
+    let (l, w, h) = (10.0, 1.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [8, 1, 1]);
+    let mut text = deck_text(&nodes, &tets, l);
+    text.push_str("*BOUNDARY\nROOT, 1, 3\n*STEP\n*FREQUENCY\n2\n*END STEP\n");
+    let res = run_deck(&parse_str(&text, "modes.inp").unwrap()).unwrap();
+    let f = res.steps[0].frequencies_hz.clone().unwrap();
+    // Euler-Bernoulli f1 = (1.8751^2 / 2 pi) sqrt(E I / (rho A L^4)); shear and rotary
+    // inertia lower it by about 0.6 % at L/h = 10 (Timoshenko, first order)
+    let (rho, area, inertia) = (1e-9, w * h, w * h.powi(3) / 12.0);
+    let euler = 1.8751f64.powi(2) / (2.0 * std::f64::consts::PI)
+        * (E * inertia / (rho * area * l.powi(4))).sqrt();
+    let g = E / (2.0 * (1.0 + NU));
+    let kappa = 10.0 * (1.0 + NU) / (12.0 + 11.0 * NU);
+    // first-order Timoshenko correction: f / f_EB = 1 - (beta^2 / 2)(r/L)^2 (1 + E / (kappa G))
+    let r2 = inertia / area;
+    let timoshenko =
+        euler * (1.0 - 0.5 * 1.8751f64.powi(2) * r2 / (l * l) * (1.0 + E / (kappa * g)));
+    println!(
+        "cantilever: {f:?} Hz, Euler-Bernoulli {euler:.2} Hz, Timoshenko {timoshenko:.2} Hz ({:+.2} %)",
+        100.0 * (f[0] - timoshenko) / timoshenko
+    );
+    assert!(
+        (f[1] - f[0]).abs() < 0.01 * f[0],
+        "square section: a degenerate pair"
+    );
+    assert!((f[0] - timoshenko).abs() < 0.03 * timoshenko);
+}

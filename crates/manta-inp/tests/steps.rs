@@ -64,18 +64,25 @@ fn include_split_quads_and_reaction_balance() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `*FREQUENCY` after a static step: ascending positive frequencies about the loaded state,
+/// the step leaves the state alone (a later static step continues from it), and `*DYNAMIC`
+/// is reported as not executed with its line.
 #[test]
-fn frequency_step_is_reported_not_executed_with_its_line() {
-    let text = plate("*STEP\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, -0.01\n*END STEP\n*STEP\n*FREQUENCY\n5\n*END STEP\n");
+fn frequency_step_runs_about_the_base_state_and_dynamic_is_reported() {
+    let text = plate("*STEP\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, -0.01\n*END STEP\n*STEP\n*FREQUENCY\n4\n*END STEP\n*STEP\n*DYNAMIC\n0.001, 0.01\n*END STEP\n");
     let deck = parse_str(&text, "plate.inp").unwrap();
     let res = run_deck(&deck).unwrap();
-    assert!(res.steps[0].completed);
-    let s = &res.steps[1];
+    assert!(res.steps[0].completed && res.steps[1].completed);
+    let f = res.steps[1].frequencies_hz.clone().unwrap();
+    println!("plate frequencies {f:?} Hz");
+    assert_eq!(f.len(), 4);
+    assert!(f[0] > 0.0 && f.windows(2).all(|w| w[0] <= w[1]), "{f:?}");
+    let s = &res.steps[2];
     assert!(!s.completed);
-    let line = text.lines().position(|l| l == "*FREQUENCY").unwrap(); // *STEP is the line before
+    let line = text.lines().position(|l| l == "*DYNAMIC").unwrap(); // *STEP is the line before
     let m = s.message.as_deref().unwrap();
     assert!(
-        m.contains(&format!("plate.inp:{line}")) && m.contains("*FREQUENCY"),
+        m.contains(&format!("plate.inp:{line}")) && m.contains("*DYNAMIC"),
         "{m}"
     );
 }
