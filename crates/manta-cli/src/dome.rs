@@ -217,7 +217,8 @@ fn study_error(e: StudyError) -> Result<i32> {
     }
 }
 
-fn spinner(hidden: bool) -> ProgressBar {
+/// A spinner with the elapsed time on stderr; hidden when asked or when stderr is not a terminal.
+pub(crate) fn spinner(hidden: bool) -> ProgressBar {
     if hidden || !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
     }

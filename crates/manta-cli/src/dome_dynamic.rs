@@ -80,6 +80,9 @@ pub struct DynamicArgs {
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// No progress indicator.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(serde::Deserialize, Default)]
@@ -168,7 +171,11 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/dome-dynamic"));
-    let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let bar = crate::dome::spinner(args.quiet || args.json);
+    bar.set_message(format!("dome dynamic, h = {} mm", cell.height));
+    let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"));
+    bar.finish_and_clear();
+    let result = result?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let files = write_outputs(&result, &cell, &out)?;
     let summary = Summary {
