@@ -25,7 +25,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the published verification problems (shared/BENCHMARKS.md 1-10) and print a table.
+    /// Run the published verification problems (shared/BENCHMARKS.md 1-11) and print a table.
     Verify(verify::VerifyArgs),
     /// Time assembly, numeric factorisation and one Newton iteration at several model sizes.
     Bench(BenchArgs),

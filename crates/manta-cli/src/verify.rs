@@ -9,7 +9,7 @@ use serde::Serialize;
 
 #[derive(clap::Args)]
 pub struct VerifyArgs {
-    /// Problems to run (default: all, 1-10).
+    /// Problems to run (default: all, 1-11).
     #[arg(long = "problem", short = 'p')]
     problems: Vec<u32>,
     /// Use the coarser meshes of the test suite.
