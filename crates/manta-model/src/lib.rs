@@ -7,6 +7,7 @@
 
 pub mod crease;
 pub mod error;
+mod fixed;
 pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;

@@ -1006,11 +1006,7 @@ impl Problem for ShellModel {
         q: &mut [f64],
     ) -> Result<Option<f64>, ProblemError> {
         let energy = self.evaluate(u, lambda, r, None, &mut Vec::new())?;
-        for (d, rd) in r.iter_mut().enumerate() {
-            if self.fixed[d] {
-                *rd = 0.0;
-            }
-        }
+        crate::fixed::zero_fixed_residual(r, &self.fixed);
         q.copy_from_slice(&self.load_vector(u, lambda)?);
         Ok(Some(energy))
     }
@@ -1024,16 +1020,7 @@ impl Problem for ShellModel {
     ) -> Result<(), ProblemError> {
         let mut r = vec![0.0; self.num_dofs()];
         self.evaluate(u, lambda, &mut r, Some(values), low_rank)?;
-        let pattern = self.assembler.pattern();
-        let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
-        for col in 0..self.fixed.len() {
-            for p in col_ptr[col]..col_ptr[col + 1] {
-                let row = row_idx[p];
-                if self.fixed[col] || self.fixed[row] {
-                    values[p] = if row == col { 1.0 } else { 0.0 };
-                }
-            }
-        }
+        crate::fixed::identity_fixed_rows(self.assembler.pattern(), &self.fixed, values);
         Ok(())
     }
 

@@ -202,8 +202,9 @@ impl StageNote {
 /// Everything the pneumatic test computed.
 #[derive(Clone, Debug, Serialize)]
 pub struct PneumaticResult {
-    /// Pressure of the first limit point under pressure control (kPa); None: no snap up to
-    /// `max_pressure_kpa` (or the stage failed before, see `stages`).
+    /// Pressure of the first critical point under pressure control (kPa), limit point or
+    /// bifurcation (kind in `first_critical_kind`); None: no snap up to `max_pressure_kpa` (or
+    /// the stage failed before, see `stages`).
     pub inversion_pressure_kpa: Option<f64>,
     /// Kind of the first critical point of the pressure stage ("limit-point", "bifurcation",
     /// "unknown"), if any.
