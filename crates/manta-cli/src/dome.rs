@@ -76,6 +76,11 @@ pub struct DomeFlags {
 }
 
 impl DomeFlags {
+    /// True when `--mesh-size` was given.
+    pub(crate) fn mesh_size_given(&self) -> bool {
+        self.mesh_size.is_some()
+    }
+
     /// `base` with every given flag applied.
     pub(crate) fn apply(&self, mut base: DomeCell) -> DomeCell {
         let set = |dst: &mut f64, v: Option<f64>| {
@@ -126,10 +131,10 @@ pub struct DomeArgs {
     out: Option<PathBuf>,
     /// Print the summary as JSON on stdout (and nothing else on stdout).
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
     /// No progress indicator.
     #[arg(long, short = 'q')]
-    quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 /// `manta run FILE.toml [flags]`.
@@ -232,6 +237,39 @@ pub(crate) fn spinner(hidden: bool) -> ProgressBar {
 }
 
 fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Result<i32> {
+    let Some(done) = run_study(cell, args, pneumatic, out)? else {
+        return Ok(1);
+    };
+    if args.json {
+        println!("{}", manta_output::to_json_pretty(&done.summary));
+        if !done.summary.completed() {
+            eprintln!(
+                "note: the indentation path ended early ({})",
+                done.summary.termination
+            );
+        }
+    } else {
+        print_summary(&done.summary, &done.files, out);
+    }
+    Ok(done.code)
+}
+
+/// A finished dome study: its summary, the files written and the exit code (1 when a part
+/// failed after the indentation test).
+pub(crate) struct StudyDone {
+    pub summary: DomeSummary,
+    pub files: Vec<PathBuf>,
+    pub code: i32,
+}
+
+/// Runs the indentation test (and the pneumatic test) and writes the result files into `out`.
+/// `Ok(None)`: the study failed (the message is already on stderr); `Err`: invalid input.
+pub(crate) fn run_study(
+    cell: &DomeCell,
+    args: &DomeArgs,
+    pneumatic: bool,
+    out: &Path,
+) -> Result<Option<StudyDone>> {
     let (json, quiet, solid) = (args.json, args.quiet, args.element == ElementArg::Solid);
     // StudyError's Display already holds the whole message (no source chain in the output)
     cell.validate(pneumatic).map_err(|e| anyhow!("{e}"))?;
@@ -257,13 +295,13 @@ fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Resul
     bar.finish_and_clear();
     let result = match result {
         Ok(r) => r,
-        Err(e) => return study_error(e),
+        Err(e) => return study_error(e).map(|_| None),
     };
     let mut files = match report::write_indentation(&result, cell, out) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: writing results to {}: {e}", out.display());
-            return Ok(1);
+            return Ok(None);
         }
     };
     let mut summary = DomeSummary::from_indentation(&result, cell);
@@ -306,18 +344,11 @@ fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Resul
             code = 1;
         }
     }
-    if json {
-        println!("{}", manta_output::to_json_pretty(&summary));
-        if !summary.completed() {
-            eprintln!(
-                "note: the indentation path ended early ({})",
-                summary.termination
-            );
-        }
-    } else {
-        print_summary(&summary, &files, out);
-    }
-    Ok(code)
+    Ok(Some(StudyDone {
+        summary,
+        files,
+        code,
+    }))
 }
 
 fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {

@@ -3,6 +3,7 @@
 mod bench;
 mod crosscheck;
 mod dome;
+mod dome_convergence;
 mod dome_dynamic;
 mod dome_map;
 mod export_inp;
@@ -61,6 +62,9 @@ enum DomeSub {
     /// Snap dynamics: pressure pulse, hold, venting and ring-down (or --quasi-static); CSV,
     /// PNG plots, a ParaView animation and a JSON summary.
     Dynamic(Box<dome_dynamic::DynamicArgs>),
+    /// Mesh convergence: the study on a sequence of element sizes, the change of the peak
+    /// force, zero crossings and inversion pressure from mesh to mesh (CSV, JSON, PNG; resumable).
+    Convergence(dome_convergence::ConvergenceArgs),
 }
 
 #[derive(clap::Args)]
@@ -88,6 +92,10 @@ fn main() {
             sub: Some(DomeSub::Dynamic(d)),
             ..
         }) => dome_dynamic::run(&d),
+        Command::Dome(DomeCommand {
+            sub: Some(DomeSub::Convergence(c)),
+            ..
+        }) => dome_convergence::run(&c),
         Command::Modes(args) => modes::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),

@@ -2,6 +2,7 @@
 
 pub mod cell;
 pub mod classify;
+pub mod convergence;
 pub mod dynamic;
 pub mod indentable;
 pub mod indentation;
