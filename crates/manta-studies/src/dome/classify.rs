@@ -89,7 +89,7 @@ pub fn curve_features(
         }
     }
     if let Some(p) = peak_index {
-        out.peak = Some((displacement[p], force[p]));
+        out.peak = Some(refine_extremum(displacement, force, p, breaks));
         // minimum after the peak, up to the inverted crossing if any
         let end = out
             .inverted_crossing
@@ -99,9 +99,37 @@ pub fn curve_features(
         let m = (p..end)
             .min_by(|&a, &b| force[a].total_cmp(&force[b]))
             .unwrap_or(p);
-        out.minimum = Some((displacement[m], force[m]));
+        out.minimum = Some(refine_extremum(displacement, force, m, breaks));
     }
     out
+}
+
+/// The extremum of the parabola through the samples `k - 1, k, k + 1` when sample `k` is a
+/// discrete extremum between them on one equilibrium branch (displacement strictly monotone,
+/// no jump): removes the step-size quantisation of the peak (error O(step^2) in the force
+/// instead of O(step)). Otherwise the sample itself.
+fn refine_extremum(d: &[f64], f: &[f64], k: usize, breaks: &[usize]) -> (f64, f64) {
+    let sample = (d[k], f[k]);
+    if k == 0 || k + 1 >= d.len().min(f.len()) || breaks.contains(&k) || breaks.contains(&(k + 1)) {
+        return sample;
+    }
+    let (x0, x1, x2) = (d[k - 1], d[k], d[k + 1]);
+    let (y0, y1, y2) = (f[k - 1], f[k], f[k + 1]);
+    let extremum = (y1 >= y0 && y1 >= y2) || (y1 <= y0 && y1 <= y2);
+    if !(extremum && ((x0 < x1 && x1 < x2) || (x0 > x1 && x1 > x2))) {
+        return sample;
+    }
+    // Newton divided differences: F = y0 + a (x - x0) + b (x - x0)(x - x1)
+    let a = (y1 - y0) / (x1 - x0);
+    let b = ((y2 - y1) / (x2 - x1) - a) / (x2 - x0);
+    if b == 0.0 || !b.is_finite() {
+        return sample;
+    }
+    let x = 0.5 * (x0 + x1) - a / (2.0 * b);
+    if !((x - x0) * (x - x2) <= 0.0) {
+        return sample;
+    }
+    (x, y0 + a * (x - x0) + b * (x - x0) * (x - x1))
 }
 
 /// Stability class of a dome.
@@ -192,6 +220,28 @@ mod tests {
             Classification::Inconclusive
         );
         assert_eq!(classify(&c, None, false), Classification::Inconclusive);
+    }
+
+    #[test]
+    fn peak_and_minimum_are_refined_between_samples() {
+        // F = x (x - 3)(x - 7) sampled every 0.25: the exact maximum is at
+        // x = (20 - sqrt(148)) / 6, the minimum at (20 + sqrt(148)) / 6
+        let f = |x: f64| x * (x - 3.0) * (x - 7.0);
+        let d: Vec<f64> = (0..=36).map(|k| k as f64 * 0.25).collect();
+        let v: Vec<f64> = d.iter().map(|&x| f(x)).collect();
+        let c = curve_features(&d, &v, 1e-3, &[]);
+        let xmax = (20.0 - 148f64.sqrt()) / 6.0;
+        let xmin = (20.0 + 148f64.sqrt()) / 6.0;
+        let (dp, fp) = c.peak.unwrap();
+        let (dm, fm) = c.minimum.unwrap();
+        // the samples alone are off by up to 0.125 in d
+        assert!((dp - xmax).abs() < 0.01, "peak at {dp}, exact {xmax}");
+        assert!((fp - f(xmax)).abs() < 1e-3 * f(xmax).abs(), "{fp}");
+        assert!((dm - xmin).abs() < 0.01, "minimum at {dm}, exact {xmin}");
+        assert!((fm - f(xmin)).abs() < 1e-3 * f(xmin).abs(), "{fm}");
+        // next to a jump the sample is kept
+        let c = curve_features(&d, &v, 1e-3, &[6]);
+        assert_eq!(c.peak.unwrap().0, 1.25);
     }
 
     #[test]
