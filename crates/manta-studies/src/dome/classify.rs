@@ -126,7 +126,7 @@ fn refine_extremum(d: &[f64], f: &[f64], k: usize, breaks: &[usize]) -> (f64, f6
         return sample;
     }
     let x = 0.5 * (x0 + x1) - a / (2.0 * b);
-    if !((x - x0) * (x - x2) <= 0.0) {
+    if (x - x0) * (x - x2) > 0.0 || x.is_nan() {
         return sample;
     }
     (x, y0 + a * (x - x0) + b * (x - x0) * (x - x1))
