@@ -59,6 +59,8 @@ pub struct MaterialDef {
     pub elastic: Option<(f64, f64)>,
     /// tonne/mm^3 from *DENSITY.
     pub density: Option<f64>,
+    /// Rayleigh coefficients `(alpha 1/s, beta s)` from `*DAMPING, ALPHA=, BETA=`.
+    pub damping: Option<(f64, f64)>,
     pub at: Option<Location>,
 }
 
@@ -177,12 +179,17 @@ pub enum Procedure {
         kind: StaticKind,
         period: f64,
     },
+    /// Implicit dynamics: initial increment, time period, minimum and maximum increment
+    /// (0: not given), fixed increments (`DIRECT`), the HHT parameter `ALPHA` (-1/3..0) and
+    /// whether `APPLICATION=QUASI-STATIC` asked for strong numerical dissipation.
     Dynamic {
         dt0: f64,
         period: f64,
         dt_min: f64,
         dt_max: f64,
         direct: bool,
+        alpha: f64,
+        quasi_static: bool,
     },
     Frequency {
         count: usize,
@@ -206,6 +213,9 @@ pub struct NodeOutput {
 pub struct Step {
     pub name: String,
     pub nlgeom: bool,
+    /// `*STEP, AMPLITUDE=STEP` (`Some(true)`) or `RAMP` (`Some(false)`); `None`: the
+    /// procedure's default (ramp in `*STATIC`, step in `*DYNAMIC`, as CalculiX does).
+    pub step_amplitude: Option<bool>,
     pub max_increments: usize,
     pub procedure: Option<Procedure>,
     pub boundaries: Vec<Boundary>,
@@ -234,6 +244,9 @@ pub struct Deck {
     pub shell_sections: Vec<ShellSection>,
     pub solid_sections: Vec<SolidSection>,
     pub amplitudes: BTreeMap<String, Amplitude>,
+    /// `*SURFACE, TYPE=ELEMENT`: name -> (element or element set, face label `S1`..`S4`,
+    /// `SPOS` or `SNEG`).
+    pub surfaces: BTreeMap<String, Vec<(Target, String)>>,
     /// Model-level `*BOUNDARY` (before the first step): in force in every step.
     pub initial_boundaries: Vec<Boundary>,
     pub steps: Vec<Step>,

@@ -8,6 +8,7 @@
 pub mod build_shell;
 pub mod build_solid;
 pub mod deck;
+pub mod dynamic;
 pub mod history;
 pub mod lexer;
 pub mod parse;

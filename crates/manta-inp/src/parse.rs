@@ -1,11 +1,14 @@
 //! Cards to [`Deck`]. Supported keywords:
 //!
 //! model data: *HEADING, *NODE, *ELEMENT (S3/S3R/STRI3, S4/S4R, S6, C3D10), *NSET and *ELSET
-//! (ids, set names, GENERATE), *MATERIAL, *ELASTIC (isotropic), *DENSITY, *SHELL SECTION,
-//! *SOLID SECTION, *AMPLITUDE, *BOUNDARY, *INCLUDE (in the lexer);
-//! history data: *STEP (NLGEOM, INC, NAME), *STATIC (automatic, DIRECT, RIKS), *DYNAMIC,
-//! *FREQUENCY, *BOUNDARY (DOF ranges, ENCASTRE, PINNED, XSYMM/YSYMM/ZSYMM, values, AMPLITUDE,
-//! OP), *CLOAD, *DLOAD (P, P1-P4, GRAV), *NODE PRINT / *NODE FILE (U, RF), *EL PRINT / *EL FILE
+//! (ids, set names, GENERATE), *MATERIAL, *ELASTIC (isotropic), *DENSITY, *DAMPING (Rayleigh
+//! ALPHA, BETA), *SHELL SECTION, *SOLID SECTION, *AMPLITUDE, *SURFACE (TYPE=ELEMENT: faces
+//! S1-S4 of solids, SPOS/SNEG of shells), *BOUNDARY, *INCLUDE (in the lexer);
+//! history data: *STEP (NLGEOM, INC, NAME, AMPLITUDE=RAMP|STEP), *STATIC (automatic, DIRECT,
+//! RIKS), *DYNAMIC (automatic, DIRECT, ALPHA, APPLICATION), *FREQUENCY, *BOUNDARY (DOF ranges,
+//! ENCASTRE, PINNED, XSYMM/YSYMM/ZSYMM, values, AMPLITUDE, OP), *CLOAD, *DLOAD (P, P1-P4,
+//! GRAV), *DSLOAD (P on a *SURFACE, stored as the equivalent *DLOAD entries), *NODE PRINT /
+//! *NODE FILE (U, RF), *EL PRINT / *EL FILE
 //! (recorded, not written), *END STEP.
 //! Keywords that do not change the solution (*PREPRINT, *RESTART, *OUTPUT, ...) are warnings;
 //! every other keyword is an error naming it and its line.
@@ -486,6 +489,64 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                     mat.density = Some(rho);
                 }
             }
+            "DAMPING" if !in_step => {
+                only_params(card, &["ALPHA", "BETA", "COMPOSITE", "STRUCTURAL"])?;
+                let Some(m) = material.as_ref() else {
+                    return Err(card.error("must follow *MATERIAL"));
+                };
+                if card.has("COMPOSITE") || card.has("STRUCTURAL") {
+                    return Err(card.error(
+                        "only Rayleigh damping (ALPHA, BETA) is supported; COMPOSITE and STRUCTURAL damping are not",
+                    ));
+                }
+                let coefficient = |name: &str| -> Result<f64, InpError> {
+                    match card.value(name)? {
+                        None => Ok(0.0),
+                        Some(v) => v
+                            .trim()
+                            .replace(['d', 'D'], "e")
+                            .parse::<f64>()
+                            .ok()
+                            .filter(|x| x.is_finite() && *x >= 0.0)
+                            .ok_or_else(|| {
+                                card.error(format!("{name}={v}: expected a number >= 0"))
+                            }),
+                    }
+                };
+                let (a, b) = (coefficient("ALPHA")?, coefficient("BETA")?);
+                deck.materials
+                    .get_mut(m)
+                    .expect("current material exists")
+                    .damping = Some((a, b));
+            }
+            "SURFACE" if !in_step => {
+                only_params(card, &["NAME", "TYPE"])?;
+                if let Some(t) = card.value("TYPE")? {
+                    if !t.eq_ignore_ascii_case("ELEMENT") {
+                        return Err(card.error(format!(
+                            "TYPE={t} is not supported (element-face surfaces, TYPE=ELEMENT, only)"
+                        )));
+                    }
+                }
+                let name = upper(card.required("NAME")?);
+                let mut faces = Vec::new();
+                for line in &card.data {
+                    let label = line.fields.get(1).map(|f| upper(f)).unwrap_or_default();
+                    if !matches!(label.as_str(), "S1" | "S2" | "S3" | "S4" | "SPOS" | "SNEG") {
+                        return Err(card.data_error(
+                            line,
+                            format!(
+                                "face label '{label}' is not supported (S1-S4 of C3D10, SPOS or SNEG of shells)"
+                            ),
+                        ));
+                    }
+                    faces.push((target(&line.fields[0]), label));
+                }
+                if faces.is_empty() {
+                    return Err(card.error("surface has no faces"));
+                }
+                deck.surfaces.entry(name).or_default().extend(faces);
+            }
             "SHELL SECTION" if !in_step => {
                 only_params(
                     card,
@@ -594,12 +655,16 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                 if card.has("PERTURBATION") {
                     return Err(card.error("PERTURBATION steps are not supported"));
                 }
-                if card
-                    .value("AMPLITUDE")?
-                    .is_some_and(|a| !a.eq_ignore_ascii_case("RAMP"))
-                {
-                    return Err(card.error("only AMPLITUDE=RAMP is supported on *STEP"));
-                }
+                let step_amplitude = match card.value("AMPLITUDE")?.map(upper) {
+                    None => None,
+                    Some(a) if a == "RAMP" => Some(false),
+                    Some(a) if a == "STEP" => Some(true),
+                    Some(a) => {
+                        return Err(
+                            card.error(format!("AMPLITUDE={a} on *STEP: expected RAMP or STEP"))
+                        )
+                    }
+                };
                 let nlgeom = match card.param("NLGEOM") {
                     None => false,
                     Some(None) => true,
@@ -626,6 +691,7 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                         .map(|s| s.to_string())
                         .unwrap_or_else(|| format!("Step-{}", deck.steps.len() + 1)),
                     nlgeom,
+                    step_amplitude,
                     max_increments,
                     procedure: None,
                     boundaries: Vec::new(),
@@ -648,6 +714,34 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                     "STATIC" => parse_static(card)?,
                     "DYNAMIC" => {
                         only_params(card, &["DIRECT", "ALPHA", "EXPLICIT", "APPLICATION"])?;
+                        if card.has("EXPLICIT") {
+                            return Err(card.error(
+                                "EXPLICIT dynamics is not supported (manta integrates implicitly: drop EXPLICIT)",
+                            ));
+                        }
+                        let application = card.value("APPLICATION")?.map(upper);
+                        let (default_alpha, quasi_static) = match application.as_deref() {
+                            None | Some("TRANSIENT FIDELITY") => (-0.05, false),
+                            Some("MODERATE DISSIPATION") => (-0.41, false),
+                            Some("QUASI-STATIC") => (-1.0 / 3.0, true),
+                            Some(a) => return Err(card.error(format!(
+                                "APPLICATION={a}: expected TRANSIENT FIDELITY, MODERATE DISSIPATION or QUASI-STATIC"
+                            ))),
+                        };
+                        let alpha = match card.value("ALPHA")? {
+                            None => default_alpha,
+                            Some(v) => v
+                                .trim()
+                                .replace(['d', 'D'], "e")
+                                .parse::<f64>()
+                                .ok()
+                                .filter(|a| (-1.0 / 3.0 - 1e-12..=0.0).contains(a))
+                                .ok_or_else(|| {
+                                    card.error(format!(
+                                        "ALPHA={v}: the HHT parameter must be a number in [-1/3, 0]"
+                                    ))
+                                })?,
+                        };
                         let line = card
                             .data
                             .first()
@@ -665,6 +759,8 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                             dt_min: num(card, line, 2, "minimum increment")?,
                             dt_max: num(card, line, 3, "maximum increment")?,
                             direct: card.has("DIRECT"),
+                            alpha,
+                            quasi_static,
                         }
                     }
                     _ => {
@@ -766,6 +862,52 @@ fn parse_cards(cards: Vec<Card>) -> Result<Deck, InpError> {
                         amplitude: amplitude.clone(),
                         at: line.at.clone(),
                     });
+                }
+            }
+            "DSLOAD" if in_step => {
+                only_params(card, &["OP", "AMPLITUDE"])?;
+                let amplitude = amplitude_param(card, &deck)?;
+                let s = step.as_mut().expect("in step");
+                s.dload_reset |= card
+                    .value("OP")?
+                    .is_some_and(|o| o.eq_ignore_ascii_case("NEW"));
+                for line in &card.data {
+                    let name = line.fields.first().map(|f| upper(f)).unwrap_or_default();
+                    let Some(faces) = deck.surfaces.get(&name) else {
+                        return Err(card.data_error(
+                            line,
+                            format!("surface '{name}' is not defined (define it with *SURFACE before the steps)"),
+                        ));
+                    };
+                    let label = line.fields.get(1).map(|f| upper(f)).unwrap_or_default();
+                    if label != "P" {
+                        return Err(card.data_error(
+                            line,
+                            format!("load type '{label}' is not supported on *DSLOAD (P only)"),
+                        ));
+                    }
+                    let magnitude = num(card, line, 2, "load magnitude")?;
+                    // a shell's positive face SPOS takes P as *DLOAD P does (pushing against
+                    // the normal); SNEG pushes the other way
+                    for (t, face) in faces {
+                        let (kind, sign) = match face.as_str() {
+                            "SPOS" => (DLoadKind::Pressure { face: None }, 1.0),
+                            "SNEG" => (DLoadKind::Pressure { face: None }, -1.0),
+                            f => (
+                                DLoadKind::Pressure {
+                                    face: Some((f.as_bytes()[1] - b'0') as usize),
+                                },
+                                1.0,
+                            ),
+                        };
+                        s.dloads.push(DLoad {
+                            target: t.clone(),
+                            kind,
+                            magnitude: sign * magnitude,
+                            amplitude: amplitude.clone(),
+                            at: line.at.clone(),
+                        });
+                    }
                 }
             }
             "NODE PRINT" | "NODE FILE" if in_step => {

@@ -11,14 +11,15 @@
 //! become prescribed in it (an error says so). Reactions follow ABAQUS: `RF = f_int - f_ext` at
 //! fixed DOFs (the force the support applies), zero elsewhere. `*FREQUENCY` computes natural
 //! frequencies (consistent mass, shift-invert, `manta_dynamics::natural_frequencies`) about
-//! the state at the start of the step and leaves that state to the next step; `*DYNAMIC` is
-//! reported as not executed.
+//! the state at the start of the step and leaves that state to the next step. `*DYNAMIC`
+//! integrates the equations of motion in time ([`crate::dynamic`]) from the state and velocity
+//! reached; its increments are printed as those of a static step.
 
 use std::collections::BTreeMap;
 
 use std::collections::HashMap;
 
-use manta_dynamics::{natural_frequencies, Mass, ModeOptions};
+use manta_dynamics::{natural_frequencies, DynamicProblem, Mass, ModeOptions};
 use manta_model::solid::{boundary_faces, tet10::FACES, SolidModel};
 use manta_model::ShellModel;
 use manta_solvers::{
@@ -30,6 +31,7 @@ use serde::Serialize;
 use crate::build_shell::build_shell_step;
 use crate::build_solid::build_solid_step;
 use crate::deck::{Deck, NodeOutput, Procedure, StaticKind};
+use crate::dynamic::dynamic_step;
 use crate::InpError;
 
 /// One printed node at one increment.
@@ -59,6 +61,13 @@ pub struct StepReport {
     pub message: Option<String>,
     #[serde(rename = "frequencies_Hz", skip_serializing_if = "Option::is_none")]
     pub frequencies_hz: Option<Vec<f64>>,
+    /// `*DYNAMIC`: largest relative energy-balance error `|T + U - W + D - E0| / scale` over
+    /// the step (manta-dynamics' audit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_balance_error: Option<f64>,
+    /// `*DYNAMIC`: scheme, increments accepted / rejected / cut, Newton iterations.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integration: Option<String>,
 }
 
 /// Displacement state of one converged increment (for VTU series).
@@ -136,7 +145,13 @@ pub struct SetSummary {
 }
 
 /// Load factor as a function of step time.
-fn load_factor(deck: &Deck, amplitude: &Option<String>, t: f64, period: f64, total0: f64) -> f64 {
+pub(crate) fn load_factor(
+    deck: &Deck,
+    amplitude: &Option<String>,
+    t: f64,
+    period: f64,
+    total0: f64,
+) -> f64 {
     match amplitude {
         None => t / period,
         Some(name) => {
@@ -166,6 +181,14 @@ pub trait DeckModel: Problem {
     fn is_fixed(&self) -> &[bool];
     /// Consistent mass (tonne) on the tangent's pattern.
     fn mass(&self) -> Mass;
+    /// Strain energy (mJ) for the energy audit of dynamic steps.
+    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64>;
+}
+
+impl DynamicProblem for dyn DeckModel {
+    fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
+        self.strain_energy_at(u, lambda)
+    }
 }
 
 impl DeckModel for ShellModel {
@@ -181,6 +204,9 @@ impl DeckModel for ShellModel {
     fn mass(&self) -> Mass {
         Mass::Consistent(self.consistent_mass())
     }
+    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64> {
+        self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
+    }
 }
 
 impl DeckModel for SolidModel {
@@ -195,6 +221,9 @@ impl DeckModel for SolidModel {
     }
     fn mass(&self) -> Mass {
         Mass::Consistent(self.consistent_mass())
+    }
+    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64> {
+        self.strain_energy(u, lambda).ok()
     }
 }
 
@@ -347,25 +376,12 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
         wall_s: 0.0,
     };
     let mut u_state: Option<Vec<f64>> = None;
+    // velocity at the end of a *DYNAMIC step (a static step ends at rest)
+    let mut v_state: Option<Vec<f64>> = None;
     let mut total_time = 0.0;
     for (k, step) in deck.steps.iter().enumerate() {
         let procedure = step.procedure.clone().expect("parser requires a procedure");
         let name = procedure_name(&procedure).to_string();
-        if let Procedure::Dynamic { .. } = procedure {
-            result.steps.push(StepReport {
-                name: step.name.clone(),
-                procedure: name,
-                completed: false,
-                increments: 0,
-                final_time: 0.0,
-                message: Some(format!(
-                    "{}: *DYNAMIC step not executed: implicit dynamics of decks is not available in this build of manta solve (manta dome-dynamic runs the dome's)",
-                    step.at
-                )),
-                frequencies_hz: None,
-            });
-            break;
-        }
         if let Procedure::Frequency { count, shift } = procedure {
             let mut build = build_step(deck, k)?;
             result.warnings.append(&mut build.warnings);
@@ -383,6 +399,8 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                 final_time: 0.0,
                 message: None,
                 frequencies_hz: Some(frequencies),
+                energy_balance_error: None,
+                integration: None,
             });
             // a perturbation step: the next step starts from the same base state
             continue;
@@ -403,63 +421,90 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                 u0[d]
             )));
         }
-        let Procedure::Static { kind, period } = procedure else {
-            unreachable!()
-        };
-        let amplitude = build.amplitude.clone();
-        let riks = matches!(kind, StaticKind::Riks { .. });
-        if riks && amplitude.is_some() {
-            return Err(InpError::at(
-                &step.at,
-                "STEP",
-                "a Riks step takes no AMPLITUDE",
-            ));
-        }
         // converged (time, lambda, u) of the step
         let mut points: Vec<(f64, f64, Vec<f64>)> = Vec::new();
         let mut message = None;
         let mut completed = true;
-        if !step.nlgeom {
-            if riks {
+        let mut energy_balance_error = None;
+        let mut integration = None;
+        if let Procedure::Dynamic { .. } = procedure {
+            let o = dynamic_step(
+                deck,
+                k,
+                &mut build,
+                &u0,
+                v_state.as_deref(),
+                total_time,
+                &mut result.warnings,
+            )?;
+            points = o.points;
+            message = o.message;
+            completed = o.completed;
+            energy_balance_error = Some(o.energy_balance_error);
+            integration = Some(o.summary);
+            v_state = Some(o.velocity);
+        } else {
+            v_state = None;
+            let Procedure::Static { kind, period } = procedure else {
+                unreachable!()
+            };
+            if step.step_amplitude == Some(true) {
                 return Err(InpError::at(
                     &step.at,
                     "STEP",
-                    "RIKS needs NLGEOM (a linear analysis has no load path to follow)",
+                    "AMPLITUDE=STEP in a *STATIC step is not supported (static loads are ramped or follow an *AMPLITUDE)",
                 ));
             }
-            let err = |e: manta_solvers::SolveError| {
-                InpError::Model(format!("step {}: linear solve failed: {e}", step.name))
-            };
-            let ua = linear_response(&mut *build.model, 0.0).map_err(err)?;
-            let ub = linear_response(&mut *build.model, 1.0).map_err(err)?;
-            let dt = match kind {
-                StaticKind::Direct { dt } => dt,
-                StaticKind::Automatic { dt0, .. } => dt0,
-                StaticKind::Riks { .. } => unreachable!(),
-            };
-            let mut t = 0.0;
-            while t < period * (1.0 - 1e-12) {
-                t = (t + dt).min(period);
-                let l = load_factor(deck, &amplitude, t, period, total_time);
-                let u: Vec<f64> = ua.iter().zip(&ub).map(|(a, b)| a + l * (b - a)).collect();
-                points.push((t, l, u));
+            let amplitude = build.amplitude.clone();
+            let riks = matches!(kind, StaticKind::Riks { .. });
+            if riks && amplitude.is_some() {
+                return Err(InpError::at(
+                    &step.at,
+                    "STEP",
+                    "a Riks step takes no AMPLITUDE",
+                ));
             }
-        } else {
-            let mut popts = PathOptions {
-                max_steps: step.max_increments,
-                locate_critical: false,
-                probe_limit_points: false,
-                // a deck's displacement-controlled increments may snap to the next
-                // equilibrium, as in ABAQUS/CalculiX (Riks traces the path instead)
-                check_jumps: false,
-                ..PathOptions::default()
-            };
-            popts.newton.max_iter = 25;
-            let stop = |r: &manta_solvers::PathResult,
-                        lambda_goal: f64,
-                        got: f64|
-             -> Option<String> {
-                match &r.termination {
+            if !step.nlgeom {
+                if riks {
+                    return Err(InpError::at(
+                        &step.at,
+                        "STEP",
+                        "RIKS needs NLGEOM (a linear analysis has no load path to follow)",
+                    ));
+                }
+                let err = |e: manta_solvers::SolveError| {
+                    InpError::Model(format!("step {}: linear solve failed: {e}", step.name))
+                };
+                let ua = linear_response(&mut *build.model, 0.0).map_err(err)?;
+                let ub = linear_response(&mut *build.model, 1.0).map_err(err)?;
+                let dt = match kind {
+                    StaticKind::Direct { dt } => dt,
+                    StaticKind::Automatic { dt0, .. } => dt0,
+                    StaticKind::Riks { .. } => unreachable!(),
+                };
+                let mut t = 0.0;
+                while t < period * (1.0 - 1e-12) {
+                    t = (t + dt).min(period);
+                    let l = load_factor(deck, &amplitude, t, period, total_time);
+                    let u: Vec<f64> = ua.iter().zip(&ub).map(|(a, b)| a + l * (b - a)).collect();
+                    points.push((t, l, u));
+                }
+            } else {
+                let mut popts = PathOptions {
+                    max_steps: step.max_increments,
+                    locate_critical: false,
+                    probe_limit_points: false,
+                    // a deck's displacement-controlled increments may snap to the next
+                    // equilibrium, as in ABAQUS/CalculiX (Riks traces the path instead)
+                    check_jumps: false,
+                    ..PathOptions::default()
+                };
+                popts.newton.max_iter = 25;
+                let stop = |r: &manta_solvers::PathResult,
+                            lambda_goal: f64,
+                            got: f64|
+                 -> Option<String> {
+                    match &r.termination {
                     Termination::NotConverged { step: s, lambda, residual_norm, reason } => Some(format!(
                         "increment {s} did not converge at load factor {lambda:.6} (residual {residual_norm:.3e} N): {reason}; last converged load factor {got:.6}"
                     )),
@@ -470,121 +515,125 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                     Termination::CriticalPoint { .. } => Some(format!("stopped at a critical point at load factor {got:.6}")),
                     _ => None,
                 }
-            };
-            match kind {
-                StaticKind::Riks {
-                    initial,
-                    period: arc_period,
-                    min,
-                    max,
-                    max_lpf,
-                } => {
-                    let u_lin = linear_response(&mut *build.model, 1.0)
-                        .map_err(|e| InpError::Model(format!("step {}: {e}", step.name)))?;
-                    let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
-                    let control = PathControl::ArcLength {
-                        initial_step: initial / arc_period * scale,
-                        min_step: min / arc_period * scale,
-                        max_step: max / arc_period * scale,
-                        kind: ArcLengthKind::Cylindrical,
-                    };
-                    let goal = max_lpf.unwrap_or(f64::INFINITY);
-                    popts.lambda_max = goal;
-                    let mut seen = Vec::new();
-                    let r = trace_path(&mut *build.model, &u0, 0.0, control, &popts, &mut |p| {
-                        seen.push((p.lambda, p.lambda, p.u.clone()));
-                        StepDecision::Continue
-                    });
-                    points = seen.into_iter().skip(1).collect();
-                    let got = points.last().map_or(0.0, |p| p.1);
-                    message = stop(&r, goal, got).filter(|_| {
-                        max_lpf.is_some() || !matches!(r.termination, Termination::MaxSteps)
-                    });
-                    if max_lpf.is_none() && matches!(r.termination, Termination::MaxSteps) {
-                        message = None;
+                };
+                match kind {
+                    StaticKind::Riks {
+                        initial,
+                        period: arc_period,
+                        min,
+                        max,
+                        max_lpf,
+                    } => {
+                        let u_lin = linear_response(&mut *build.model, 1.0)
+                            .map_err(|e| InpError::Model(format!("step {}: {e}", step.name)))?;
+                        let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
+                        let control = PathControl::ArcLength {
+                            initial_step: initial / arc_period * scale,
+                            min_step: min / arc_period * scale,
+                            max_step: max / arc_period * scale,
+                            kind: ArcLengthKind::Cylindrical,
+                        };
+                        let goal = max_lpf.unwrap_or(f64::INFINITY);
+                        popts.lambda_max = goal;
+                        let mut seen = Vec::new();
+                        let r =
+                            trace_path(&mut *build.model, &u0, 0.0, control, &popts, &mut |p| {
+                                seen.push((p.lambda, p.lambda, p.u.clone()));
+                                StepDecision::Continue
+                            });
+                        points = seen.into_iter().skip(1).collect();
+                        let got = points.last().map_or(0.0, |p| p.1);
+                        message = stop(&r, goal, got).filter(|_| {
+                            max_lpf.is_some() || !matches!(r.termination, Termination::MaxSteps)
+                        });
+                        if max_lpf.is_none() && matches!(r.termination, Termination::MaxSteps) {
+                            message = None;
+                        }
+                        completed = message.is_none();
                     }
-                    completed = message.is_none();
-                }
-                StaticKind::Direct { .. } | StaticKind::Automatic { .. } if amplitude.is_none() => {
-                    let (step_l, adaptive) = match kind {
-                        StaticKind::Direct { dt } => (dt / period, false),
-                        StaticKind::Automatic { dt0, .. } => (dt0 / period, true),
-                        StaticKind::Riks { .. } => unreachable!(),
-                    };
-                    popts.adaptive = adaptive;
-                    popts.lambda_max = 1.0;
-                    let mut seen = Vec::new();
-                    let r = trace_path(
-                        &mut *build.model,
-                        &u0,
-                        0.0,
-                        PathControl::Load { step: step_l },
-                        &popts,
-                        &mut |p| {
-                            seen.push((p.lambda * period, p.lambda, p.u.clone()));
-                            StepDecision::Continue
-                        },
-                    );
-                    points = seen.into_iter().skip(1).collect();
-                    let got = points.last().map_or(0.0, |p| p.1);
-                    message = stop(&r, 1.0, got);
-                    completed = message.is_none() && got >= 1.0 - 1e-9;
-                }
-                StaticKind::Direct { dt } | StaticKind::Automatic { dt0: dt, .. } => {
-                    // tabular amplitude: one load-control increment per time increment
-                    popts.adaptive = true;
-                    let mut t = 0.0;
-                    let mut u = u0.clone();
-                    let mut l = load_factor(deck, &amplitude, 0.0, period, total_time);
-                    if l != 0.0 {
-                        return Err(InpError::at(&step.at, "STEP", format!("the step's amplitude starts at {l}, not 0; manta needs the changing loads to start from their previous values")));
+                    StaticKind::Direct { .. } | StaticKind::Automatic { .. }
+                        if amplitude.is_none() =>
+                    {
+                        let (step_l, adaptive) = match kind {
+                            StaticKind::Direct { dt } => (dt / period, false),
+                            StaticKind::Automatic { dt0, .. } => (dt0 / period, true),
+                            StaticKind::Riks { .. } => unreachable!(),
+                        };
+                        popts.adaptive = adaptive;
+                        popts.lambda_max = 1.0;
+                        let mut seen = Vec::new();
+                        let r = trace_path(
+                            &mut *build.model,
+                            &u0,
+                            0.0,
+                            PathControl::Load { step: step_l },
+                            &popts,
+                            &mut |p| {
+                                seen.push((p.lambda * period, p.lambda, p.u.clone()));
+                                StepDecision::Continue
+                            },
+                        );
+                        points = seen.into_iter().skip(1).collect();
+                        let got = points.last().map_or(0.0, |p| p.1);
+                        message = stop(&r, 1.0, got);
+                        completed = message.is_none() && got >= 1.0 - 1e-9;
                     }
-                    while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
-                        let t1 = (t + dt).min(period);
-                        let l1 = load_factor(deck, &amplitude, t1, period, total_time);
-                        let dl = l1 - l;
-                        if dl != 0.0 {
-                            let o = PathOptions {
-                                max_steps: 1,
-                                lambda_max: l1.max(l),
-                                lambda_min: l1.min(l),
-                                ..popts
-                            };
-                            let mut got = None;
-                            let r = trace_path(
-                                &mut *build.model,
-                                &u,
-                                l,
-                                PathControl::Load { step: dl },
-                                &o,
-                                &mut |p| {
-                                    if p.step > 0 {
-                                        got = Some(p.u.clone());
+                    StaticKind::Direct { dt } | StaticKind::Automatic { dt0: dt, .. } => {
+                        // tabular amplitude: one load-control increment per time increment
+                        popts.adaptive = true;
+                        let mut t = 0.0;
+                        let mut u = u0.clone();
+                        let mut l = load_factor(deck, &amplitude, 0.0, period, total_time);
+                        if l != 0.0 {
+                            return Err(InpError::at(&step.at, "STEP", format!("the step's amplitude starts at {l}, not 0; manta needs the changing loads to start from their previous values")));
+                        }
+                        while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
+                            let t1 = (t + dt).min(period);
+                            let l1 = load_factor(deck, &amplitude, t1, period, total_time);
+                            let dl = l1 - l;
+                            if dl != 0.0 {
+                                let o = PathOptions {
+                                    max_steps: 1,
+                                    lambda_max: l1.max(l),
+                                    lambda_min: l1.min(l),
+                                    ..popts
+                                };
+                                let mut got = None;
+                                let r = trace_path(
+                                    &mut *build.model,
+                                    &u,
+                                    l,
+                                    PathControl::Load { step: dl },
+                                    &o,
+                                    &mut |p| {
+                                        if p.step > 0 {
+                                            got = Some(p.u.clone());
+                                        }
+                                        StepDecision::Continue
+                                    },
+                                );
+                                match got {
+                                    Some(v) => u = v,
+                                    None => {
+                                        message = stop(&r, l1, l).or(Some(format!(
+                                            "increment at time {t1} did not converge"
+                                        )));
+                                        break;
                                     }
-                                    StepDecision::Continue
-                                },
-                            );
-                            match got {
-                                Some(v) => u = v,
-                                None => {
-                                    message = stop(&r, l1, l).or(Some(format!(
-                                        "increment at time {t1} did not converge"
-                                    )));
-                                    break;
                                 }
                             }
+                            t = t1;
+                            l = l1;
+                            points.push((t, l, u.clone()));
                         }
-                        t = t1;
-                        l = l1;
-                        points.push((t, l, u.clone()));
+                        if message.is_none() && t < period * (1.0 - 1e-12) {
+                            message = Some(format!(
+                                "INC={} increments used at time {t}",
+                                step.max_increments
+                            ));
+                        }
+                        completed = message.is_none();
                     }
-                    if message.is_none() && t < period * (1.0 - 1e-12) {
-                        message = Some(format!(
-                            "INC={} increments used at time {t}",
-                            step.max_increments
-                        ));
-                    }
-                    completed = message.is_none();
                 }
             }
         }
@@ -630,6 +679,8 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
             final_time,
             message,
             frequencies_hz: None,
+            energy_balance_error,
+            integration,
         });
         total_time += final_time;
         if let Some(f) = last_full {

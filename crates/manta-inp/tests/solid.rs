@@ -399,3 +399,84 @@ fn cantilever_frequencies_match_beam_theory() {
     );
     assert!((f[0] - timoshenko).abs() < 0.03 * timoshenko);
 }
+
+/// Mean `u3` of the TIP set at every printed increment of step `step`: `(t, w)`.
+fn tip_history(res: &manta_inp::run::RunResult, step: usize) -> Vec<(f64, f64)> {
+    let mut by_inc: std::collections::BTreeMap<usize, (f64, f64, usize)> = Default::default();
+    for r in res.rows.iter().filter(|r| r.step == step && r.set == "TIP") {
+        let e = by_inc.entry(r.increment).or_insert((r.time, 0.0, 0));
+        e.1 += r.u.unwrap()[2];
+        e.2 += 1;
+    }
+    by_inc
+        .values()
+        .map(|&(t, s, n)| (t, s / n as f64))
+        .collect()
+}
+
+/// Times where `w - level` changes sign from below to above (linear interpolation).
+fn upward_crossings(h: &[(f64, f64)], level: f64) -> Vec<f64> {
+    h.windows(2)
+        .filter(|w| w[0].1 < level && w[1].1 >= level)
+        .map(|w| w[0].0 + (level - w[0].1) / (w[1].1 - w[0].1) * (w[1].0 - w[0].0))
+        .collect()
+}
+
+/// `*DYNAMIC` on the C3D10 cantilever under a tip load applied at once (CalculiX's default in
+/// a dynamic step): the tip oscillates about the static deflection with the period of the
+/// deck's `*FREQUENCY` step and an amplitude close to the static deflection (a step load on a
+/// single dominant mode doubles the deflection), and with ALPHA = 0 (no numerical
+/// dissipation) the energy audit closes.
+#[test]
+fn cantilever_step_load_vibrates_with_the_first_period() {
+    let (l, w, h) = (10.0, 1.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [8, 1, 1]);
+    let tip_nodes = (0..nodes.len())
+        .filter(|&k| (nodes[k][0] - l).abs() < 1e-12)
+        .count();
+    let per_node = -0.01 / tip_nodes as f64;
+    let base = deck_text(&nodes, &tets, l) + "*BOUNDARY\nROOT, 1, 3\n";
+    let freq = run_deck(
+        &parse_str(
+            &(base.clone() + "*STEP\n*FREQUENCY\n1\n*END STEP\n"),
+            "f.inp",
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let f1 = freq.steps[0].frequencies_hz.as_ref().unwrap()[0];
+    let stat = run_deck(&parse_str(&(base.clone() + &format!("*STEP, NLGEOM\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, {per_node:?}\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n")), "s.inp").unwrap()).unwrap();
+    let u_static = tip_history(&stat, 1).last().unwrap().1;
+    let period = 1.0 / f1;
+    let text = base
+        + &format!(
+            "*STEP, NLGEOM, INC=2000\n*DYNAMIC, ALPHA={}\n{:?}, {:?}\n*CLOAD\nTIP, 3, {per_node:?}\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n",
+            "0.",
+            period / 50.0,
+            3.0 * period
+        );
+    let res = run_deck(&parse_str(&text, "dyn.inp").unwrap()).unwrap();
+    let s = &res.steps[0];
+    assert!(s.completed, "{s:?}");
+    let hist = tip_history(&res, 1);
+    // the deflection grows away from 0: crossings of the static level upward are 1 period apart
+    let ups = upward_crossings(
+        &hist.iter().map(|&(t, w)| (t, -w)).collect::<Vec<_>>(),
+        -u_static,
+    );
+    let measured = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    let peak = hist.iter().map(|p| -p.1).fold(0.0f64, f64::max);
+    let energy = s.energy_balance_error.unwrap();
+    println!(
+        "C3D10 cantilever step load: f1 {f1:.3} Hz, period {:.5e} s, measured {measured:.5e} s ({:+.3} %), peak/static {:.4}, energy balance {energy:.2e}, {} increments, {}",
+        period,
+        100.0 * (measured - period) / period,
+        peak / -u_static,
+        s.increments,
+        s.integration.as_deref().unwrap()
+    );
+    assert!(ups.len() >= 3, "{ups:?}");
+    assert!((measured - period).abs() < 0.01 * period);
+    assert!((peak / -u_static - 2.0).abs() < 0.1, "{peak} vs {u_static}");
+    assert!(energy < 1e-3, "{energy}");
+}

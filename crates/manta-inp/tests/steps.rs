@@ -1,5 +1,5 @@
 //! Deck features end to end on a small clamped plate: *INCLUDE, S4 splitting, node print
-//! rows, the reaction balance, and *FREQUENCY reported as not executed with its line.
+//! rows, the reaction balance, *FREQUENCY about a loaded state and *DYNAMIC free vibration.
 
 use manta_inp::{parse_file, parse_str, run::run_deck};
 
@@ -65,26 +65,27 @@ fn include_split_quads_and_reaction_balance() {
 }
 
 /// `*FREQUENCY` after a static step: ascending positive frequencies about the loaded state,
-/// the step leaves the state alone (a later static step continues from it), and `*DYNAMIC`
-/// is reported as not executed with its line.
+/// the step leaves the state alone: a later `*DYNAMIC` step under the same load starts in
+/// equilibrium at rest and stays there.
 #[test]
-fn frequency_step_runs_about_the_base_state_and_dynamic_is_reported() {
-    let text = plate("*STEP\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, -0.01\n*END STEP\n*STEP\n*FREQUENCY\n4\n*END STEP\n*STEP\n*DYNAMIC\n0.001, 0.01\n*END STEP\n");
+fn frequency_step_runs_about_the_base_state_and_dynamics_continue_from_it() {
+    let text = plate("*STEP, NLGEOM\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, -0.01\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n*STEP\n*FREQUENCY\n4\n*END STEP\n*STEP, INC=100\n*DYNAMIC, DIRECT\n1e-5, 1e-4\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n");
     let deck = parse_str(&text, "plate.inp").unwrap();
     let res = run_deck(&deck).unwrap();
-    assert!(res.steps[0].completed && res.steps[1].completed);
+    assert!(res.completed(), "{:?}", res.steps);
     let f = res.steps[1].frequencies_hz.clone().unwrap();
     println!("plate frequencies {f:?} Hz");
     assert_eq!(f.len(), 4);
     assert!(f[0] > 0.0 && f.windows(2).all(|w| w[0] <= w[1]), "{f:?}");
-    let s = &res.steps[2];
-    assert!(!s.completed);
-    let line = text.lines().position(|l| l == "*DYNAMIC").unwrap(); // *STEP is the line before
-    let m = s.message.as_deref().unwrap();
-    assert!(
-        m.contains(&format!("plate.inp:{line}")) && m.contains("*DYNAMIC"),
-        "{m}"
-    );
+    assert_eq!(res.steps[2].increments, 10);
+    assert!(res.warnings.iter().any(|w| w.contains("without NLGEOM")));
+    let w_static = tip_history(&res, 1).last().unwrap().1;
+    let drift = tip_history(&res, 3)
+        .iter()
+        .map(|p| (p.1 - w_static).abs())
+        .fold(0.0f64, f64::max);
+    println!("dynamic step in equilibrium: largest drift {drift:.3e} mm of {w_static:.4e} mm");
+    assert!(drift < 1e-6 * w_static.abs(), "{drift}");
 }
 
 #[test]
@@ -104,4 +105,95 @@ fn unmappable_rotation_and_pressure_errors() {
         .unwrap()
         .to_string();
     assert!(err.contains("follower pressure"), "{err}");
+}
+
+/// Mean `u3` of TIP per printed increment of `step`: `(t, w)`.
+fn tip_history(res: &manta_inp::run::RunResult, step: usize) -> Vec<(f64, f64)> {
+    let mut by_inc: std::collections::BTreeMap<usize, (f64, f64, usize)> = Default::default();
+    for r in res.rows.iter().filter(|r| r.step == step && r.set == "TIP") {
+        let e = by_inc.entry(r.increment).or_insert((r.time, 0.0, 0));
+        e.1 += r.u.unwrap()[2];
+        e.2 += 1;
+    }
+    by_inc
+        .values()
+        .map(|&(t, s, n)| (t, s / n as f64))
+        .collect()
+}
+
+/// Upward zero crossings of `w` (linear interpolation).
+fn upward_zeros(h: &[(f64, f64)]) -> Vec<f64> {
+    h.windows(2)
+        .filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| w[0].0 - w[0].1 / (w[1].1 - w[0].1) * (w[1].0 - w[0].0))
+        .collect()
+}
+
+/// Free vibration of the clamped shell plate: a static step deflects the tip, `*FREQUENCY`
+/// gives the first frequency about that state, and a `*DYNAMIC` step with the load removed
+/// (`OP=NEW`, at once) lets it ring. Undamped (ALPHA = 0): period of the zero crossings equal to
+/// `1 / f1`, the tip swings to the opposite deflection, energy balance closed. With
+/// `*DAMPING, ALPHA=a` the amplitude decays by `exp(-a T / 2)` per period (mass-proportional
+/// Rayleigh damping, `zeta = a / (2 omega)`).
+#[test]
+fn plate_rings_with_the_frequency_of_its_frequency_step() {
+    let run = |damping: f64| {
+        let mut text = plate("*STEP, NLGEOM\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, -0.001\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n*STEP\n*FREQUENCY\n1\n*END STEP\n");
+        if damping > 0.0 {
+            text = text.replace(
+                "*DENSITY\n1e-9\n",
+                &format!("*DENSITY\n1e-9\n*DAMPING, ALPHA={damping:?}\n"),
+            );
+        }
+        let res = run_deck(&parse_str(&text, "plate.inp").unwrap()).unwrap();
+        let f1 = res.steps[1].frequencies_hz.as_ref().unwrap()[0];
+        let period = 1.0 / f1;
+        text.push_str(&format!(
+            "*STEP, NLGEOM, INC=5000\n*DYNAMIC, ALPHA=0\n{:?}, {:?}\n*CLOAD, OP=NEW\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n",
+            period / 50.0,
+            5.0 * period
+        ));
+        let res = run_deck(&parse_str(&text, "plate.inp").unwrap()).unwrap();
+        assert!(res.completed(), "{:?}", res.steps);
+        let w0 = tip_history(&res, 1).last().unwrap().1;
+        (res, period, w0)
+    };
+    let (res, period, w0) = run(0.0);
+    let hist = tip_history(&res, 3);
+    let zeros = upward_zeros(&hist);
+    let measured = (zeros[zeros.len() - 1] - zeros[0]) / (zeros.len() - 1) as f64;
+    let top = hist.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    let s = &res.steps[2];
+    let energy = s.energy_balance_error.unwrap();
+    println!(
+        "shell plate free vibration: period {period:.5e} s (1/f1), measured {measured:.5e} s ({:+.3} %), swing {:.4} of the start deflection, energy balance {energy:.2e}, {}",
+        100.0 * (measured - period) / period,
+        top / -w0,
+        s.integration.as_deref().unwrap()
+    );
+    assert!(zeros.len() >= 4, "{zeros:?}");
+    assert!((measured - period).abs() < 0.01 * period);
+    assert!((top / -w0 - 1.0).abs() < 0.05, "{top} vs {w0}");
+    assert!(energy < 1e-3, "{energy}");
+    // mass-proportional damping: zeta = a / (2 omega) = 2 %
+    let omega = 2.0 * std::f64::consts::PI / period;
+    let a = 0.04 * omega;
+    let (res, period, _) = run(a);
+    let hist = tip_history(&res, 3);
+    // largest upward swing in each period
+    let peaks: Vec<f64> = (0..5)
+        .map(|i| {
+            hist.iter()
+                .filter(|p| p.0 >= i as f64 * period && p.0 < (i + 1) as f64 * period)
+                .map(|p| p.1)
+                .fold(f64::MIN, f64::max)
+        })
+        .collect();
+    let ratio = peaks[3] / peaks[0];
+    let expected = (-a * 3.0 * period / 2.0).exp();
+    println!("damped: peaks {peaks:?}, ratio over 3 periods {ratio:.4}, expected {expected:.4}");
+    assert!(
+        (ratio - expected).abs() < 0.03 * expected,
+        "{ratio} vs {expected}"
+    );
 }
