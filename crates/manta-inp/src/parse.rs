@@ -1046,4 +1046,68 @@ mod tests {
             })
         );
     }
+
+    #[test]
+    fn dynamic_parameters_and_damping() {
+        let dynamic = |params: &str| {
+            SMALL.replace(
+                "*STATIC\n0.1, 1.0",
+                &format!("*DYNAMIC{params}\n1e-3, 0.1, 1e-6, 1e-2"),
+            )
+        };
+        let d = parse_str(&dynamic(", ALPHA=-0.2"), "d.inp").unwrap();
+        assert_eq!(
+            d.steps[0].procedure,
+            Some(Procedure::Dynamic {
+                dt0: 1e-3,
+                period: 0.1,
+                dt_min: 1e-6,
+                dt_max: 1e-2,
+                direct: false,
+                alpha: -0.2,
+                quasi_static: false
+            })
+        );
+        let d = parse_str(&dynamic(", APPLICATION=QUASI-STATIC"), "d.inp").unwrap();
+        assert!(matches!(
+            d.steps[0].procedure,
+            Some(Procedure::Dynamic {
+                quasi_static: true,
+                ..
+            })
+        ));
+        for (params, what) in [
+            (", ALPHA=-0.5", "ALPHA=-0.5"),
+            (", EXPLICIT", "EXPLICIT"),
+            (", APPLICATION=FAST", "APPLICATION=FAST"),
+        ] {
+            let err = parse_str(&dynamic(params), "d.inp")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("d.inp:19: *DYNAMIC") && err.contains(what),
+                "{err}"
+            );
+        }
+        let text = SMALL.replace("*ELASTIC", "*DAMPING, ALPHA=3.5, BETA=1e-6\n*ELASTIC");
+        let d = parse_str(&text, "d.inp").unwrap();
+        assert_eq!(d.materials["STEEL"].damping, Some((3.5, 1e-6)));
+        let err = parse_str(
+            &SMALL.replace("*ELASTIC", "*DAMPING, STRUCTURAL=0.1\n*ELASTIC"),
+            "d.inp",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("*DAMPING") && err.contains("Rayleigh"),
+            "{err}"
+        );
+        let err = parse_str(
+            &SMALL.replace("*STEP, NLGEOM", "*STEP, NLGEOM, AMPLITUDE=SMOOTH"),
+            "d.inp",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("RAMP or STEP"), "{err}");
+    }
 }

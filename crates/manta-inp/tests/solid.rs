@@ -480,3 +480,76 @@ fn cantilever_step_load_vibrates_with_the_first_period() {
     assert!((peak / -u_static - 2.0).abs() < 0.1, "{peak} vs {u_static}");
     assert!(energy < 1e-3, "{energy}");
 }
+
+/// `*DSLOAD` on an element-face `*SURFACE` (element sets per face label S1..S4, and one face
+/// named by its element number) gives exactly the result of the equivalent `*DLOAD Pn` deck
+/// (follower pressure, NLGEOM).
+#[test]
+fn dsload_on_face_surface_equals_dload() {
+    let (l, w, h) = (3.0, 2.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [3, 2, 1]);
+    let faces = manta_model::solid::boundary_faces(&tets);
+    let p = 0.01;
+    let mut base = deck_text(&nodes, &tets, l);
+    let plane = |name: &str, c: usize, v: f64| {
+        let list: Vec<usize> = (0..nodes.len())
+            .filter(|&k| (nodes[k][c] - v).abs() < 1e-12)
+            .collect();
+        format!("*NSET, NSET={name}\n{}\n", ids(&list))
+    };
+    base.push_str(&plane("X0", 0, 0.0));
+    base.push_str(&plane("Y0", 1, 0.0));
+    base.push_str(&plane("Z0", 2, -h));
+    let mut dload = base.clone();
+    let mut dsload = base;
+    let (first, rest) = faces.split_first().unwrap();
+    for f in 0..4 {
+        let list: Vec<usize> = rest.iter().filter(|x| x.1 == f).map(|x| x.0).collect();
+        if !list.is_empty() {
+            dsload.push_str(&format!("*ELSET, ELSET=F{}\n{}\n", f + 1, ids(&list)));
+        }
+    }
+    dsload.push_str(&format!(
+        "*SURFACE, NAME=OUTER, TYPE=ELEMENT\n{}, S{}\n",
+        first.0 + 1,
+        first.1 + 1
+    ));
+    for f in 0..4 {
+        if rest.iter().any(|x| x.1 == f) {
+            dsload.push_str(&format!("F{0}, S{0}\n", f + 1));
+        }
+    }
+    let head = "*BOUNDARY\nX0, XSYMM\nY0, YSYMM\nZ0, ZSYMM\n*STEP, NLGEOM\n*STATIC\n0.5, 1.\n";
+    let tail = "*NODE PRINT, NSET=NALL\nU\n*END STEP\n";
+    dload.push_str(head);
+    dload.push_str("*DLOAD\n");
+    for &(e, f) in &faces {
+        dload.push_str(&format!("{}, P{}, {p:?}\n", e + 1, f + 1));
+    }
+    dload.push_str(tail);
+    dsload.push_str(head);
+    dsload.push_str(&format!("*DSLOAD\nOUTER, P, {p:?}\n{tail}"));
+    let a = run_deck(&parse_str(&dload, "dload.inp").unwrap()).unwrap();
+    let b = run_deck(&parse_str(&dsload, "dsload.inp").unwrap()).unwrap();
+    assert!(a.completed() && b.completed());
+    let (ua, ub) = (&a.last_per_set()["NALL"].u, &b.last_per_set()["NALL"].u);
+    let diff = ua
+        .iter()
+        .zip(ub)
+        .flat_map(|(x, y)| (1..4).map(move |c| (x[c] - y[c]).abs()))
+        .fold(0.0f64, f64::max);
+    let size = ua.iter().map(|x| x[1].abs()).fold(0.0f64, f64::max);
+    println!("*DSLOAD vs *DLOAD on C3D10 faces: max |du| {diff:.3e} mm of {size:.3e} mm");
+    assert!(size > 0.0 && diff <= 1e-12 * size, "{diff}");
+    // a surface that is not defined, and a label the surface does not take
+    let e = parse_str(&dsload.replace("OUTER, P,", "INNER, P,"), "x.inp")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("*DSLOAD") && e.contains("INNER"), "{e}");
+    let e = parse_str(&dsload.replace("F1, S1\n", "F1, S7\n"), "x.inp")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("*SURFACE") && e.contains("S7"), "{e}");
+}

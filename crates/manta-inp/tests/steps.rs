@@ -197,3 +197,33 @@ fn plate_rings_with_the_frequency_of_its_frequency_step() {
         "{ratio} vs {expected}"
     );
 }
+
+/// `*DSLOAD` on a shell `*SURFACE`: SPOS equals `*DLOAD P` on the same elements, SNEG pushes the
+/// other way (linear step: exactly the negative).
+#[test]
+fn dsload_on_shell_faces_equals_dload() {
+    let tip = |step: &str| {
+        let res = run_deck(&parse_str(&plate(step), "p.inp").unwrap()).unwrap();
+        assert!(res.completed(), "{:?}", res.steps);
+        res.last_per_set()["TIP"].u.clone()
+    };
+    let print = "*NODE PRINT, NSET=TIP\nU\n*END STEP\n";
+    let a = tip(&format!(
+        "*STEP\n*STATIC\n1., 1.\n*DLOAD\nPLATE, P, 1e-4\n{print}"
+    ));
+    let surface = |side: &str| {
+        format!("*SURFACE, NAME=TOP\nPLATE, {side}\n*STEP\n*STATIC\n1., 1.\n*DSLOAD\nTOP, P, 1e-4\n{print}")
+    };
+    let b = tip(&surface("SPOS"));
+    let c = tip(&surface("SNEG"));
+    let (mut same, mut opposite, mut size) = (0.0f64, 0.0f64, 0.0f64);
+    for ((x, y), z) in a.iter().zip(&b).zip(&c) {
+        for k in 1..4 {
+            same = same.max((x[k] - y[k]).abs());
+            opposite = opposite.max((x[k] + z[k]).abs());
+            size = size.max(x[k].abs());
+        }
+    }
+    println!("shell *DSLOAD: SPOS vs *DLOAD {same:.3e}, SNEG vs -*DLOAD {opposite:.3e} (tip {size:.3e} mm)");
+    assert!(size > 0.0 && same <= 1e-12 * size && opposite <= 1e-9 * size);
+}
