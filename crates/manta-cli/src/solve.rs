@@ -138,6 +138,12 @@ pub fn run(args: &SolveArgs) -> Result<i32> {
             if let Some(f) = &s.frequencies_hz {
                 println!("  frequencies (Hz): {f:?}");
             }
+            if let Some(i) = &s.integration {
+                println!(
+                    "  {i}; energy balance error {:.2e} (relative)",
+                    s.energy_balance_error.unwrap_or(f64::NAN)
+                );
+            }
         }
         for (set, s) in &summary.node_print {
             print!("set {set} (step {}, increment {}):", s.step, s.increment);

@@ -23,6 +23,9 @@
 //!   `K0` the tangent at the start of the step. manta has one `C` per model, so every material of
 //!   the model must carry the same coefficients.
 //! * **Mass.** Consistent, from `*DENSITY` (required).
+//! * **Reactions.** `RF = f_int - f_ext + M a` at the supports: the inertia of the mass
+//!   coupled to them is carried by the support too (the Rayleigh damping force is not
+//!   included).
 //! * **State.** The step starts from the displacement reached by the previous step and the
 //!   velocity of a previous `*DYNAMIC` step (zero after a static step); without NLGEOM the
 //!   integration is still geometrically nonlinear (a warning says so).
@@ -80,6 +83,9 @@ impl Loading<dyn DeckModel> for StepLoading<'_> {
 pub(crate) struct DynamicOutcome {
     /// Converged `(step time, load factor, u)` after every increment.
     pub points: Vec<(f64, f64, Vec<f64>)>,
+    /// Inertia force `M a` (N) of every point: its rows at the supports belong to the reaction
+    /// (the support also accelerates the mass coupled to it).
+    pub inertia: Vec<Vec<f64>>,
     /// Velocity at the end (mm/s).
     pub velocity: Vec<f64>,
     pub message: Option<String>,
@@ -238,9 +244,13 @@ pub(crate) fn dynamic_step(
     let n = model.num_dofs();
     let v0 = v0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
     let mut points = Vec::new();
+    let mut inertia = Vec::new();
     let res = integrate(model, &loading, &mass, u0, &v0, 0.0, &opts, &mut |r| {
         if r.step > 0 {
             points.push((r.time, r.lambda, r.u.to_vec()));
+            let mut ma = vec![0.0; n];
+            mass.apply(r.a, &mut ma, None);
+            inertia.push(ma);
         }
         Observation::Continue
     })
@@ -254,6 +264,7 @@ pub(crate) fn dynamic_step(
     let completed = message.is_none() && res.time >= period * (1.0 - 1e-9);
     Ok(DynamicOutcome {
         points,
+        inertia,
         velocity: res.v,
         message,
         completed,

@@ -427,6 +427,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
         let mut completed = true;
         let mut energy_balance_error = None;
         let mut integration = None;
+        let mut inertia: Vec<Vec<f64>> = Vec::new();
         if let Procedure::Dynamic { .. } = procedure {
             let o = dynamic_step(
                 deck,
@@ -438,6 +439,7 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
                 &mut result.warnings,
             )?;
             points = o.points;
+            inertia = o.inertia;
             message = o.message;
             completed = o.completed;
             energy_balance_error = Some(o.energy_balance_error);
@@ -648,10 +650,15 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
         let mut last_full = None;
         for (i, (t, l, u)) in points.iter().enumerate() {
             let full = build.model.full_displacement_of(u, *l);
-            let r = build
+            let mut r = build
                 .model
                 .full_residual_of(u, *l)
                 .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
+            if let Some(ma) = inertia.get(i) {
+                for (rd, f) in r.iter_mut().zip(ma) {
+                    *rd += f;
+                }
+            }
             printer.print(
                 &step.node_outputs,
                 i + 1,
