@@ -186,7 +186,8 @@ pub(crate) fn dynamic_step(
         dt0.min(1e-5 * period)
     };
     let max_step = if dt_max > 0.0 { dt_max } else { period };
-    if !direct && !(min_step <= dt0 && dt0 <= max_step) {
+    let inside = min_step <= dt0 && dt0 <= max_step;
+    if !direct && !inside {
         return Err(bad(format!(
             "increments: need minimum {min_step} <= initial {dt0} <= maximum {max_step} s"
         )));
