@@ -47,6 +47,11 @@ pub struct CrosscheckDomeArgs {
     /// Fixed increments of the CalculiX step over the depth 2.2 h.
     #[arg(long, default_value_t = 88)]
     pub increments: usize,
+    /// CalculiX automatic incrementation instead of fixed increments: increments of
+    /// 2.2 h / INCREMENTS at most, cut down to this fraction of the depth where Newton does
+    /// not converge (e.g. 1e-5); up to 20 x INCREMENTS increments.
+    #[arg(long, value_name = "FRACTION")]
+    pub ccx_min_increment: Option<f64>,
     /// Threads for CalculiX (OMP_NUM_THREADS); manta's factorisation is sequential.
     #[arg(long, default_value_t = 1)]
     pub ccx_threads: usize,
@@ -211,7 +216,15 @@ pub fn run(args: &CrosscheckArgs) -> Result<i32> {
     let cell = a.cell.apply(DomeCell::default());
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let quadratic = a.element == ElementArg::Shell;
-    let d = dome_deck(&cell, a.element, quadratic, a.layers, a.increments)?;
+    let mut d = dome_deck(&cell, a.element, quadratic, a.layers, a.increments)?;
+    if let Some(m) = a.ccx_min_increment {
+        let largest = 1.0 / a.increments as f64;
+        if !(m > 0.0 && m <= largest) {
+            bail!("invalid --ccx-min-increment {m}: expected 0 < fraction <= 1 / --increments = {largest}");
+        }
+        d.deck.min_increment = Some(m);
+        d.deck.max_increments = 20 * a.increments;
+    }
     let name = "dome_ccx";
     let deck_path = a.out.join(format!("{name}.inp"));
     std::fs::write(&deck_path, manta_inp::writer::render(&d.deck))?;
@@ -279,6 +292,16 @@ pub fn run(args: &CrosscheckArgs) -> Result<i32> {
             points: c.curve.clone(),
             style: SeriesStyle::Dashed,
         });
+    }
+    // both curves as tables
+    for (name, s) in [("manta", Some(&manta)), ("calculix", calculix.as_ref())] {
+        let Some(s) = s else { continue };
+        let mut text = String::from("displacement_mm,force_N\n");
+        for (x, y) in &s.curve {
+            text.push_str(&format!("{x},{y}\n"));
+        }
+        let path = a.out.join(format!("{name}_curve.csv"));
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     let png = a.out.join("crosscheck.png");
     write_plot(&plot, &png, None)?;

@@ -121,6 +121,7 @@ pub fn solid_dome_deck(cell: &DomeCell, layers: usize, increments: usize) -> Res
         step_cloads: vec![],
         nlgeom: true,
         increment: 1.0 / increments as f64,
+        min_increment: None,
         max_increments: increments + 10,
         print_sets: vec!["PATCH".into()],
     };
@@ -252,6 +253,7 @@ pub fn dome_deck(
         step_cloads: vec![],
         nlgeom: true,
         increment: 1.0 / increments as f64,
+        min_increment: None,
         max_increments: increments + 10,
         print_sets: vec!["PATCH".into()],
     };

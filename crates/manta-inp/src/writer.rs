@@ -44,8 +44,12 @@ pub struct ExportDeck {
     /// Concentrated loads of the step `(nset, dof, force per node N)`.
     pub step_cloads: Vec<(String, usize, f64)>,
     pub nlgeom: bool,
-    /// Fixed increment of the step time (period 1).
+    /// Fixed increment of the step time (period 1); with `min_increment` the initial and
+    /// largest increment of automatic incrementation.
     pub increment: f64,
+    /// `Some(dt_min)`: automatic incrementation (the solver cuts increments down to `dt_min`
+    /// where it does not converge) instead of `DIRECT`.
+    pub min_increment: Option<f64>,
     pub max_increments: usize,
     /// Node sets printed with U and RF (totals too).
     pub print_sets: Vec<String>,
@@ -123,12 +127,20 @@ pub fn render(deck: &ExportDeck) -> String {
             let _ = writeln!(out, "{}, {}, {}, {}", b.nset, b.first, b.last, f(b.value));
         }
     }
+    let procedure = match deck.min_increment {
+        None => format!("*STATIC, DIRECT\n{}, 1.", f(deck.increment)),
+        Some(m) => format!(
+            "*STATIC\n{}, 1., {}, {}",
+            f(deck.increment),
+            f(m),
+            f(deck.increment)
+        ),
+    };
     let _ = writeln!(
         out,
-        "*STEP, NLGEOM={}, INC={}\n*STATIC, DIRECT\n{}, 1.",
+        "*STEP, NLGEOM={}, INC={}\n{procedure}",
         if deck.nlgeom { "YES" } else { "NO" },
         deck.max_increments,
-        f(deck.increment)
     );
     if !deck.step_boundaries.is_empty() {
         out.push_str("*BOUNDARY\n");
@@ -226,6 +238,7 @@ mod tests {
             step_cloads: vec![],
             nlgeom: true,
             increment: 0.125,
+            min_increment: None,
             max_increments: 100,
             print_sets: vec!["TOP".into()],
         }
@@ -250,6 +263,26 @@ mod tests {
         let deck = crate::parse_str(&text, "tiny.inp").unwrap();
         assert_eq!(deck.nodes[&4], [1.0, 1.0, 0.5]);
         assert_eq!(deck.steps[0].boundaries[0].value, -0.25);
+    }
+
+    #[test]
+    fn automatic_increments_are_written_and_read_back() {
+        let mut d = tiny(ExportElements::S3(vec![[0, 1, 3], [0, 3, 2]]));
+        d.min_increment = Some(1e-5);
+        let text = render(&d);
+        assert!(text.contains("*STATIC\n0.125, 1., 1e-5, 0.125\n"), "{text}");
+        let deck = crate::parse_str(&text, "tiny.inp").unwrap();
+        assert_eq!(
+            deck.steps[0].procedure,
+            Some(crate::deck::Procedure::Static {
+                kind: crate::deck::StaticKind::Automatic {
+                    dt0: 0.125,
+                    dt_min: 1e-5,
+                    dt_max: 0.125
+                },
+                period: 1.0
+            })
+        );
     }
 
     #[test]
