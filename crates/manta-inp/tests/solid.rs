@@ -399,3 +399,157 @@ fn cantilever_frequencies_match_beam_theory() {
     );
     assert!((f[0] - timoshenko).abs() < 0.03 * timoshenko);
 }
+
+/// Mean `u3` of the TIP set at every printed increment of step `step`: `(t, w)`.
+fn tip_history(res: &manta_inp::run::RunResult, step: usize) -> Vec<(f64, f64)> {
+    let mut by_inc: std::collections::BTreeMap<usize, (f64, f64, usize)> = Default::default();
+    for r in res.rows.iter().filter(|r| r.step == step && r.set == "TIP") {
+        let e = by_inc.entry(r.increment).or_insert((r.time, 0.0, 0));
+        e.1 += r.u.unwrap()[2];
+        e.2 += 1;
+    }
+    by_inc
+        .values()
+        .map(|&(t, s, n)| (t, s / n as f64))
+        .collect()
+}
+
+/// Times where `w - level` changes sign from below to above (linear interpolation).
+fn upward_crossings(h: &[(f64, f64)], level: f64) -> Vec<f64> {
+    h.windows(2)
+        .filter(|w| w[0].1 < level && w[1].1 >= level)
+        .map(|w| w[0].0 + (level - w[0].1) / (w[1].1 - w[0].1) * (w[1].0 - w[0].0))
+        .collect()
+}
+
+/// `*DYNAMIC` on the C3D10 cantilever under a tip load applied at once (CalculiX's default in
+/// a dynamic step): the tip oscillates about the static deflection with the period of the
+/// deck's `*FREQUENCY` step and an amplitude close to the static deflection (a step load on a
+/// single dominant mode doubles the deflection), and with ALPHA = 0 (no numerical
+/// dissipation) the energy audit closes.
+#[test]
+fn cantilever_step_load_vibrates_with_the_first_period() {
+    let (l, w, h) = (10.0, 1.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [8, 1, 1]);
+    let tip_nodes = (0..nodes.len())
+        .filter(|&k| (nodes[k][0] - l).abs() < 1e-12)
+        .count();
+    let per_node = -0.01 / tip_nodes as f64;
+    let base = deck_text(&nodes, &tets, l) + "*BOUNDARY\nROOT, 1, 3\n";
+    let freq = run_deck(
+        &parse_str(
+            &(base.clone() + "*STEP\n*FREQUENCY\n1\n*END STEP\n"),
+            "f.inp",
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let f1 = freq.steps[0].frequencies_hz.as_ref().unwrap()[0];
+    let stat = run_deck(&parse_str(&(base.clone() + &format!("*STEP, NLGEOM\n*STATIC\n1., 1.\n*CLOAD\nTIP, 3, {per_node:?}\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n")), "s.inp").unwrap()).unwrap();
+    let u_static = tip_history(&stat, 1).last().unwrap().1;
+    let period = 1.0 / f1;
+    let text = base
+        + &format!(
+            "*STEP, NLGEOM, INC=2000\n*DYNAMIC, ALPHA={}\n{:?}, {:?}\n*CLOAD\nTIP, 3, {per_node:?}\n*NODE PRINT, NSET=TIP\nU\n*END STEP\n",
+            "0.",
+            period / 50.0,
+            3.0 * period
+        );
+    let res = run_deck(&parse_str(&text, "dyn.inp").unwrap()).unwrap();
+    let s = &res.steps[0];
+    assert!(s.completed, "{s:?}");
+    let hist = tip_history(&res, 1);
+    // the deflection grows away from 0: crossings of the static level upward are 1 period apart
+    let ups = upward_crossings(
+        &hist.iter().map(|&(t, w)| (t, -w)).collect::<Vec<_>>(),
+        -u_static,
+    );
+    let measured = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    let peak = hist.iter().map(|p| -p.1).fold(0.0f64, f64::max);
+    let energy = s.energy_balance_error.unwrap();
+    println!(
+        "C3D10 cantilever step load: f1 {f1:.3} Hz, period {:.5e} s, measured {measured:.5e} s ({:+.3} %), peak/static {:.4}, energy balance {energy:.2e}, {} increments, {}",
+        period,
+        100.0 * (measured - period) / period,
+        peak / -u_static,
+        s.increments,
+        s.integration.as_deref().unwrap()
+    );
+    assert!(ups.len() >= 3, "{ups:?}");
+    assert!((measured - period).abs() < 0.01 * period);
+    assert!((peak / -u_static - 2.0).abs() < 0.1, "{peak} vs {u_static}");
+    assert!(energy < 1e-3, "{energy}");
+}
+
+/// `*DSLOAD` on an element-face `*SURFACE` (element sets per face label S1..S4, and one face
+/// named by its element number) gives exactly the result of the equivalent `*DLOAD Pn` deck
+/// (follower pressure, NLGEOM).
+#[test]
+fn dsload_on_face_surface_equals_dload() {
+    let (l, w, h) = (3.0, 2.0, 1.0);
+    let (nodes, tets) = block(l, w, h, [3, 2, 1]);
+    let faces = manta_model::solid::boundary_faces(&tets);
+    let p = 0.01;
+    let mut base = deck_text(&nodes, &tets, l);
+    let plane = |name: &str, c: usize, v: f64| {
+        let list: Vec<usize> = (0..nodes.len())
+            .filter(|&k| (nodes[k][c] - v).abs() < 1e-12)
+            .collect();
+        format!("*NSET, NSET={name}\n{}\n", ids(&list))
+    };
+    base.push_str(&plane("X0", 0, 0.0));
+    base.push_str(&plane("Y0", 1, 0.0));
+    base.push_str(&plane("Z0", 2, -h));
+    let mut dload = base.clone();
+    let mut dsload = base;
+    let (first, rest) = faces.split_first().unwrap();
+    for f in 0..4 {
+        let list: Vec<usize> = rest.iter().filter(|x| x.1 == f).map(|x| x.0).collect();
+        if !list.is_empty() {
+            dsload.push_str(&format!("*ELSET, ELSET=F{}\n{}\n", f + 1, ids(&list)));
+        }
+    }
+    dsload.push_str(&format!(
+        "*SURFACE, NAME=OUTER, TYPE=ELEMENT\n{}, S{}\n",
+        first.0 + 1,
+        first.1 + 1
+    ));
+    for f in 0..4 {
+        if rest.iter().any(|x| x.1 == f) {
+            dsload.push_str(&format!("F{0}, S{0}\n", f + 1));
+        }
+    }
+    let head = "*BOUNDARY\nX0, XSYMM\nY0, YSYMM\nZ0, ZSYMM\n*STEP, NLGEOM\n*STATIC\n0.5, 1.\n";
+    let tail = "*NODE PRINT, NSET=NALL\nU\n*END STEP\n";
+    dload.push_str(head);
+    dload.push_str("*DLOAD\n");
+    for &(e, f) in &faces {
+        dload.push_str(&format!("{}, P{}, {p:?}\n", e + 1, f + 1));
+    }
+    dload.push_str(tail);
+    dsload.push_str(head);
+    dsload.push_str(&format!("*DSLOAD\nOUTER, P, {p:?}\n{tail}"));
+    let a = run_deck(&parse_str(&dload, "dload.inp").unwrap()).unwrap();
+    let b = run_deck(&parse_str(&dsload, "dsload.inp").unwrap()).unwrap();
+    assert!(a.completed() && b.completed());
+    let (ua, ub) = (&a.last_per_set()["NALL"].u, &b.last_per_set()["NALL"].u);
+    let diff = ua
+        .iter()
+        .zip(ub)
+        .flat_map(|(x, y)| (1..4).map(move |c| (x[c] - y[c]).abs()))
+        .fold(0.0f64, f64::max);
+    let size = ua.iter().map(|x| x[1].abs()).fold(0.0f64, f64::max);
+    println!("*DSLOAD vs *DLOAD on C3D10 faces: max |du| {diff:.3e} mm of {size:.3e} mm");
+    assert!(size > 0.0 && diff <= 1e-12 * size, "{diff}");
+    // a surface that is not defined, and a label the surface does not take
+    let e = parse_str(&dsload.replace("OUTER, P,", "INNER, P,"), "x.inp")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("*DSLOAD") && e.contains("INNER"), "{e}");
+    let e = parse_str(&dsload.replace("F1, S1\n", "F1, S7\n"), "x.inp")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("*SURFACE") && e.contains("S7"), "{e}");
+}
