@@ -26,5 +26,7 @@ pub use cavity::{Cavity, CavityControl};
 pub use loads::Load;
 pub use model::{CavityState, ShellModel, ShellSpec};
 pub mod solid;
+pub mod viscous;
 pub mod volume_control;
+pub use viscous::KelvinVoigt;
 pub use volume_control::VolumeControl;
