@@ -17,6 +17,7 @@ use crate::error::{check_positive, DynamicsError};
 use crate::loading::Loading;
 use crate::mass::{Mass, MassSolver};
 use crate::scheme::Scheme;
+use crate::viscous::{shell_kelvin_voigt, ViscousForce};
 
 /// A [`Problem`] that can split its potential into strain energy and load potential (for the
 /// energy audit). The default gives no split (`U = Π`).
@@ -24,11 +25,25 @@ pub trait DynamicProblem: Problem {
     fn strain_energy_of(&self, _u: &[f64], _lambda: f64) -> Option<f64> {
         None
     }
+
+    /// The Kelvin–Voigt viscosity of the problem's material with relaxation time `tau` (s),
+    /// used when `DynamicOptions::viscous_tau > 0`. Default: not available (an error).
+    fn kelvin_voigt(&self, tau: f64) -> Result<Box<dyn ViscousForce<Self>>, DynamicsError> {
+        Err(DynamicsError::invalid(
+            "viscous tau",
+            tau,
+            "0 (this problem has no viscous material model)",
+        ))
+    }
 }
 
 impl DynamicProblem for ShellModel {
     fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
         self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
+    }
+
+    fn kelvin_voigt(&self, tau: f64) -> Result<Box<dyn ViscousForce<Self>>, DynamicsError> {
+        shell_kelvin_voigt(self, tau)
     }
 }
 
@@ -38,6 +53,9 @@ impl DynamicProblem for ShellModel {
 pub struct DynamicOptions {
     pub scheme: Scheme,
     pub rayleigh: Rayleigh,
+    /// Relaxation time `tau` (s) of the Kelvin–Voigt viscous material (objective; modal ratio
+    /// `zeta = tau omega / 2` about an unstressed state); 0: none. See [`crate::viscous`].
+    pub viscous_tau: f64,
     /// End time (s).
     pub end_time: f64,
     /// Initial (and, without `adaptive`, fixed) time step (s).
@@ -56,6 +74,7 @@ impl Default for DynamicOptions {
         DynamicOptions {
             scheme: Scheme::default(),
             rayleigh: Rayleigh::default(),
+            viscous_tau: 0.0,
             end_time: 1.0,
             step: 1e-3,
             adaptive: None,
@@ -71,6 +90,13 @@ impl DynamicOptions {
     pub fn validate(&self) -> Result<(), DynamicsError> {
         self.scheme.validate()?;
         self.rayleigh.validate()?;
+        if !(self.viscous_tau.is_finite() && self.viscous_tau >= 0.0) {
+            return Err(DynamicsError::invalid(
+                "viscous tau",
+                self.viscous_tau,
+                "a finite value >= 0 s",
+            ));
+        }
         check_positive("end time", self.end_time, "s")?;
         check_positive("time step", self.step, "s")?;
         check_positive("min step", self.min_step, "s")?;
@@ -130,6 +156,8 @@ pub struct DynamicResult {
     pub newton_iterations: usize,
     pub factorizations: usize,
     pub audit: EnergyAudit,
+    /// Part of `audit.current.dissipated` due to the viscous material (mJ).
+    pub viscous_dissipated: f64,
     /// True when the observer stopped the run.
     pub stopped: bool,
     /// Why the run ended early (the state above is the last converged one).
@@ -141,6 +169,7 @@ struct Context<'a, P: ?Sized, L: ?Sized> {
     loading: &'a L,
     mass: &'a Mass,
     damping: Damping,
+    viscous: Option<Box<dyn ViscousForce<P>>>,
     fixed: Vec<bool>,
     matrix: SymmetricMatrix,
     solver: LdltSolver,
@@ -159,6 +188,7 @@ struct Converged {
     lambda: f64,
     time_work: f64,
     dissipation: f64,
+    viscous_dissipation: f64,
     error: f64,
     iterations: usize,
 }
@@ -209,14 +239,32 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         Ok((r, pi, lambda))
     }
 
+    /// Viscous force `f_v(u, v)` at load factor `lambda` (fixed entries 0; zero without a
+    /// viscous material).
+    fn viscous_force(&self, u: &[f64], v: &[f64], lambda: f64) -> Result<Vec<f64>, StepFailure> {
+        let Some(visc) = &self.viscous else {
+            return Ok(vec![0.0; u.len()]);
+        };
+        let f = visc
+            .force(&*self.problem, u, v, lambda)
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("viscous force: {e}"),
+            })?;
+        Ok(self.masked(f))
+    }
+
     fn potential(&mut self, u: &[f64], t: f64) -> Result<f64, StepFailure> {
         Ok(self.eval(u, t)?.1.unwrap_or(0.0))
     }
 
-    /// Factorises `c_k K(u, λ(t)) + c_m M + c_c C` and solves `δ = -rhs`.
+    /// Factorises `c_k K(u, λ(t)) + c_m M + c_c C` (plus `c_k ∂f_v/∂u + c_c ∂f_v/∂v` of a
+    /// viscous material at `(u, v)`) and solves `δ = -rhs`.
+    #[allow(clippy::too_many_arguments)]
     fn newton_solve(
         &mut self,
         u: &[f64],
+        v: &[f64],
         t: f64,
         c_k: f64,
         c_m: f64,
@@ -248,6 +296,21 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 residual: f64::NAN,
                 reason: e.to_string(),
             })?;
+        if let Some(visc) = &self.viscous {
+            visc.add_tangent(
+                &*self.problem,
+                u,
+                v,
+                lambda,
+                c_k,
+                c_c,
+                &mut self.matrix.values,
+            )
+            .map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("viscous tangent: {e}"),
+            })?;
+        }
         self.matrix.apply_fixed(&self.fixed, 1.0);
         self.factorizations += 1;
         self.solver
@@ -289,16 +352,19 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         x
     }
 
-    /// Equilibrium acceleration `M^{-1} (-(C v + r(u, t)))`.
+    /// Equilibrium acceleration `M^{-1} (-(C v + f_v(u, v) + r(u, t)))`.
     fn acceleration(
         &mut self,
         msolver: &MassSolver,
         r: &[f64],
+        u: &[f64],
         v: &[f64],
+        lambda: f64,
     ) -> Result<Vec<f64>, StepFailure> {
         let mut cv = vec![0.0; v.len()];
         self.damping.apply(self.mass, v, &mut cv, Some(&self.fixed));
-        let mut b: Vec<f64> = r.iter().zip(&cv).map(|(x, y)| -(x + y)).collect();
+        let fv = self.viscous_force(u, v, lambda)?;
+        let mut b: Vec<f64> = (0..r.len()).map(|i| -(r[i] + cv[i] + fv[i])).collect();
         msolver.solve(&mut b).map_err(|e| StepFailure {
             residual: f64::NAN,
             reason: e.to_string(),
@@ -369,11 +435,13 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let mut cv = vec![0.0; n];
             self.damping
                 .apply(self.mass, &va, &mut cv, Some(&self.fixed));
-            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + r[i]).collect();
+            let fv = self.viscous_force(&ua, &va, lambda)?;
+            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + fv[i] + r[i]).collect();
             let rr = self.masked(rr);
             let res = free_norm(&rr, &self.fixed);
             let scale = free_norm(&ma, &self.fixed)
                 .max(free_norm(&cv, &self.fixed))
+                .max(free_norm(&fv, &self.fixed))
                 .max(self.force_scale * lambda.abs())
                 .max(1e-30);
             let inc: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
@@ -404,7 +472,14 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 let mut cvb = vec![0.0; n];
                 self.damping
                     .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
-                let dissipation = h * dot(&vbar, &cvb);
+                let viscous_dissipation = if self.viscous.is_some() {
+                    let ubar: Vec<f64> = (0..n).map(|i| 0.5 * (un[i] + u[i])).collect();
+                    let lam_bar = self.loading.apply(self.problem, t + 0.5 * h);
+                    h * dot(&vbar, &self.viscous_force(&ubar, &vbar, lam_bar)?)
+                } else {
+                    0.0
+                };
+                let dissipation = h * dot(&vbar, &cvb) + viscous_dissipation;
                 let error = local_error(c.beta, h, an, &a1, Some(&self.fixed));
                 return Ok(Converged {
                     u,
@@ -414,6 +489,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                     lambda: lambda1,
                     time_work,
                     dissipation,
+                    viscous_dissipation,
                     error,
                     iterations: it,
                 });
@@ -431,7 +507,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 });
             }
             last_res = res;
-            let du = self.newton_solve(&ua, t_a, c_k, c_m, c_c, &rr)?;
+            let du = self.newton_solve(&ua, &va, t_a, c_k, c_m, c_c, &rr)?;
             last_du = free_norm(&du, &self.fixed);
             for (ui, d) in u.iter_mut().zip(&du) {
                 *ui += d;
@@ -494,13 +570,15 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let mut cv = vec![0.0; n];
             self.damping
                 .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
+            let fv = self.viscous_force(&um, &vm, lambda)?;
             let rr: Vec<f64> = (0..n)
-                .map(|i| ma[i] + cv[i] + rm[i] + corr * du[i])
+                .map(|i| ma[i] + cv[i] + fv[i] + rm[i] + corr * du[i])
                 .collect();
             let rr = self.masked(rr);
             let res = free_norm(&rr, &self.fixed);
             let scale = free_norm(&ma, &self.fixed)
                 .max(free_norm(&cv, &self.fixed))
+                .max(free_norm(&fv, &self.fixed))
                 .max(self.force_scale * lambda.abs())
                 .max(1e-30);
             let inc = free_norm(&du, &self.fixed);
@@ -519,8 +597,10 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 let mut cvm = vec![0.0; n];
                 self.damping
                     .apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
-                let dissipation = h * dot(&vm, &cvm);
-                let a1 = self.acceleration(msolver, &r1, &v1)?;
+                // exactly the work du . f_v of the step's energy identity
+                let viscous_dissipation = h * dot(&vm, &fv);
+                let dissipation = h * dot(&vm, &cvm) + viscous_dissipation;
+                let a1 = self.acceleration(msolver, &r1, &u, &v1, lambda1)?;
                 let error = local_error(0.25, h, an, &a1, Some(&self.fixed));
                 return Ok(Converged {
                     u,
@@ -530,6 +610,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                     lambda: lambda1,
                     time_work,
                     dissipation,
+                    viscous_dissipation,
                     error,
                     iterations: it,
                 });
@@ -548,7 +629,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             }
             last_res = res;
             // d/du of [2/h^2 M du + C du/h + r(un + du/2)] (correction term frozen)
-            let step = self.newton_solve(&um, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
+            let step = self.newton_solve(&um, &vm, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
             last_du = free_norm(&step, &self.fixed);
             tiny = it > 0 && last_du <= 1e-7 * inc.max(1e-300);
             for (ui, d) in u.iter_mut().zip(&step) {
@@ -606,6 +687,11 @@ where
     mass.validate(Some(&fixed))?;
     let lambda0 = loading.apply(problem, t0);
     let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+    let viscous = if opts.viscous_tau > 0.0 {
+        Some(problem.kelvin_voigt(opts.viscous_tau)?)
+    } else {
+        None
+    };
     let pattern = problem.pattern();
     let mut solver = LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
     solver.set_parallel(false);
@@ -616,6 +702,7 @@ where
         loading,
         mass,
         damping,
+        viscous,
         fixed,
         matrix: SymmetricMatrix::zeros(pattern),
         solver,
@@ -632,7 +719,7 @@ where
     let mut v = ctx.masked(v0.to_vec());
     let (r0, pi0, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
     let mut a = ctx
-        .acceleration(&msolver, &r0, &v)
+        .acceleration(&msolver, &r0, &u, &v, lambda0)
         .map_err(|f| to_err(f, t0))?;
     let mut pi = pi0.unwrap_or(0.0);
     let strain = |ctx: &Context<'_, P, L>, u: &[f64], lambda: f64, pi: f64| {
@@ -661,6 +748,7 @@ where
     let mut t = t0;
     let mut h = opts.step;
     let (mut steps, mut rejected, mut cuts) = (0usize, 0usize, 0usize);
+    let mut viscous_dissipated = 0.0;
     let mut failure = None;
     let max_step = opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY);
     let min_step = opts
@@ -733,6 +821,7 @@ where
                 v = step.v;
                 a = step.a;
                 pi = step.potential;
+                viscous_dissipated += step.viscous_dissipation;
                 let st = strain(&ctx, &u, step.lambda, pi);
                 let rec = audit.record(
                     t,
@@ -783,6 +872,7 @@ where
         newton_iterations: ctx.iterations,
         factorizations: ctx.factorizations,
         audit,
+        viscous_dissipated,
         stopped,
         failure,
     })

@@ -11,6 +11,7 @@
 //! * [`adaptive`]: local error estimate and step-size control;
 //! * [`history`]: time histories (tables, ramps, steps, square waves, pulses);
 //! * [`damping`]: Rayleigh damping with the *initial* stiffness;
+//! * [`viscous`]: rate-dependent internal forces (objective Kelvin–Voigt viscosity);
 //! * [`energy`]: energy audit (kinetic, strain, work of loads, dissipated);
 //! * [`integrator`]: the time-stepping driver ([`integrate`]);
 //! * [`modes`]: natural frequencies and modes about any equilibrium by shift-invert.
@@ -25,6 +26,7 @@ pub mod loading;
 pub mod mass;
 pub mod modes;
 pub mod scheme;
+pub mod viscous;
 
 pub use adaptive::AdaptiveOptions;
 pub use damping::Rayleigh;
@@ -38,3 +40,4 @@ pub use loading::{CavityPressureLoading, LoadFactorLoading, Loading};
 pub use mass::Mass;
 pub use modes::{natural_frequencies, Mode, ModeOptions};
 pub use scheme::Scheme;
+pub use viscous::{shell_kelvin_voigt, ViscousForce};

@@ -1,0 +1,231 @@
+//! Kelvin–Voigt viscosity in the time integrators: the modal damping of a clamped plate
+//! (problem 11's plate, coarse mesh) against `zeta = tau omega / 2`, and the energy audit of a
+//! large-deflection cantilever with the viscosity on.
+
+use std::f64::consts::PI;
+
+use manta_dynamics::{
+    integrate, natural_frequencies, DynamicOptions, History, LoadFactorLoading, Mass, ModeOptions,
+    Observation, Scheme,
+};
+use manta_mesh::{
+    circle_polygon, mesh_planar, rectangle_structured, DiagonalPattern, PlanarDomain,
+};
+use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
+use manta_solvers::Problem;
+
+/// Clamped circular plate a = 10 mm, t = 0.2 mm, E = 1e4 MPa, nu = 0.3, rho = 1e-9 t/mm^3.
+fn clamped_plate(element: f64) -> ShellModel {
+    let a = 10.0;
+    let segments = (2.0 * PI * a / element).ceil() as usize;
+    let domain = PlanarDomain {
+        outer: circle_polygon([0.0, 0.0], a, segments),
+        holes: vec![],
+        constraints: vec![],
+    };
+    let mesh = mesh_planar(&domain, &|_| element, 1_000_000).unwrap();
+    let on_rim = move |p: [f64; 3]| (p[0].hypot(p[1]) - a).abs() < 1e-6 * a;
+    let mut spec = ShellSpec::new(
+        mesh,
+        0.2,
+        Material::StVenantKirchhoff {
+            youngs: 1.0e4,
+            poisson: 0.3,
+        },
+    );
+    spec.density = 1.0e-9;
+    spec.fix_nodes_where(on_rim, &[0, 1, 2]);
+    spec.edges_where(on_rim, EdgeCondition::Clamped);
+    ShellModel::new(spec).unwrap()
+}
+
+/// Peaks of `q` (parabolic interpolation through the three samples around each maximum).
+fn peaks(q: &[f64]) -> Vec<f64> {
+    (1..q.len() - 1)
+        .filter(|&i| q[i] > q[i - 1] && q[i] >= q[i + 1] && q[i] > 0.0)
+        .map(|i| {
+            let (a, b, c) = (q[i - 1], q[i], q[i + 1]);
+            let den = a - 2.0 * b + c;
+            if den == 0.0 {
+                b
+            } else {
+                b - 0.125 * (a - c) * (a - c) / den
+            }
+        })
+        .collect()
+}
+
+/// Damping ratio of mode 1 measured on a free vibration started in mode 1, with `steps`
+/// per period; returns (measured zeta, tau omega / 2).
+fn plate_mode_damping(model: &mut ShellModel, steps: f64, zeta_target: f64) -> (f64, f64) {
+    let n = model.num_dofs();
+    let mass = Mass::Consistent(model.consistent_mass());
+    let modes =
+        natural_frequencies(model, &mass, &vec![0.0; n], 0.0, 1, &ModeOptions::default()).unwrap();
+    let omega = 2.0 * PI * modes[0].frequency_hz;
+    let phi = &modes[0].shape;
+    let peak = phi.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // small amplitude: 1 % of the thickness
+    let u0: Vec<f64> = phi.iter().map(|v| 2e-3 * v / peak).collect();
+    let tau = 2.0 * zeta_target / omega;
+    let period = 2.0 * PI / omega;
+    let opts = DynamicOptions {
+        scheme: Scheme::GeneralizedAlpha { rho_inf: 1.0 },
+        viscous_tau: tau,
+        end_time: 5.2 * period,
+        step: period / steps,
+        ..DynamicOptions::default()
+    };
+    let mut mphi = vec![0.0; n];
+    mass.apply(phi, &mut mphi, model.fixed_dofs());
+    let mut q = Vec::new();
+    let res = integrate(
+        model,
+        &LoadFactorLoading(History::Constant { value: 0.0 }),
+        &mass,
+        &u0,
+        &vec![0.0; n],
+        0.0,
+        &opts,
+        &mut |s| {
+            q.push(s.u.iter().zip(&mphi).map(|(a, b)| a * b).sum::<f64>());
+            Observation::Continue
+        },
+    )
+    .unwrap();
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    // the viscous part is all the dissipation here
+    assert!((res.viscous_dissipated - res.audit.current.dissipated).abs() < 1e-12);
+    let p = peaks(&q);
+    assert!(p.len() >= 5, "{} peaks", p.len());
+    let k = p.len() - 1;
+    let d = (p[0] / p[k]).ln() / k as f64;
+    let zeta = d / (4.0 * PI * PI + d * d).sqrt();
+    (zeta, tau * omega / 2.0)
+}
+
+#[test]
+fn kelvin_voigt_damps_plate_mode_one_at_tau_omega_over_two() {
+    let mut model = clamped_plate(2.2);
+    let mut errors = Vec::new();
+    for steps in [40.0, 80.0] {
+        let (zeta, predicted) = plate_mode_damping(&mut model, steps, 0.02);
+        let err = zeta / predicted - 1.0;
+        println!(
+            "{} DOFs, {steps} steps/period: zeta = {zeta:.6}, tau omega / 2 = {predicted:.6}, \
+             relative error {err:+.2e}",
+            model.num_dofs()
+        );
+        errors.push(err.abs());
+    }
+    assert!(errors[1] < 2e-3, "{errors:?}");
+    // the remaining error is the scheme's O((omega h)^2) damping error
+    assert!(errors[1] < 0.5 * errors[0], "{errors:?}");
+}
+
+/// Cantilever strip 40 x 4 mm, t = 0.5 mm, under a suddenly applied tip load that bends it to
+/// a large rotation (P L^2 / EI = 1.8), then ringing down through the viscosity.
+fn cantilever() -> (ShellModel, Mass) {
+    let (nx, ny) = (10, 1);
+    let mesh =
+        rectangle_structured(0.0, 0.0, 40.0, 4.0, nx, ny, DiagonalPattern::Alternating).unwrap();
+    let mut spec = ShellSpec::new(
+        mesh,
+        0.5,
+        Material::NeoHookean {
+            youngs: 26.0,
+            poisson: 0.45,
+        },
+    );
+    spec.density = 1.1e-9;
+    spec.fix_nodes_where(|p| p[0] == 0.0, &[0, 1, 2]);
+    spec.edges_where(|p| p[0] == 0.0, EdgeCondition::Clamped);
+    for j in 0..=ny {
+        spec.loads.push(Load::NodalForce {
+            node: j * (nx + 1) + nx,
+            force: [0.0, 0.0, 1.0e-3 / (ny + 1) as f64],
+            scaled: true,
+        });
+    }
+    let model = ShellModel::new(spec).unwrap();
+    let mass = Mass::Lumped(model.lumped_mass());
+    (model, mass)
+}
+
+#[test]
+fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantilever() {
+    let (mut model, mass) = cantilever();
+    let n = model.num_dofs();
+    let modes = natural_frequencies(
+        &mut model,
+        &mass,
+        &vec![0.0; n],
+        0.0,
+        1,
+        &ModeOptions::default(),
+    )
+    .unwrap();
+    let f1 = modes[0].frequency_hz;
+    let omega = 2.0 * PI * f1;
+    let period = 1.0 / f1;
+    let tip = 3 * 10 + 2; // node 10 (x = 40, y = 0), z
+    let mut results = Vec::new();
+    for scheme in [
+        Scheme::EnergyConsistent,
+        Scheme::GeneralizedAlpha { rho_inf: 1.0 },
+    ] {
+        let opts = DynamicOptions {
+            scheme,
+            // zeta = 5 % in mode 1 (and more above: stiffness-proportional)
+            viscous_tau: 2.0 * 0.05 / omega,
+            end_time: 2.5 * period,
+            step: period / 100.0,
+            ..DynamicOptions::default()
+        };
+        let mut max_tip = 0.0f64;
+        let res = integrate(
+            &mut model,
+            &LoadFactorLoading(History::Step {
+                at: 0.0,
+                value: 0.6,
+            }),
+            &mass,
+            &vec![0.0; n],
+            &vec![0.0; n],
+            0.0,
+            &opts,
+            &mut |s| {
+                max_tip = max_tip.max(s.u[tip].abs());
+                Observation::Continue
+            },
+        )
+        .unwrap();
+        assert!(res.failure.is_none(), "{scheme:?}: {:?}", res.failure);
+        println!(
+            "{} steps, {} cuts, {} Newton iterations",
+            res.steps, res.cuts, res.newton_iterations
+        );
+        let e = res.audit.current;
+        println!(
+            "{}: tip {max_tip:.2} mm, work {:.4e} mJ, dissipated {:.4e} mJ (viscous {:.4e}), \
+             T + U {:.4e} mJ, balance error {:.2e}",
+            scheme.name(),
+            e.external_work,
+            e.dissipated,
+            res.viscous_dissipated,
+            e.kinetic + e.strain,
+            res.audit.max_relative_error()
+        );
+        assert!(max_tip > 10.0, "not a large deflection: {max_tip}");
+        // the viscosity dissipates a real share of the work: leaving it out would break the
+        // balance by that share
+        assert!(res.viscous_dissipated > 0.1 * e.external_work);
+        results.push(res.audit.max_relative_error());
+    }
+    assert!(
+        results[0] < 1e-8,
+        "energy-consistent balance {:e}",
+        results[0]
+    );
+    assert!(results[1] < 1e-2, "trapezoidal balance {:e}", results[1]);
+}
