@@ -51,6 +51,10 @@ pub struct DynamicArgs {
     /// Rayleigh damping ratio at f1 and 10 f1 [default: 0.02].
     #[arg(long, allow_negative_numbers = true)]
     damping: Option<f64>,
+    /// Relaxation time of the objective Kelvin–Voigt viscous material (s), in addition to the
+    /// Rayleigh damping; damping ratio tau omega / 2 per mode [default: 0 = none].
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
+    viscous_tau: Option<f64>,
     /// Integrator [default: energy-consistent].
     #[arg(long, value_enum)]
     scheme: Option<SchemeArg>,
@@ -137,6 +141,9 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
     if let Some(v) = args.damping {
         o.damping_ratio = v;
     }
+    if let Some(v) = args.viscous_tau {
+        o.viscous_tau_s = v;
+    }
     if let Some(s) = args.scheme {
         o.scheme = match s {
             SchemeArg::EnergyConsistent => Scheme::EnergyConsistent,
@@ -210,6 +217,12 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
             "  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s",
             result.rayleigh.alpha, result.rayleigh.beta
         );
+        if result.viscous_tau_s > 0.0 {
+            println!(
+                "  Kelvin-Voigt tau       {:.4e} s (dissipated {:.4e} mJ)",
+                result.viscous_tau_s, result.viscous_dissipated_mj
+            );
+        }
         println!(
             "  static inversion       {}",
             f(result.static_inversion_pressure_kpa, "kPa")

@@ -1,6 +1,7 @@
 //! `manta`: design, simulate and verify multistable soft robots made of pneumatic domes.
 
 mod bench;
+mod bench_dynamics;
 mod crosscheck;
 mod dome;
 mod dome_dynamic;
@@ -64,7 +65,10 @@ enum DomeSub {
 }
 
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
 struct BenchArgs {
+    #[command(subcommand)]
+    sub: Option<BenchSub>,
     /// Target numbers of degrees of freedom.
     #[arg(long, value_delimiter = ',', default_values_t = bench::DEFAULT_TARGETS)]
     dofs: Vec<usize>,
@@ -74,6 +78,12 @@ struct BenchArgs {
     /// Print a JSON array instead of the table.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Subcommand)]
+enum BenchSub {
+    /// Adaptive against fixed time steps on the dome-cell pulse: errors, steps, steps/s.
+    Dynamics(Box<bench_dynamics::BenchDynamicsArgs>),
 }
 
 fn main() {
@@ -94,6 +104,10 @@ fn main() {
         Command::Solve(args) => solve::run(&args),
         Command::ExportInp(args) => export_inp::run(&args),
         Command::Crosscheck(args) => crosscheck::run(&args),
+        Command::Bench(BenchArgs {
+            sub: Some(BenchSub::Dynamics(d)),
+            ..
+        }) => bench_dynamics::run(&d),
         Command::Bench(args) => {
             if args.repeats == 0 || args.dofs.iter().any(|&d| d < 300) {
                 Err(anyhow::anyhow!(

@@ -67,6 +67,9 @@ pub struct DynamicDomeOptions {
     pub scheme: Scheme,
     /// Rayleigh damping ratio at the lowest flat-state frequency f1 and at 10 f1.
     pub damping_ratio: f64,
+    /// Relaxation time of the Kelvin–Voigt viscous material (s), added to the Rayleigh
+    /// damping (objective: no damping of rigid motion; ratio `tau omega / 2` per mode); 0: none.
+    pub viscous_tau_s: f64,
     pub mass: MassKind,
     /// Local error tolerance of the adaptive steps (mm); `None`: fixed steps.
     pub adaptive_tolerance_mm: Option<f64>,
@@ -92,6 +95,7 @@ impl Default for DynamicDomeOptions {
             ring_periods: 20.0,
             scheme: Scheme::EnergyConsistent,
             damping_ratio: 0.02,
+            viscous_tau_s: 0.0,
             mass: MassKind::Lumped,
             adaptive_tolerance_mm: Some(2e-3),
             step_fraction: 1.0 / 20.0,
@@ -133,6 +137,13 @@ impl DynamicDomeOptions {
                 "damping-ratio",
                 self.damping_ratio,
                 "a finite value >= 0",
+            ));
+        }
+        if !(self.viscous_tau_s.is_finite() && self.viscous_tau_s >= 0.0) {
+            return Err(StudyError::invalid(
+                "viscous-tau",
+                self.viscous_tau_s,
+                "a finite value >= 0 s",
             ));
         }
         if let Some(t) = self.adaptive_tolerance_mm {
@@ -180,6 +191,9 @@ pub struct DynamicDomeResult {
     pub ringing_damping_ratio: Option<f64>,
     pub first_frequency_hz: f64,
     pub rayleigh: Rayleigh,
+    /// Kelvin–Voigt relaxation time used (s), and the energy it dissipated (mJ).
+    pub viscous_tau_s: f64,
+    pub viscous_dissipated_mj: f64,
     pub scheme: String,
     /// `max_t |B| / max(|W|, T + U)` over the whole run.
     pub energy_balance_error: f64,
@@ -347,6 +361,7 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
     let base = DynamicOptions {
         scheme,
         rayleigh,
+        viscous_tau: opts.viscous_tau_s,
         step: opts.step_fraction * period,
         adaptive,
         min_step: 1e-7 * period,
@@ -358,6 +373,7 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
     let mut frames: Vec<(f64, Vec<f64>)> = Vec::new();
     let frame_dt = std::cell::Cell::new(0.0f64);
     let mut totals = (0usize, 0usize, 0usize, 0usize);
+    let mut viscous_dissipated = 0.0;
     let mut failure = None;
     // balance offsets carried from one phase to the next
     let mut offset = EnergyRecord::default();
@@ -474,6 +490,7 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
         totals.1 += res.rejected;
         totals.2 += res.cuts;
         totals.3 += res.newton_iterations;
+        viscous_dissipated += res.viscous_dissipated;
         max_balance = max_balance.max(offset.balance.abs() + res.audit.max_balance);
         scale = scale.max(res.audit.scale().max(offset.external_work.abs()));
         offset = EnergyRecord {
@@ -571,6 +588,8 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
         ringing_damping_ratio: ring_z,
         first_frequency_hz: f1,
         rayleigh,
+        viscous_tau_s: opts.viscous_tau_s,
+        viscous_dissipated_mj: viscous_dissipated,
         scheme: scheme.name(),
         energy_balance_error: max_balance / scale.max(f64::MIN_POSITIVE),
         external_work_mj: offset.external_work,

@@ -1,0 +1,287 @@
+//! `manta bench dynamics`: adaptive against fixed time steps on the dome-cell pulse.
+//!
+//! One fixed protocol for every run (the pulse of `manta dome dynamic` with the hold ending at
+//! a fixed time, so that the vent starts at the same time in every run): rise `--rise`, hold to
+//! `rise + --hold`, vent `--vent`, ring-down `--ring-periods` periods of the flat-state f1. The
+//! peak pressure is 1.5 x the static inversion pressure (computed once). A reference run with
+//! a very small fixed step (`--reference-steps` per period of f1) is compared with the adaptive
+//! run and fixed-step runs at `--steps-per-period`. Errors against the reference:
+//!
+//! * snap time (the apex passes the sheet plane), s;
+//! * apex displacement at the end of the run, mm;
+//! * apex history: `max_t |x(t) - x_ref(t)|` over the whole run (L-infinity in time, the
+//!   reference linearly interpolated at the run's step times), mm.
+//!
+//! The fixed step that matches the adaptive run's history error is interpolated log-log
+//! between the bracketing fixed runs; the saving factor is its step count over the adaptive
+//! run's attempted steps (accepted + rejected). Wall times are those of the whole run
+//! (modes included) on whatever else the machine is doing: compare them as ratios.
+
+use anyhow::{bail, Result};
+use manta_studies::dome::dynamic::{self, DynamicDomeOptions, DynamicDomeResult};
+use manta_studies::dome::DomeCell;
+use serde::Serialize;
+
+use crate::dome::DomeFlags;
+
+/// Flags of `manta bench dynamics`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct BenchDynamicsArgs {
+    #[command(flatten)]
+    cell: DomeFlags,
+    /// Steps per period of f1 of the fixed-step runs.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![20.0, 40.0, 80.0, 160.0])]
+    steps_per_period: Vec<f64>,
+    /// Steps per period of the reference run.
+    #[arg(long, default_value_t = 400.0)]
+    reference_steps: f64,
+    /// Local error tolerance of the adaptive run (mm).
+    #[arg(long, default_value_t = 2e-3)]
+    tolerance: f64,
+    /// Rise time of the pulse (s).
+    #[arg(long, default_value_t = 2e-3)]
+    rise: f64,
+    /// Hold time at the peak pressure (s).
+    #[arg(long, default_value_t = 2e-3)]
+    hold: f64,
+    /// Venting time (s).
+    #[arg(long, default_value_t = 2e-3)]
+    vent: f64,
+    /// Ring-down after venting, in periods of f1.
+    #[arg(long, default_value_t = 1.0)]
+    ring_periods: f64,
+    /// Print JSON rows instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One run of the benchmark.
+#[derive(Serialize, Clone, Debug)]
+pub struct BenchDynamicsRow {
+    pub run: String,
+    pub steps: usize,
+    pub rejected: usize,
+    /// Steps cut after a Newton divergence (fixed-step runs too: they cut and double back).
+    pub cuts: usize,
+    pub wall_s: f64,
+    pub steps_per_second: f64,
+    pub snap_time_s: Option<f64>,
+    pub snap_time_error_s: Option<f64>,
+    pub final_apex_mm: f64,
+    pub final_apex_error_mm: f64,
+    pub history_error_mm: f64,
+    pub final_state: String,
+}
+
+fn interpolate(t: &[f64], x: &[f64], tq: f64) -> f64 {
+    let k = t.partition_point(|&s| s < tq);
+    if k == 0 {
+        return x[0];
+    }
+    if k >= t.len() {
+        return x[x.len() - 1];
+    }
+    let (t0, t1) = (t[k - 1], t[k]);
+    let w = if t1 > t0 { (tq - t0) / (t1 - t0) } else { 1.0 };
+    x[k - 1] + w * (x[k] - x[k - 1])
+}
+
+fn apex_of(r: &DynamicDomeResult) -> (Vec<f64>, Vec<f64>) {
+    r.history
+        .iter()
+        .map(|s| (s.time_s, s.apex_displacement_mm))
+        .unzip()
+}
+
+pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
+    if args.steps_per_period.is_empty()
+        || args
+            .steps_per_period
+            .iter()
+            .any(|&s| !(s.is_finite() && s >= 4.0))
+    {
+        bail!("invalid --steps-per-period: every value must be >= 4");
+    }
+    if !(args.reference_steps.is_finite()
+        && args
+            .steps_per_period
+            .iter()
+            .all(|&s| s < args.reference_steps))
+    {
+        bail!(
+            "invalid --reference-steps = {}: must exceed every --steps-per-period value",
+            args.reference_steps
+        );
+    }
+    let cell = args.cell.apply(DomeCell {
+        mesh_size: 1.6,
+        height: 3.2,
+        ..DomeCell::default()
+    });
+    // the static inversion pressure once
+    let mesh = cell.mesh(true)?;
+    let mut model = cell.pneumatic_model(&mesh, None)?;
+    let p_inv = dynamic::static_inversion_pressure(&cell, &mut model, mesh.apex_nodes[0], 2000.0)?
+        .ok_or_else(|| anyhow::anyhow!("no inversion pressure found on the static path"))?;
+    let base = DynamicDomeOptions {
+        pulse_pressure_kpa: Some(1.5 * p_inv),
+        rise_s: args.rise,
+        vent_s: args.vent,
+        // the hold ends at the same time in every run
+        settle_periods: 1e9,
+        max_hold_s: args.hold,
+        ring_periods: args.ring_periods,
+        frames: 1,
+        ..DynamicDomeOptions::default()
+    };
+    let run_with = |label: String, o: DynamicDomeOptions| -> Result<(String, DynamicDomeResult)> {
+        eprintln!("bench dynamics: {label} ...");
+        let r = dynamic::run(&cell, &o)?;
+        if let Some(f) = &r.failure {
+            bail!("{label}: {f}");
+        }
+        Ok((label, r))
+    };
+    let fixed = |spp: f64| DynamicDomeOptions {
+        adaptive_tolerance_mm: None,
+        step_fraction: 1.0 / spp,
+        ..base.clone()
+    };
+    let (_, reference) = run_with(
+        format!("reference, fixed T1/{}", args.reference_steps),
+        fixed(args.reference_steps),
+    )?;
+    let mut runs = vec![run_with(
+        format!("adaptive, tol {:.0e} mm", args.tolerance),
+        DynamicDomeOptions {
+            adaptive_tolerance_mm: Some(args.tolerance),
+            ..base.clone()
+        },
+    )?];
+    for &spp in &args.steps_per_period {
+        runs.push(run_with(format!("fixed T1/{spp}"), fixed(spp))?);
+    }
+    let (tr, xr) = apex_of(&reference);
+    let row = |label: &str, r: &DynamicDomeResult| {
+        let (t, x) = apex_of(r);
+        let history_error = t
+            .iter()
+            .zip(&x)
+            .map(|(&ti, &xi)| (xi - interpolate(&tr, &xr, ti)).abs())
+            .fold(0.0, f64::max);
+        let end = |x: &[f64]| x.last().copied().unwrap_or(0.0);
+        BenchDynamicsRow {
+            run: label.to_string(),
+            steps: r.steps,
+            rejected: r.rejected_steps,
+            cuts: r.step_cuts,
+            wall_s: r.wall_s,
+            steps_per_second: r.steps_per_second,
+            snap_time_s: r.snap_time_s,
+            snap_time_error_s: r
+                .snap_time_s
+                .zip(reference.snap_time_s)
+                .map(|(a, b)| (a - b).abs()),
+            final_apex_mm: end(&x),
+            final_apex_error_mm: (end(&x) - end(&xr)).abs(),
+            history_error_mm: history_error,
+            final_state: r.final_state.clone(),
+        }
+    };
+    let mut rows = vec![row(
+        &format!("reference, fixed T1/{}", args.reference_steps),
+        &reference,
+    )];
+    rows.extend(runs.iter().map(|(l, r)| row(l, r)));
+    if args.json {
+        println!("{}", manta_output::to_json_pretty(&rows));
+        return Ok(0);
+    }
+    println!(
+        "dome cell pulse: h = {} mm, t = {} mm, mesh {} mm, {} DOFs, f1 = {:.1} Hz, peak {:.2} kPa \
+         (1.5 x static inversion {:.2} kPa), scheme {}",
+        cell.height,
+        cell.thickness,
+        cell.mesh_size,
+        reference.dofs,
+        reference.first_frequency_hz,
+        1.5 * p_inv,
+        p_inv,
+        reference.scheme
+    );
+    println!(
+        "errors vs the reference: snap time (s), apex at the end (mm), apex history \
+         max_t |x - x_ref| (mm)"
+    );
+    println!(
+        "{:<28} {:>7} {:>6} {:>6} {:>9} {:>8} {:>10} {:>11} {:>10} {:>10} {:>7} {:>9}",
+        "run",
+        "steps",
+        "rej",
+        "cuts",
+        "wall_s",
+        "steps/s",
+        "snap_s",
+        "snap_err_s",
+        "end_err",
+        "hist_err",
+        "wall/ad",
+        "state"
+    );
+    let ad_wall = rows[1].wall_s;
+    for r in &rows {
+        println!(
+            "{:<28} {:>7} {:>6} {:>6} {:>9.2} {:>8.2} {:>10} {:>11} {:>10.3e} {:>10.3e} {:>7.2} {:>9}",
+            r.run,
+            r.steps,
+            r.rejected,
+            r.cuts,
+            r.wall_s,
+            r.steps_per_second,
+            r.snap_time_s
+                .map(|v| format!("{v:.5e}"))
+                .unwrap_or("-".into()),
+            r.snap_time_error_s
+                .map(|v| format!("{v:.2e}"))
+                .unwrap_or("-".into()),
+            r.final_apex_error_mm,
+            r.history_error_mm,
+            r.wall_s / ad_wall.max(1e-12),
+            r.final_state
+        );
+    }
+    // fixed step of the adaptive run's accuracy (log-log in history error vs steps)
+    let ad = &rows[1];
+    let mut fixed_rows: Vec<&BenchDynamicsRow> = rows[2..].iter().collect();
+    fixed_rows.sort_by(|a, b| a.steps.cmp(&b.steps));
+    let bracket = fixed_rows.windows(2).find(|w| {
+        w[0].history_error_mm >= ad.history_error_mm && w[1].history_error_mm <= ad.history_error_mm
+    });
+    let attempted = (ad.steps + ad.rejected + ad.cuts) as f64;
+    match bracket {
+        Some(w) if w[0].history_error_mm > w[1].history_error_mm && w[1].history_error_mm > 0.0 => {
+            let (e0, e1) = (w[0].history_error_mm.ln(), w[1].history_error_mm.ln());
+            let (s0, s1) = ((w[0].steps as f64).ln(), (w[1].steps as f64).ln());
+            let s = (s0 + (ad.history_error_mm.ln() - e0) * (s1 - s0) / (e1 - e0)).exp();
+            println!(
+                "fixed steps of equal history error ({:.3e} mm): {:.0} (between {} and {}); \
+                 adaptive attempted {} (accepted {} + rejected {} + cut {}): saving factor {:.2} in steps",
+                ad.history_error_mm,
+                s,
+                w[0].run,
+                w[1].run,
+                attempted,
+                ad.steps,
+                ad.rejected,
+                ad.cuts,
+                s / attempted
+            );
+        }
+        _ => println!(
+            "the adaptive history error {:.3e} mm is not bracketed by the fixed runs: add \
+             --steps-per-period values",
+            ad.history_error_mm
+        ),
+    }
+    Ok(0)
+}
