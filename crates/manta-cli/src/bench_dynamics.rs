@@ -253,7 +253,7 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     // fixed step of the adaptive run's accuracy (log-log in history error vs steps)
     let ad = &rows[1];
     let mut fixed_rows: Vec<&BenchDynamicsRow> = rows[2..].iter().collect();
-    fixed_rows.sort_by(|a, b| a.steps.cmp(&b.steps));
+    fixed_rows.sort_by_key(|a| a.steps);
     let bracket = fixed_rows.windows(2).find(|w| {
         w[0].history_error_mm >= ad.history_error_mm && w[1].history_error_mm <= ad.history_error_mm
     });
