@@ -208,6 +208,9 @@ struct Sizes {
     rim: f64,
     /// Size at the dome apex (dome caps only, not chambers).
     apex: Option<f64>,
+    /// Horizontal radius of the apex circle: the apex size holds over the whole disk it
+    /// bounds (see [`cap_param_size`]).
+    apex_circle: Option<f64>,
 }
 
 impl Sizes {
@@ -222,7 +225,15 @@ fn cap_param_size(cap: &Cap, sizes: &Sizes, u: f64) -> f64 {
     let to_rim = cap.distance_to_rim(u);
     let mut size = sizes.on_cap(to_rim);
     if let Some(apex) = sizes.apex {
-        size = size.min(apex + GRADING * (cap.arc_length() - to_rim).max(0.0));
+        // Graded from the apex circle, not from the apex: the elements along that circle
+        // (the edge of an indenter patch, where the curvature jumps) then have the apex size
+        // on every mesh. Graded from the apex, their size was `apex + GRADING * s_circle`,
+        // which hardly shrinks with the mesh size, so the patch edge was not refined.
+        let reach = sizes
+            .apex_circle
+            .and_then(|r| cap.chart_parameter_of_radius(r))
+            .map_or(0.0, |uc| cap.arc_length() - cap.distance_to_rim(uc));
+        size = size.min(apex + GRADING * (cap.arc_length() - to_rim - reach).max(0.0));
     }
     size / cap.chart_stretch(u)
 }
@@ -319,6 +330,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         dome: dome_s,
         rim,
         apex: sizing.apex.map(|a| a * sizing.refinement),
+        apex_circle: sizing.apex_circle,
     };
     let mut apex_params: Vec<Option<f64>> = Vec::with_capacity(design.domes.len());
     // Cheap a-priori node estimate (equilateral triangles: 1.155 / h^2 nodes per mm^2).

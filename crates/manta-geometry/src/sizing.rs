@@ -30,7 +30,9 @@ pub struct Sizing {
     /// Upper bound on the number of nodes of the whole mesh.
     pub max_nodes: usize,
     /// Optional element size at each dome apex (mm), graded outwards like the rims (e.g. to
-    /// resolve an indenter patch); `None` leaves the dome size there.
+    /// resolve an indenter patch); with [`Self::apex_circle`] this size holds over the whole
+    /// disk inside that circle and is graded outwards from it. `None` leaves the dome size
+    /// there.
     #[serde(default)]
     pub apex: Option<f64>,
     /// Optional horizontal radius (mm, from the dome axis) of a circle around each dome

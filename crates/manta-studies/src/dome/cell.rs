@@ -42,6 +42,11 @@ pub struct DomeCell {
     pub edge: EdgeSupport,
     /// Nodes within this horizontal distance of the apex are pushed together (mm).
     pub patch_radius: f64,
+    /// Keep the patch's tangent plane along the patch circle in the indentation model (the
+    /// patch is its own part, its circle clamped on both sides): the curvature jumps across
+    /// that circle, and stencils fitted across it converge at O(h) only (see
+    /// [`DomeCell::indentation_spec`]). `false`: the patch is just prescribed `u_z`.
+    pub clamp_patch_edge: bool,
     /// Element size on the dome (mm); the rim and sheet sizes scale with it.
     pub mesh_size: f64,
     /// Mass density (tonne/mm^3).
@@ -60,6 +65,7 @@ impl Default for DomeCell {
             material: MaterialLaw::Svk,
             edge: EdgeSupport::Clamped,
             patch_radius: 1.0,
+            clamp_patch_edge: true,
             mesh_size: 0.8,
             density: 1.22e-9,
         }
@@ -217,15 +223,51 @@ impl DomeCell {
         nodes
     }
 
+    /// Indentation spec on `mesh` (without chamber): the `patch` nodes pushed down by
+    /// `lambda` mm (`u_z = -lambda`, in-plane free).
+    ///
+    /// With [`Self::clamp_patch_edge`] the patch triangles form a part of their own and the
+    /// patch circle is clamped on both sides. The pushed disk moves as a rigid body in `w`, so
+    /// the exact surface leaves it tangentially while its curvature jumps at the circle
+    /// (zero inside, the largest bending moment of the shell just outside). A quadratic
+    /// fitted across that jump is an O(h) error in the edge slopes: a clamped flat plate with
+    /// a rigid boss (b = 1, a = 8 mm) converged at O(h) from below (-18.8 % at h = 0.8,
+    /// -4.4 % at h = 0.2 mm), with the clamped circle at O(h^2) (-6.3 %, -0.42 %), see
+    /// `manta-model/tests/boss_plate_convergence.rs`. The clamp keeps the reference tangent
+    /// plane along the circle, while the patch's in-plane freedom would tilt it by `u_r / rho`:
+    /// negligible, on the clamped cap alone (R = 8, h = 3.2, b = 1 mm) both extrapolate to
+    /// 6.62-6.65 N/mm.
+    pub fn indentation_spec(&self, mesh: &DesignMesh, patch: &[usize]) -> ShellSpec {
+        let mut spec = self.spec(mesh);
+        for &n in patch {
+            spec.constraints.push((n, 2, -1.0));
+        }
+        if self.clamp_patch_edge && self.patch_radius > 0.0 {
+            let in_patch = |n: &usize| patch.binary_search(n).is_ok();
+            let mut parts = mesh.part.clone();
+            let patch_part = parts.iter().max().map_or(0, |p| p + 1);
+            for (t, tri) in mesh.mesh.triangles.iter().enumerate() {
+                if tri.iter().all(in_patch) {
+                    parts[t] = patch_part;
+                }
+            }
+            spec.parts = Some(parts);
+            let c = mesh.mesh.nodes[mesh.apex_nodes[0]];
+            let (r, half_height) = (self.patch_radius, 0.5 * self.height);
+            // the mesh conforms to the patch circle: its nodes lie on it up to round-off
+            let on_circle = move |p: [f64; 3]| {
+                ((p[0] - c[0]).hypot(p[1] - c[1]) - r).abs() <= 1e-9 * r && p[2] > half_height
+            };
+            spec.edges_where(on_circle, EdgeCondition::Clamped);
+        }
+        spec
+    }
+
     /// Indentation model: chamber off, patch pushed down by `lambda` mm (u_z = -lambda).
     pub fn indentation_model(&self) -> Result<(ShellModel, DesignMesh, Vec<usize>), StudyError> {
         let mesh = self.mesh(false)?;
         let patch = self.patch_nodes(&mesh);
-        let mut spec = self.spec(&mesh);
-        for &n in &patch {
-            spec.constraints.push((n, 2, -1.0));
-        }
-        let model = ShellModel::new(spec)?;
+        let model = ShellModel::new(self.indentation_spec(&mesh, &patch))?;
         Ok((model, mesh, patch))
     }
 
