@@ -56,10 +56,15 @@ fn small_map_finishes_and_resumes() {
             p.termination,
             p.wall_s
         );
-        assert!(
-            ["monostable", "metastable", "bistable", "invalid", "failed"]
-                .contains(&p.classification.as_str())
-        );
+        assert!([
+            "monostable",
+            "metastable",
+            "bistable",
+            "inconclusive",
+            "invalid",
+            "failed"
+        ]
+        .contains(&p.classification.as_str()));
     }
     // sorted by (h, t)
     let keys: Vec<(f64, f64)> = r
