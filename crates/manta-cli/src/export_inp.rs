@@ -314,8 +314,6 @@ mod tests {
         let cell = DomeCell {
             height: 3.2,
             mesh_size: 2.0,
-            // a deck states no clamped patch circle
-            clamp_patch_edge: false,
             ..DomeCell::default()
         };
         let mut d = dome_deck(&cell, ElementArg::Shell, false, 2, 5).unwrap();

@@ -3,9 +3,9 @@
 //!
 //! * `stiffness_conv cell H PATCH D M...`: dome cell, patch pushed by D mm (Newton), prints
 //!   edge-length ranges near the apex / base circle / sheet and k = F / D (N/mm). Env:
-//!   NOCLAMP=1 patch edge not clamped, NOFOLD=1 smooth fits across the base circle, BETA=x
-//!   crease penalty, UNIFORM=1 all sizes = M (SHEET, RIM, APEX factors), PATCHPART=1 (legacy
-//!   experiment, same as the default clamp).
+//!   CLAMP=1 patch edge clamped (DomeCell::clamp_patch_edge), NOFOLD=1 smooth fits across
+//!   the base circle, BETA=x crease penalty, UNIFORM=1 all sizes = M (SHEET, RIM, APEX
+//!   factors), PATCHPART=1 (first form of the clamp, adds it on top of CLAMP's).
 //! * `stiffness_conv cap RISE PATCH KIND H...`: clamped cap R = 8 (RISE = 0: flat plate),
 //!   uniform mesh H; KIND 0: patch (PATCH > 0) or nearest-node point load, k (N/mm); KIND 1:
 //!   pressure 1 kPa, centre deflection and strain energy. Env: PATCHPART=1 patch part with
@@ -79,7 +79,7 @@ fn cell_mode(args: &[f64]) {
             height: h,
             patch_radius: patch,
             mesh_size: m,
-            clamp_patch_edge: std::env::var("NOCLAMP").is_err(),
+            clamp_patch_edge: std::env::var("CLAMP").is_ok(),
             ..DomeCell::default()
         };
         let mesh = if std::env::var("UNIFORM").is_ok() {

@@ -45,7 +45,9 @@ pub struct DomeCell {
     /// Keep the patch's tangent plane along the patch circle in the indentation model (the
     /// patch is its own part, its circle clamped on both sides): the curvature jumps across
     /// that circle, and stencils fitted across it converge at O(h) only (see
-    /// [`DomeCell::indentation_spec`]). `false`: the patch is just prescribed `u_z`.
+    /// [`DomeCell::indentation_spec`]). Off by default: with it the h = 3.2 mm path at mesh
+    /// 0.56 diverged after the peak (4.76 mm) and h = 6.5, t = 1 at mesh 1.6 stopped at
+    /// 14.2 of 14.3 mm, both of which complete without it.
     pub clamp_patch_edge: bool,
     /// Element size on the dome (mm); the rim and sheet sizes scale with it.
     pub mesh_size: f64,
@@ -65,7 +67,7 @@ impl Default for DomeCell {
             material: MaterialLaw::Svk,
             edge: EdgeSupport::Clamped,
             patch_radius: 1.0,
-            clamp_patch_edge: true,
+            clamp_patch_edge: false,
             mesh_size: 0.8,
             density: 1.22e-9,
         }
