@@ -9,8 +9,8 @@ use std::time::Instant;
 use manta_geometry::DesignMesh;
 use manta_solvers::{
     linear_response, minimize_energy, newton_solve, stability_certificate, trace_path,
-    ArcLengthKind, MinimizeOptions, NewtonOptions, PathControl, PathOptions, StabilityOptions,
-    StepDecision, Termination,
+    ArcLengthKind, MinimizeOptions, NewtonOptions, PathControl, PathOptions, SolveError,
+    StabilityOptions, StepDecision, Termination,
 };
 use serde::Serialize;
 
@@ -237,11 +237,27 @@ pub fn run_model<M: Indentable>(
         // of loops): jump to the next stable state at the next displacement, as a
         // displacement-controlled test machine does, by minimising the energy there (Newton
         // alone would land on the nearest equilibrium, stable or not), and say so.
+        // A minimisation that stalls in a flat valley of the energy at the next displacement
+        // is retried a step or three further on, where the valley of the next stable state is
+        // steeper (the test machine jumps there anyway).
         let mut u_jump = u1.clone();
-        let target = (l1 + step).min(depth);
-        let jump = minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
-        if debug {
-            eprintln!("jump from {l1:.5} to {target:.5}: {jump:?}");
+        let mut target = (l1 + step).min(depth);
+        let mut jump =
+            minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
+        for advance in [2.0, 4.0] {
+            if debug {
+                eprintln!("jump from {l1:.5} to {target:.5}: {jump:?}");
+            }
+            let Err(SolveError::NotConverged { iteration, .. }) = &jump else {
+                break;
+            };
+            if target >= depth {
+                break;
+            }
+            total_iterations += iteration;
+            u_jump.clone_from(&u1);
+            target = (l1 + advance * step).min(depth);
+            jump = minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
         }
         if let Ok(report) = &jump {
             total_iterations += report.iterations;
