@@ -1,18 +1,17 @@
 //! `manta dome` (one dome unit cell: indentation test, classification, result files) and
 //! `manta run FILE.toml` (the same study from a scenario file; flags override the file).
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use manta_studies::dome::indentation::{self, IndentationOptions};
 use manta_studies::dome::pneumatic::{self, PneumaticOptions};
 use manta_studies::dome::report::{self, DomeSummary, PneumaticSummary};
 use manta_studies::dome::solid;
 use manta_studies::dome::{DomeCell, EdgeSupport, MaterialLaw};
 use manta_studies::StudyError;
+
+use crate::progress::spinner;
 use serde::Deserialize;
 
 /// Default output directory.
@@ -220,20 +219,6 @@ fn study_error(e: StudyError) -> Result<i32> {
             Ok(1)
         }
     }
-}
-
-/// A spinner with the elapsed time on stderr; hidden when asked or when stderr is not a terminal.
-pub(crate) fn spinner(hidden: bool) -> ProgressBar {
-    if hidden || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new_spinner();
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-    );
-    bar.enable_steady_tick(Duration::from_millis(120));
-    bar
 }
 
 fn study(cell: &DomeCell, args: &DomeArgs, pneumatic: bool, out: &Path) -> Result<i32> {

@@ -5,11 +5,9 @@
 //! cell parameters), so a killed run resumes at the first unfinished mesh; each mesh's own
 //! result files go to `OUT/mesh_<size>/`.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use manta_output::{write_json_pretty, write_plot, CsvAppender, LinePlot, Series, SeriesStyle};
 use manta_studies::dome::convergence::{
     quantity_changes, study_key, validate_mesh_sizes, ConvergenceRow, QuantityChange,
@@ -151,18 +149,6 @@ fn parse_row(f: &[String], path: &Path) -> Result<ConvergenceRow> {
     })
 }
 
-fn progress(hidden: bool, len: usize) -> ProgressBar {
-    if hidden || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} meshes {msg} [{elapsed}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
-}
-
 /// `manta dome convergence`.
 pub fn run(args: &ConvergenceArgs) -> Result<i32> {
     if args.cell.mesh_size_given() {
@@ -203,7 +189,11 @@ pub fn run(args: &ConvergenceArgs) -> Result<i32> {
         }
         done.push(parse_row(f, &csv_path)?);
     }
-    let bar = progress(args.quiet || args.json, args.meshes.len());
+    let bar = crate::progress::counter(
+        args.quiet || args.json,
+        args.meshes.len() as u64,
+        "{bar:30} {pos}/{len} meshes {msg} [{elapsed}]",
+    );
     let mut code = 0;
     let mut rows = Vec::with_capacity(args.meshes.len());
     for &m in &args.meshes {

@@ -178,7 +178,7 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/dome-dynamic"));
-    let bar = crate::dome::spinner(args.quiet || args.json);
+    let bar = crate::progress::spinner(args.quiet || args.json);
     bar.set_message(format!("dome dynamic, h = {} mm", cell.height));
     let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"));
     bar.finish_and_clear();

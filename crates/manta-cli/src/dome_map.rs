@@ -1,12 +1,10 @@
 //! `manta dome map`: classification map of dome cells over a (height, thickness) grid, run in
 //! parallel and resumable (finished points are kept in `OUT/map.csv`).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use manta_studies::dome::map::{parse_values, run_map, MapResult, MapSpec, DEFAULT_MAP_MESH_SIZE};
 use manta_studies::StudyError;
 use serde::Serialize;
@@ -89,19 +87,6 @@ fn values(flag: &str, s: &str) -> Result<Vec<f64>> {
     parse_values(s).map_err(|e| anyhow!("invalid --{flag} '{s}': {e}"))
 }
 
-fn progress_bar(hidden: bool) -> ProgressBar {
-    if hidden || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} points [{elapsed}, eta {eta}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.enable_steady_tick(Duration::from_millis(250));
-    bar
-}
-
 /// `manta dome map`.
 pub fn run(args: &MapArgs) -> Result<i32> {
     let heights = values("heights", &args.heights)?;
@@ -127,7 +112,12 @@ pub fn run(args: &MapArgs) -> Result<i32> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
 
-    let bar = progress_bar(args.quiet || args.json);
+    let bar = crate::progress::counter(
+        args.quiet || args.json,
+        0,
+        "{bar:40} {pos}/{len} points [{elapsed}, eta {eta}]",
+    );
+    bar.enable_steady_tick(Duration::from_millis(250));
     let progress = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);

@@ -9,6 +9,7 @@ mod dome_dynamic;
 mod dome_map;
 mod export_inp;
 mod modes;
+mod progress;
 mod solve;
 mod verify;
 

@@ -1,9 +1,6 @@
 //! `manta verify`: the BENCHMARKS.md problems as a table (or JSON), and mesh convergence tables.
 
-use std::io::IsTerminal;
-
 use anyhow::{bail, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use manta_verify::{Fidelity, VerifyRecord, PROBLEMS};
 use serde::Serialize;
 
@@ -39,16 +36,8 @@ struct JsonRecord<'a> {
     wall_s: f64,
 }
 
-fn progress(len: u64, quiet: bool) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
+fn progress(quiet: bool, len: u64) -> indicatif::ProgressBar {
+    crate::progress::counter(quiet, len, "{bar:30} {pos}/{len} {msg} [{elapsed}]")
 }
 
 pub fn run(args: &VerifyArgs) -> Result<i32> {
@@ -68,7 +57,7 @@ pub fn run(args: &VerifyArgs) -> Result<i32> {
     } else {
         Fidelity::Converged
     };
-    let bar = progress(problems.len() as u64, args.quiet);
+    let bar = progress(args.quiet, problems.len() as u64);
     let mut records: Vec<VerifyRecord> = Vec::new();
     let mut errors = Vec::new();
     for p in &problems {
@@ -151,7 +140,7 @@ fn convergence(args: &VerifyArgs) -> Result<i32> {
     use manta_verify::problems::{hemisphere, scordelis_lo};
     let sizes_roof = [2.0, 1.4, 1.0, 0.7, 0.5, 0.35];
     let sizes_hemi = [1.0, 0.7, 0.5, 0.35, 0.25, 0.18];
-    let bar = progress((sizes_roof.len() + sizes_hemi.len()) as u64, args.quiet);
+    let bar = progress(args.quiet, (sizes_roof.len() + sizes_hemi.len()) as u64);
     let mut rows = Vec::new();
     for &h in &sizes_roof {
         let t = std::time::Instant::now();
