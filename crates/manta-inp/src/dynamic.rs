@@ -97,13 +97,16 @@ pub(crate) struct DynamicOutcome {
 }
 
 /// The single Rayleigh damping of the model from the materials' `*DAMPING`.
-fn rayleigh(deck: &Deck, step_at: &crate::Location) -> Result<Rayleigh, InpError> {
-    let used: std::collections::BTreeSet<&str> = deck
-        .shell_sections
+/// Names of the materials the deck's shell and solid sections use (with repeats).
+fn section_materials(deck: &Deck) -> impl Iterator<Item = &str> {
+    deck.shell_sections
         .iter()
         .map(|s| s.material.as_str())
         .chain(deck.solid_sections.iter().map(|s| s.material.as_str()))
-        .collect();
+}
+
+fn rayleigh(deck: &Deck, step_at: &crate::Location) -> Result<Rayleigh, InpError> {
+    let used: std::collections::BTreeSet<&str> = section_materials(deck).collect();
     let values: Vec<(&str, (f64, f64))> = used
         .iter()
         .filter_map(|m| deck.materials.get(*m))
@@ -124,12 +127,7 @@ fn rayleigh(deck: &Deck, step_at: &crate::Location) -> Result<Rayleigh, InpError
 }
 
 fn check_density(deck: &Deck, step_at: &crate::Location) -> Result<(), InpError> {
-    let sections = deck
-        .shell_sections
-        .iter()
-        .map(|s| s.material.as_str())
-        .chain(deck.solid_sections.iter().map(|s| s.material.as_str()));
-    for m in sections {
+    for m in section_materials(deck) {
         if let Some(def) = deck.materials.get(m) {
             if !def.density.is_some_and(|r| r > 0.0) {
                 return Err(InpError::at(
