@@ -18,6 +18,7 @@
 //! (modes included) on whatever else the machine is doing: compare them as ratios.
 
 use anyhow::{bail, Result};
+use manta_dynamics::History;
 use manta_studies::dome::dynamic::{self, DynamicDomeOptions, DynamicDomeResult};
 use manta_studies::dome::DomeCell;
 use serde::Serialize;
@@ -71,19 +72,6 @@ pub struct BenchDynamicsRow {
     pub final_apex_error_mm: f64,
     pub history_error_mm: f64,
     pub final_state: String,
-}
-
-fn interpolate(t: &[f64], x: &[f64], tq: f64) -> f64 {
-    let k = t.partition_point(|&s| s < tq);
-    if k == 0 {
-        return x[0];
-    }
-    if k >= t.len() {
-        return x[x.len() - 1];
-    }
-    let (t0, t1) = (t[k - 1], t[k]);
-    let w = if t1 > t0 { (tq - t0) / (t1 - t0) } else { 1.0 };
-    x[k - 1] + w * (x[k] - x[k - 1])
 }
 
 fn apex_of(r: &DynamicDomeResult) -> (Vec<f64>, Vec<f64>) {
@@ -161,13 +149,17 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     for &spp in &args.steps_per_period {
         runs.push(run_with(format!("fixed T1/{spp}"), fixed(spp))?);
     }
+    // the reference apex history, linearly interpolated between its steps
     let (tr, xr) = apex_of(&reference);
+    let reference_apex = History::Table {
+        points: tr.into_iter().zip(xr.iter().copied()).collect(),
+    };
     let row = |label: &str, r: &DynamicDomeResult| {
         let (t, x) = apex_of(r);
         let history_error = t
             .iter()
             .zip(&x)
-            .map(|(&ti, &xi)| (xi - interpolate(&tr, &xr, ti)).abs())
+            .map(|(&ti, &xi)| (xi - reference_apex.value(ti)).abs())
             .fold(0.0, f64::max);
         let end = |x: &[f64]| x.last().copied().unwrap_or(0.0);
         BenchDynamicsRow {
