@@ -2,6 +2,11 @@
 //! together (vertical displacement `d = lambda` prescribed, in-plane free) from 0 to `2.2 h`,
 //! traced by arc-length in `(u, lambda)` so that snap-backs in `d` are followed too.
 //! Curve: apex displacement (mm), indenter force (N), strain energy (mJ), negative pivots.
+//! A displacement step that lands on an equilibrium with negative pivots (the symmetric path
+//! past a bifurcation) is left as a test machine leaves it: the state is pushed along its most
+//! unstable mode and relaxed by energy minimisation at the same displacement, and the path goes
+//! on from that stable state (a jump in the curve). So every mesh follows the stable branch
+//! after a bifurcation, not whichever branch its round-off picks.
 //! Then the inverted zero-force state is released (patch free) and certified.
 
 use std::time::Instant;
@@ -9,7 +14,7 @@ use std::time::Instant;
 use manta_geometry::DesignMesh;
 use manta_solvers::{
     linear_response, minimize_energy, newton_solve, stability_certificate, trace_path,
-    ArcLengthKind, MinimizeOptions, NewtonOptions, PathControl, PathOptions, SolveError,
+    ArcLengthKind, MinimizeOptions, NewtonOptions, PathControl, PathOptions, Problem, SolveError,
     StabilityOptions, StepDecision, Termination,
 };
 use serde::Serialize;
@@ -95,6 +100,63 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
 }
 
+/// The stable state reached from the unstable equilibrium `(u, lambda)`: `u + eta phi`, with
+/// `phi` the unit eigenvector of the most negative of the tangent eigenvalues nearest zero
+/// (just past a bifurcation the unstable ones are; sign fixed by its largest component, so the
+/// choice is deterministic), relaxed by energy minimisation at the first load of `targets`
+/// where the minimisation converges (a stall in a flat valley at `lambda` is retried a step or
+/// two on, where the valley is steeper). Returns the state, its load and the iterations spent.
+fn leave_unstable_state<P: Problem + ?Sized>(
+    model: &mut P,
+    u: &[f64],
+    eta: f64,
+    targets: &[f64],
+) -> Result<(Vec<f64>, f64, usize), String> {
+    let lambda = *targets.first().ok_or("no target load")?;
+    let opts = StabilityOptions {
+        eigen_count: 4,
+        ..StabilityOptions::default()
+    };
+    let cert = stability_certificate(model, u, lambda, &opts).map_err(|e| e.to_string())?;
+    let (phi, _) = cert
+        .eigenvectors
+        .iter()
+        .zip(&cert.eigenvalues)
+        .filter(|(_, mu)| **mu < 0.0)
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| {
+            format!(
+                "no negative eigenvalue estimate ({:?}) for {} negative pivots",
+                cert.eigenvalues, cert.negative
+            )
+        })?;
+    let norm = phi.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let largest = phi
+        .iter()
+        .copied()
+        .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
+    if norm <= 0.0 || !norm.is_finite() {
+        return Err("zero eigenvector estimate".into());
+    }
+    let scale = eta * largest.signum() / norm;
+    let start: Vec<f64> = u.iter().zip(phi).map(|(a, p)| a + scale * p).collect();
+    let mut iterations = 0;
+    let mut last_error = String::new();
+    for &target in targets {
+        let mut v = start.clone();
+        match minimize_energy(model, &mut v, target, &MinimizeOptions::default()) {
+            Ok(report) => return Ok((v, target, iterations + report.iterations)),
+            Err(e) => {
+                if let SolveError::NotConverged { iteration, .. } = &e {
+                    iterations += iteration;
+                }
+                last_error = format!("at {target:.5} mm: {e}");
+            }
+        }
+    }
+    Err(last_error)
+}
+
 /// Runs the indentation test.
 pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResult, StudyError> {
     let start = Instant::now();
@@ -141,6 +203,9 @@ pub fn run_model<M: Indentable>(
     let mut arc_segments = 0usize;
     let mut jumps: Vec<f64> = Vec::new();
     let mut jump_ends: Vec<usize> = Vec::new();
+    // Leave states that displacement control finds unstable (see below); switched off for the
+    // rest of the run if that ever fails.
+    let mut leave_unstable = true;
     loop {
         let (u0, l0, _) = raw.last().cloned().expect("start point");
         if l0 >= depth || raw.len() > opts.max_steps {
@@ -161,7 +226,8 @@ pub fn run_model<M: Indentable>(
                     );
                 }
                 seg.push((p.u.clone(), p.lambda, p.negative_pivots));
-                if p.lambda >= depth {
+                let unstable = leave_unstable && p.negative_pivots.is_some_and(|k| k > 0);
+                if p.lambda >= depth || unstable {
                     StepDecision::Stop
                 } else {
                     StepDecision::Continue
@@ -173,6 +239,43 @@ pub fn run_model<M: Indentable>(
             regular_step_norm = Some(distance(&seg[1].0, &seg[2].0));
         }
         raw.extend(seg.into_iter().skip(1));
+        let (u_end, l_end, pivots_end) = raw.last().cloned().expect("converged point");
+        if leave_unstable
+            && pivots_end.is_some_and(|k| k > 0)
+            && matches!(result.termination, Termination::ObserverStopped)
+            && l_end < depth
+        {
+            // A displacement step landed on an equilibrium that is unstable under displacement
+            // control (a bifurcation of the symmetric path): the test machine leaves it. The
+            // next stable state at this displacement is the energy minimum reached from the
+            // unstable state pushed along its most unstable mode.
+            let amplitude = regular_step_norm.unwrap_or_else(|| distance(&u_end, &u0));
+            let targets: Vec<f64> = [0.0, 1.0, 2.0]
+                .iter()
+                .map(|k| (l_end + k * step).min(depth))
+                .collect();
+            match leave_unstable_state(&mut model, &u_end, amplitude, &targets) {
+                Ok((u_stable, target, iterations)) => {
+                    total_iterations += iterations;
+                    if debug {
+                        eprintln!(
+                            "left the unstable state at {l_end:.5} for {target:.5} ({iterations} its)"
+                        );
+                    }
+                    jumps.push(l_end);
+                    jump_ends.push(raw.len());
+                    raw.push((u_stable, target, Some(0)));
+                }
+                Err(e) => {
+                    // Follow the unstable branch instead (the curve marks it unstable).
+                    if debug {
+                        eprintln!("leaving the unstable state at {l_end:.5} failed: {e}");
+                    }
+                    leave_unstable = false;
+                }
+            }
+            continue;
+        }
         let Termination::NotConverged {
             step: k,
             lambda,
@@ -368,4 +471,105 @@ pub fn run_model<M: Indentable>(
         energy_barrier_mj,
         mesh,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use manta_linalg::{LowRankTerm, SparsityPattern};
+    use manta_solvers::{Problem, ProblemError};
+
+    use super::leave_unstable_state;
+
+    /// `Π = a (x² - 1)² / 4 + y² / 2 + z² + c x y`: a saddle at the origin (unstable along
+    /// `x`), minima near `x = ±1`.
+    struct DoubleWell {
+        a: f64,
+        c: f64,
+        pattern: Arc<SparsityPattern>,
+    }
+
+    impl DoubleWell {
+        fn new(a: f64, c: f64) -> Self {
+            let element = [0usize, 1, 2];
+            let pattern = SparsityPattern::from_element_nodes(3, 1, [element.as_slice()]);
+            DoubleWell {
+                a,
+                c,
+                pattern: Arc::new(pattern),
+            }
+        }
+    }
+
+    impl Problem for DoubleWell {
+        fn num_dofs(&self) -> usize {
+            3
+        }
+        fn pattern(&self) -> Arc<SparsityPattern> {
+            self.pattern.clone()
+        }
+        fn residual(
+            &mut self,
+            u: &[f64],
+            _lambda: f64,
+            r: &mut [f64],
+            q: &mut [f64],
+        ) -> Result<Option<f64>, ProblemError> {
+            let (x, y, z) = (u[0], u[1], u[2]);
+            r[0] = self.a * x * (x * x - 1.0) + self.c * y;
+            r[1] = y + self.c * x;
+            r[2] = 2.0 * z;
+            q.iter_mut().for_each(|v| *v = 0.0);
+            let pi = 0.25 * self.a * (x * x - 1.0).powi(2) + 0.5 * y * y + z * z + self.c * x * y;
+            Ok(Some(pi))
+        }
+        fn tangent(
+            &mut self,
+            u: &[f64],
+            _lambda: f64,
+            values: &mut [f64],
+            _low_rank: &mut Vec<LowRankTerm>,
+        ) -> Result<(), ProblemError> {
+            let x = u[0];
+            let p = self.pattern.clone();
+            for (i, j, v) in [
+                (0, 0, self.a * (3.0 * x * x - 1.0)),
+                (0, 1, self.c),
+                (1, 1, 1.0),
+                (2, 2, 2.0),
+            ] {
+                values[p.position(i, j).expect("entry in the pattern")] += v;
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn an_unstable_equilibrium_is_left_for_a_minimum_along_its_unstable_mode() {
+        for (a, c) in [(1.0, 0.0), (0.5, 0.3)] {
+            let mut problem = DoubleWell::new(a, c);
+            let (u, _, iterations) =
+                leave_unstable_state(&mut problem, &[0.0; 3], 0.1, &[0.0]).expect("a minimum");
+            // The minimum of the coupled well: a x (x² - 1) = c² x, y = -c x.
+            let x_min = (1.0 + c * c / a).sqrt();
+            assert!(
+                (u[0].abs() - x_min).abs() < 1e-6,
+                "a {a} c {c}: x = {} (expected ±{x_min}), {iterations} iterations",
+                u[0]
+            );
+            assert!((u[1] + c * u[0]).abs() < 1e-6 && u[2].abs() < 1e-9, "{u:?}");
+            // Deterministic: the same state again.
+            let (again, _, _) =
+                leave_unstable_state(&mut problem, &[0.0; 3], 0.1, &[0.0]).expect("a minimum");
+            assert_eq!(u, again);
+        }
+    }
+
+    #[test]
+    fn a_stable_equilibrium_has_no_unstable_mode_to_leave_along() {
+        let mut problem = DoubleWell::new(1.0, 0.0);
+        let err = leave_unstable_state(&mut problem, &[1.0, 0.0, 0.0], 0.1, &[0.0]).unwrap_err();
+        assert!(err.contains("no negative eigenvalue"), "{err}");
+    }
 }
