@@ -139,11 +139,20 @@ impl DomeCell {
         SheetDesign::unit_cell(self.cell, dome).with_thickness(self.thickness)
     }
 
+    /// Element sizes of the cell mesh: `mesh_size` on the dome *and on the sheet*, the
+    /// default rim-to-dome ratio at the base and chamber circles.
+    ///
+    /// The sheet of a clamped cell is no far field: the annulus between the base circle and
+    /// the clamped edge (3 mm wide at the edge mid-points for the paper's cell) carries the
+    /// fold's bending moment into the clamp. With the generic far-field size (`UC / 10`,
+    /// 3.3 `mesh_size`) it had two to three elements across, and at h = 6.5, mesh 0.4, the
+    /// indentation peak force rose +1.0 % when only the sheet size was halved and +2.0 % at
+    /// the dome size, more than halving the dome (+1.3 %) or the rim (+0.7 %) alone.
     pub fn sizing(&self, design: &SheetDesign) -> Sizing {
         let default = Sizing::default_for(design);
         let f = self.mesh_size / default.dome;
         Sizing {
-            base: default.base * f,
+            base: self.mesh_size,
             dome: self.mesh_size,
             rim: default.rim * f,
             ..default
