@@ -1,0 +1,336 @@
+//! A rigid *curved* fold: spherical cap (base radius R = 8, rise 6.5 mm, a 78 degree kink at
+//! the base circle) joined to a flat annulus out to 12 mm, uniform pressure 1 kPa, linear,
+//! against an axisymmetric thin-shell solution (conical frustum elements, Richardson of two
+//! fine meshes) computed here.
+//!
+//! Measured (compliance `f . u` relative to the axisymmetric value, meshes h = 0.8, 0.56,
+//! 0.4, 0.28 mm):
+//! * outer edge hinged: -1.2e-2, -2.4e-4, +1.3e-3, +7.2e-4; the remaining ~1e-3 is the
+//!   difference between the two first-order shell theories (the clamped cap alone, no fold,
+//!   differs by -6.3e-4 on fine meshes);
+//! * outer edge clamped: +3.3e-2, +2.1e-2, +1.3e-2, +6.1e-3 (rate 1.6 over the range, 2.1 on the
+//!   last step). The same errors with rise 3.2 (a 44 degree kink) and a clamped-clamped flat
+//!   annulus 8..12 alone is off by +38 % at h = 0.8 (rate 2): the clamped strip, not the fold,
+//!   sets the error;
+//! * smooth fits across the base circle (no crease): +140 % (a spurious hinge).
+
+use manta_geometry::Cap;
+use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
+use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
+use manta_solvers::{linear_response, Problem};
+
+const R: f64 = 8.0;
+const RISE: f64 = 6.5;
+const OUTER: f64 = 12.0;
+const T: f64 = 0.75;
+const E: f64 = 26.0;
+const NU: f64 = 0.45;
+const P: f64 = 1e-3;
+
+/// Cap plus annulus meshed with physical size `h`: the cap through the conformal chart of
+/// [`Cap::chart`] (isotropic triangles on the tall cap), the sheet by the identity; base-circle
+/// nodes exactly on the circle. Region ids per triangle (1 = sheet).
+fn cap_and_annulus(rise: f64, h: f64) -> (TriMesh, Vec<usize>) {
+    let cap = Cap::new(R, rise);
+    let seg = |r: f64| ((2.0 * std::f64::consts::PI * r / h).ceil() as usize).max(12);
+    let domain = PlanarDomain {
+        outer: circle_polygon([0.0, 0.0], OUTER, seg(OUTER)),
+        holes: vec![],
+        constraints: vec![circle_polygon([0.0, 0.0], R, seg(R))],
+    };
+    let size = |p: [f64; 2]| {
+        let u = p[0].hypot(p[1]);
+        if u < R {
+            h / cap.chart_stretch(u)
+        } else {
+            h
+        }
+    };
+    let flat = mesh_planar(&domain, &size, 1_000_000).unwrap();
+    // split points of the circle's segments go onto the circle
+    let sagitta = R * (1.0 - (std::f64::consts::PI / seg(R) as f64).cos());
+    let flat = flat.map(|p| {
+        let u = p[0].hypot(p[1]);
+        if (u - R).abs() <= 1.01 * sagitta {
+            [p[0] * R / u, p[1] * R / u, 0.0]
+        } else {
+            p
+        }
+    });
+    let region = flat
+        .triangles
+        .iter()
+        .map(|tri| {
+            let c = tri.iter().fold([0.0, 0.0], |s, &n| {
+                [s[0] + flat.nodes[n][0] / 3.0, s[1] + flat.nodes[n][1] / 3.0]
+            });
+            usize::from(c[0].hypot(c[1]) > R)
+        })
+        .collect();
+    let mesh = flat.map(|p| {
+        let u = p[0].hypot(p[1]);
+        if u >= R * (1.0 - 1e-12) {
+            return [p[0], p[1], 0.0];
+        }
+        let (r, z) = cap.chart(u);
+        if u > 0.0 {
+            [p[0] * r / u, p[1] * r / u, z]
+        } else {
+            [0.0, 0.0, z]
+        }
+    });
+    (mesh, region)
+}
+
+/// Compliance `f . u` (N mm) of the shell model: outer circle pinned, clamped or hinged, fold
+/// at the base circle (`crease`) or smooth fits across it.
+fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
+    let (mesh, region) = cap_and_annulus(rise, h);
+    let triangles = mesh.triangles.clone();
+    let mut spec = ShellSpec::new(
+        mesh,
+        T,
+        Material::StVenantKirchhoff {
+            youngs: E,
+            poisson: NU,
+        },
+    );
+    let on_rim = |q: [f64; 3]| (q[0].hypot(q[1]) - OUTER).abs() < 1e-6 * OUTER;
+    spec.fix_nodes_where(on_rim, &[0, 1, 2]);
+    if clamped {
+        spec.edges_where(on_rim, EdgeCondition::Clamped);
+    }
+    if crease {
+        spec.regions = Some(region);
+    }
+    spec.cavities.push(Cavity {
+        name: "under".into(),
+        triangles,
+        control: CavityControl::Pressure {
+            reference_pressure: -P,
+            scaled: true,
+        },
+    });
+    let mut model = ShellModel::new(spec).unwrap();
+    // a small load level: the follower-pressure stiffness vanishes
+    let lambda = 1e-6;
+    let n = model.num_dofs();
+    let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
+    model.residual(&vec![0.0; n], lambda, &mut r, &mut q).unwrap();
+    let u = linear_response(&mut model, lambda).unwrap();
+    -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda)
+}
+
+/// Linear axisymmetric Kirchhoff–Love shell: cap (`rise > 0`, or a flat disk) plus the flat
+/// annulus, rigid junction at `R`, outer circle clamped or hinged, normal pressure `P`.
+/// Conical frustum elements (`u` linear, `w` cubic Hermite; nodal `U_r`, `U_z`, rotation)
+/// on `n` equal meridian segments; `e_s = u'`, `e_th = U_r / r`, `k_s = -w''`,
+/// `k_th = -cos(phi) w' / r`. Returns (compliance, apex `U_z`).
+fn axisymmetric(rise: f64, outer: f64, clamped: bool, n: usize) -> (f64, f64) {
+    use std::f64::consts::PI;
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    let s_cap = if rise > 0.0 {
+        Cap::new(R, rise).arc_length()
+    } else {
+        R
+    };
+    let total = s_cap + outer - R;
+    let n_cap = ((n as f64 * s_cap / total).round() as usize).max(2);
+    let n_sheet = if outer > R { (n - n_cap).max(2) } else { 0 };
+    for i in 0..=n_cap {
+        let f = i as f64 / n_cap as f64;
+        if rise > 0.0 {
+            let cap = Cap::new(R, rise);
+            let (rho, th) = (cap.sphere_radius(), cap.cap_angle() * f);
+            pts.push([rho * th.sin(), rho * th.cos() - (rho - rise)]);
+        } else {
+            pts.push([R * f, 0.0]);
+        }
+    }
+    for i in 1..=n_sheet {
+        pts.push([R + (outer - R) * i as f64 / n_sheet as f64, 0.0]);
+    }
+    let nd = 3 * pts.len();
+    let bw = 5; // an element couples dofs 3e .. 3e + 5
+    let mut k = vec![vec![0.0; 2 * bw + 1]; nd]; // k[i][j + bw - i]
+    let mut f = vec![0.0; nd];
+    let am = E * T / (1.0 - NU * NU);
+    let dm = E * T.powi(3) / (12.0 * (1.0 - NU * NU));
+    let gauss = [
+        (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+        (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+        (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+        (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+    ];
+    for el in 0..pts.len() - 1 {
+        let (pi, pj) = (pts[el], pts[el + 1]);
+        let (dr, dz) = (pj[0] - pi[0], pj[1] - pi[1]);
+        let l = dr.hypot(dz);
+        let (c, s) = (dr / l, dz / l);
+        // local (u, w, beta) per node from global (U_r, U_z, beta)
+        let mut tr = [[0.0; 6]; 6];
+        for o in [0, 3] {
+            tr[o][o] = c;
+            tr[o][o + 1] = s;
+            tr[o + 1][o] = -s;
+            tr[o + 1][o + 1] = c;
+            tr[o + 2][o + 2] = 1.0;
+        }
+        let mut kl = [[0.0; 6]; 6];
+        let mut fl = [0.0; 6];
+        for &(x, wg) in &gauss {
+            let xi = 0.5 * (x + 1.0);
+            let r = pi[0] + xi * dr;
+            let da = 2.0 * PI * r * wg * 0.5 * l;
+            let nu_ = [1.0 - xi, 0.0, 0.0, xi, 0.0, 0.0];
+            let x2 = xi * xi;
+            let x3 = x2 * xi;
+            let nw = [
+                0.0,
+                1.0 - 3.0 * x2 + 2.0 * x3,
+                l * (xi - 2.0 * x2 + x3),
+                0.0,
+                3.0 * x2 - 2.0 * x3,
+                l * (x3 - x2),
+            ];
+            let du = [-1.0 / l, 0.0, 0.0, 1.0 / l, 0.0, 0.0];
+            let dw = [
+                0.0,
+                (6.0 * x2 - 6.0 * xi) / l,
+                1.0 - 4.0 * xi + 3.0 * x2,
+                0.0,
+                (6.0 * xi - 6.0 * x2) / l,
+                3.0 * x2 - 2.0 * xi,
+            ];
+            let ddw = [
+                0.0,
+                (12.0 * xi - 6.0) / (l * l),
+                (6.0 * xi - 4.0) / l,
+                0.0,
+                (6.0 - 12.0 * xi) / (l * l),
+                (6.0 * xi - 2.0) / l,
+            ];
+            let mut b = [[0.0; 6]; 4];
+            for m in 0..6 {
+                b[0][m] = du[m];
+                b[1][m] = (c * nu_[m] - s * nw[m]) / r;
+                b[2][m] = -ddw[m];
+                b[3][m] = -c * dw[m] / r;
+            }
+            for m in 0..6 {
+                for q in 0..6 {
+                    let mem = b[0][m] * b[0][q]
+                        + b[1][m] * b[1][q]
+                        + NU * (b[0][m] * b[1][q] + b[1][m] * b[0][q]);
+                    let ben = b[2][m] * b[2][q]
+                        + b[3][m] * b[3][q]
+                        + NU * (b[2][m] * b[3][q] + b[3][m] * b[2][q]);
+                    kl[m][q] += (am * mem + dm * ben) * da;
+                }
+                // pressure against the upward / outward normal
+                fl[m] -= P * nw[m] * da;
+            }
+        }
+        for m in 0..6 {
+            let gm = 3 * el + m;
+            for x in 0..6 {
+                f[gm] += tr[x][m] * fl[x];
+            }
+            for q in 0..6 {
+                let mut v = 0.0;
+                for x in 0..6 {
+                    for y in 0..6 {
+                        v += tr[x][m] * kl[x][y] * tr[y][q];
+                    }
+                }
+                k[gm][3 * el + q + bw - gm] += v;
+            }
+        }
+    }
+    // apex: U_r = beta = 0; outer circle: U_r = U_z = 0 (and beta = 0 when clamped)
+    let mut fixed = vec![0, 2, nd - 3, nd - 2];
+    if clamped {
+        fixed.push(nd - 1);
+    }
+    for &d in &fixed {
+        for j in d.saturating_sub(bw)..(d + bw + 1).min(nd) {
+            k[d][j + bw - d] = 0.0;
+            k[j][d + bw - j] = 0.0;
+        }
+        k[d][bw] = 1.0;
+        f[d] = 0.0;
+    }
+    // banded Gaussian elimination (symmetric positive definite)
+    let mut x = f.clone();
+    for i in 0..nd {
+        for row in i + 1..(i + bw + 1).min(nd) {
+            let fac = k[row][i + bw - row] / k[i][bw];
+            if fac != 0.0 {
+                for col in i..(i + bw + 1).min(nd) {
+                    k[row][col + bw - row] -= fac * k[i][col + bw - i];
+                }
+                x[row] -= fac * x[i];
+            }
+        }
+    }
+    for i in (0..nd).rev() {
+        let mut v = x[i];
+        for col in i + 1..(i + bw + 1).min(nd) {
+            v -= k[i][col + bw - i] * x[col];
+        }
+        x[i] = v / k[i][bw];
+    }
+    (f.iter().zip(&x).map(|(a, b)| a * b).sum(), x[1])
+}
+
+/// Richardson extrapolation of the axisymmetric compliance from 250 and 500 segments (finer
+/// meshes lose digits to round-off in the elimination).
+fn reference(rise: f64, clamped: bool) -> f64 {
+    let (c1, _) = axisymmetric(rise, OUTER, clamped, 250);
+    let (c2, _) = axisymmetric(rise, OUTER, clamped, 500);
+    (4.0 * c2 - c1) / 3.0
+}
+
+#[test]
+fn axisymmetric_reference_matches_the_clamped_disk() {
+    // flat disk of radius 12 clamped at its edge: w0 = q a^4 / (64 D), f . u = pi q^2 a^6 / (192 D)
+    let d = E * T.powi(3) / (12.0 * (1.0 - NU * NU));
+    let (c, w) = axisymmetric(0.0, OUTER, true, 250);
+    let w_exact = P * OUTER.powi(4) / (64.0 * d);
+    let c_exact = std::f64::consts::PI * P * P * OUTER.powi(6) / (192.0 * d);
+    assert!((w.abs() / w_exact - 1.0).abs() < 1e-6, "{w} {w_exact}");
+    assert!((c / c_exact - 1.0).abs() < 1e-6, "{c} {c_exact}");
+}
+
+#[test]
+fn curved_fold_converges_to_the_axisymmetric_solution() {
+    let meshes = [0.8, 0.56, 0.4, 0.28];
+    for clamped in [false, true] {
+        let c_ref = reference(RISE, clamped);
+        let errors: Vec<f64> = meshes
+            .iter()
+            .map(|&h| shell_compliance(RISE, h, clamped, true) / c_ref - 1.0)
+            .collect();
+        let rate = (errors[0].abs() / errors[3].abs()).ln() / (meshes[0] / meshes[3]).ln();
+        let shown: Vec<String> = errors.iter().map(|e| format!("{e:+.3e}")).collect();
+        println!("clamped {clamped}: compliance errors {shown:?} on h = {meshes:?}, rate {rate:.2}");
+        if clamped {
+            // measured +3.3e-2 ... +6.1e-3, rate 1.63
+            assert!(errors.iter().all(|&e| e > 0.0), "{errors:?}");
+            assert!(errors[3] < 8e-3, "{errors:?}");
+            assert!(rate > 1.4, "{rate}");
+        } else {
+            // measured -1.2e-2, -2.4e-4, +1.3e-3, +7.2e-4
+            assert!(errors[0].abs() < 1.5e-2, "{errors:?}");
+            assert!(errors[1..].iter().all(|e| e.abs() < 2e-3), "{errors:?}");
+        }
+    }
+}
+
+#[test]
+fn smooth_fits_across_the_curved_fold_are_a_spurious_hinge() {
+    let c_ref = reference(RISE, false);
+    let error = shell_compliance(RISE, 0.56, false, false) / c_ref - 1.0;
+    // measured +1.42 (the fold turned into an elastic hinge of stiffness ~ D / h)
+    assert!(error > 0.5, "{error}");
+}
