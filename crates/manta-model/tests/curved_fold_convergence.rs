@@ -13,6 +13,12 @@
 //!   annulus 8..12 alone is off by +38 % at h = 0.8 (rate 2): the clamped strip, not the fold,
 //!   sets the error;
 //! * smooth fits across the base circle (no crease): +140 % (a spurious hinge).
+//!
+//! The one-sided stencil width matters at O(h^2) only (hinged, h = 0.8 / 0.4 / 0.2): the
+//! default two rings -1.2e-2 / +1.3e-3 / +7e-5; a compact stencil (first ring plus its
+//! edge neighbours) +1.1e-2 / +4.3e-3 / +4.3e-4; three rings -9.2e-2 / -1.1e-2 / -1.7e-3.
+//! The crease penalty beta = 1e3 -> 1e4 changes the compliance by -2e-4 (h = 0.8).
+//! Measured with `stiffness_conv axi` (manta-studies example).
 
 use manta_geometry::Cap;
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
@@ -116,7 +122,9 @@ fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
     let lambda = 1e-6;
     let n = model.num_dofs();
     let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
-    model.residual(&vec![0.0; n], lambda, &mut r, &mut q).unwrap();
+    model
+        .residual(&vec![0.0; n], lambda, &mut r, &mut q)
+        .unwrap();
     let u = linear_response(&mut model, lambda).unwrap();
     -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda)
 }
@@ -313,7 +321,9 @@ fn curved_fold_converges_to_the_axisymmetric_solution() {
             .collect();
         let rate = (errors[0].abs() / errors[3].abs()).ln() / (meshes[0] / meshes[3]).ln();
         let shown: Vec<String> = errors.iter().map(|e| format!("{e:+.3e}")).collect();
-        println!("clamped {clamped}: compliance errors {shown:?} on h = {meshes:?}, rate {rate:.2}");
+        println!(
+            "clamped {clamped}: compliance errors {shown:?} on h = {meshes:?}, rate {rate:.2}"
+        );
         if clamped {
             // measured +3.3e-2 ... +6.1e-3, rate 1.63
             assert!(errors.iter().all(|&e| e > 0.0), "{errors:?}");

@@ -5,7 +5,8 @@
 //!   edge-length ranges near the apex / base circle / sheet and k = F / D (N/mm). Env:
 //!   CLAMP=1 patch edge clamped (DomeCell::clamp_patch_edge), NOFOLD=1 smooth fits across
 //!   the base circle, BETA=x crease penalty, UNIFORM=1 all sizes = M (SHEET, RIM, APEX
-//!   factors), PATCHPART=1 (first form of the clamp, adds it on top of CLAMP's).
+//!   factors), PATCHPART=1 (first form of the clamp, adds it on top of CLAMP's), PINNED=1
+//!   cell edge pinned instead of clamped.
 //! * `stiffness_conv cap RISE PATCH KIND H...`: clamped cap R = 8 (RISE = 0: flat plate),
 //!   uniform mesh H; KIND 0: patch (PATCH > 0) or nearest-node point load, k (N/mm); KIND 1:
 //!   pressure 1 kPa, centre deflection and strain energy. Env: PATCHPART=1 patch part with
@@ -86,6 +87,11 @@ fn cell_mode(args: &[f64]) {
             patch_radius: patch,
             mesh_size: m,
             clamp_patch_edge: std::env::var("CLAMP").is_ok(),
+            edge: if std::env::var("PINNED").is_ok() {
+                manta_studies::dome::cell::EdgeSupport::Pinned
+            } else {
+                manta_studies::dome::cell::EdgeSupport::Clamped
+            },
             ..DomeCell::default()
         };
         let mesh = if std::env::var("UNIFORM").is_ok() {
@@ -479,6 +485,8 @@ fn fold_mode(args: &[f64]) {
 fn cap_sheet_mesh(a: f64, hr: f64, outer: f64, h: f64) -> (TriMesh, Vec<usize>) {
     let cap = manta_geometry::Cap::new(a, hr);
     let seg = |r: f64| ((2.0 * std::f64::consts::PI * r / h).ceil() as usize).max(12);
+    // PATCH=b: conforming circle at horizontal radius b on the cap
+    let patch_u = env_f("PATCH").map(|b| cap.chart_parameter_of_radius(b).unwrap());
     let domain = PlanarDomain {
         outer: circle_polygon([0.0, 0.0], outer, seg(outer)),
         holes: if std::env::var("ANNULUS").is_ok() {
@@ -490,7 +498,10 @@ fn cap_sheet_mesh(a: f64, hr: f64, outer: f64, h: f64) -> (TriMesh, Vec<usize>) 
             vec![circle_polygon([0.0, 0.0], a, seg(a))]
         } else {
             vec![]
-        },
+        }
+        .into_iter()
+        .chain(patch_u.map(|ub| circle_polygon([0.0, 0.0], ub, seg(ub * cap.chart_stretch(0.0)))))
+        .collect(),
     };
     // FOLD_H=f: size f h within FOLD_BAND (mm, default 1.5) of the base circle
     let (fold_f, band) = (
@@ -518,6 +529,21 @@ fn cap_sheet_mesh(a: f64, hr: f64, outer: f64, h: f64) -> (TriMesh, Vec<usize>) 
         }
     };
     let flat = flat.map(onto);
+    let flat = match patch_u {
+        Some(ub) => {
+            let sag =
+                ub * (1.0 - (std::f64::consts::PI / seg(ub * cap.chart_stretch(0.0)) as f64).cos());
+            flat.map(|p| {
+                let u = p[0].hypot(p[1]);
+                if (u - ub).abs() <= 1.01 * sag {
+                    [p[0] * ub / u, p[1] * ub / u, 0.0]
+                } else {
+                    p
+                }
+            })
+        }
+        None => flat,
+    };
     let region: Vec<usize> = flat
         .triangles
         .iter()
@@ -552,11 +578,17 @@ fn linear_compliance(spec: ShellSpec) -> (f64, Vec<f64>, usize) {
     let lambda = 1e-6;
     let n = model.num_dofs();
     let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
-    model.residual(&vec![0.0; n], lambda, &mut r, &mut q).unwrap();
+    model
+        .residual(&vec![0.0; n], lambda, &mut r, &mut q)
+        .unwrap();
     let u = linear_response(&mut model, lambda).unwrap();
     let work: f64 = -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda);
     let full = model.full_displacement(&u, lambda);
-    (work, full.iter().map(|v| v / lambda).collect(), model.node_count())
+    (
+        work,
+        full.iter().map(|v| v / lambda).collect(),
+        model.node_count(),
+    )
 }
 
 /// `axi RISE OUTER H...`: cap (R = 8, rise RISE) + flat annulus to OUTER, clamped at OUTER,
@@ -604,6 +636,36 @@ fn axi_mode(args: &[f64]) {
         }
         if let Some(beta) = env_f("BETA") {
             spec.crease_penalty = beta;
+        }
+        if let Some(b) = env_f("PATCH") {
+            // rigid disk pushed by 1 mm (u_z = -1, in-plane free), its circle clamped on
+            // both sides (the patch is a part of its own), as DomeCell::clamp_patch_edge
+            let pn = mesh.nodes_where(|q| q[0].hypot(q[1]) <= b * (1.0 + 1e-9) && q[2] > 0.0);
+            let parts: Vec<usize> = mesh
+                .triangles
+                .iter()
+                .map(|tri| usize::from(tri.iter().all(|k| pn.binary_search(k).is_ok())))
+                .collect();
+            spec.parts = Some(parts);
+            spec.edges_where(
+                move |q: [f64; 3]| (q[0].hypot(q[1]) - b).abs() < 1e-6 && q[2] > 0.0,
+                EdgeCondition::Clamped,
+            );
+            let (f, n) = solve_patch(spec, &pn, 1e-3);
+            let k = f / 1e-3;
+            let rate = prev.map_or(String::new(), |(hp, ep)| {
+                format!(
+                    " rate {:.2}",
+                    ((k / c_ref - 1.0).abs() / ep).ln() / (h / hp).ln()
+                )
+            });
+            println!(
+                "h {h:6.4} nodes {n:7} patch_nodes {:4} k {k:.8e} error {:+.4e}{rate}",
+                pn.len(),
+                k / c_ref - 1.0
+            );
+            prev = Some((h, (k / c_ref - 1.0).abs()));
+            continue;
         }
         spec.cavities.push(Cavity {
             name: "under".into(),
@@ -665,7 +727,21 @@ fn axisymmetric_reference(
         if annulus && i < n_cap {
             continue;
         }
-        let f = i as f64 / n_cap as f64;
+        let mut f = i as f64 / n_cap as f64;
+        if let Some(b) = env_f("PATCH") {
+            // a node exactly on the patch circle: [0, f_b] and [f_b, 1] split uniformly
+            let fb = if hr > 0.0 {
+                (b / rho).asin() / alpha
+            } else {
+                b / a
+            };
+            let n_in = ((fb * n_cap as f64).round() as usize).clamp(1, n_cap - 1);
+            f = if i <= n_in {
+                fb * i as f64 / n_in as f64
+            } else {
+                fb + (1.0 - fb) * (i - n_in) as f64 / (n_cap - n_in) as f64
+            };
+        }
         if hr > 0.0 {
             let th = alpha * f;
             pts.push([rho * th.sin(), rho * th.cos() - (rho - hr)]);
@@ -796,6 +872,29 @@ fn axisymmetric_reference(
         k[d][bw] = 1.0;
         f[d] = 0.0;
     }
+    // PATCH=b: U_z = -1 at the nodes with r <= b, rotation 0 at r = b, no pressure;
+    // returns the stiffness u . K u in place of the compliance
+    let mut prescribed: Vec<(usize, f64)> = Vec::new();
+    if let Some(b) = env_f("PATCH") {
+        f.iter_mut().for_each(|v| *v = 0.0);
+        let last = pts.iter().rposition(|q| q[0] <= b + 1e-12).unwrap();
+        for i in 0..=last {
+            prescribed.push((3 * i + 1, -1.0));
+        }
+        prescribed.push((3 * last + 2, 0.0));
+    }
+    let k_full = k.clone();
+    for &(d, v) in &prescribed {
+        for j in d.saturating_sub(bw)..(d + bw + 1).min(nd) {
+            if j != d {
+                f[j] -= k[j][d + bw - j] * v;
+                k[d][j + bw - d] = 0.0;
+                k[j][d + bw - j] = 0.0;
+            }
+        }
+        k[d][bw] = 1.0;
+        f[d] = v;
+    }
     // banded Gaussian elimination (symmetric positive definite, no pivoting)
     let mut kk = k.clone();
     let mut x = f.clone();
@@ -818,6 +917,15 @@ fn axisymmetric_reference(
             v -= kk[i][c + bw - i] * x[c];
         }
         x[i] = v / kk[i][bw];
+    }
+    if !prescribed.is_empty() {
+        let mut e = 0.0;
+        for i in 0..nd {
+            for j in i.saturating_sub(bw)..(i + bw + 1).min(nd) {
+                e += x[i] * k_full[i][j + bw - i] * x[j];
+            }
+        }
+        return (e, x[1]);
     }
     let compliance: f64 = f.iter().zip(&x).map(|(a, b)| a * b).sum();
     (compliance, x[1])
