@@ -699,7 +699,8 @@ fn axi_mode(args: &[f64]) {
 /// (Grafton–Strome: `u` linear, `w` cubic Hermite; nodal `U_r`, `U_z`, rotation `beta`) on
 /// `n` segments of equal length along the meridian; strains `e_s = u'`, `e_th = U_r / r`,
 /// `k_s = -w''`, `k_th = -cos(phi) w' / r`. Returns (compliance `f . u`, apex `U_z`).
-#[allow(clippy::too_many_arguments)]
+// dense index arithmetic of a banded matrix: index loops are clearer than iterators
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 fn axisymmetric_reference(
     a: f64,
     hr: f64,
