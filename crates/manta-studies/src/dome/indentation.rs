@@ -200,7 +200,8 @@ pub fn run_model<M: Indentable>(
     let mut raw: Vec<(Vec<f64>, f64, Option<usize>)> = vec![(vec![0.0; n], 0.0, Some(0))];
     let mut total_iterations = 0;
     let mut termination = String::from("completed");
-    let mut arc_segments = 0usize;
+    // Snap-backs the arc-length followed through.
+    let mut snap_backs_traced = 0usize;
     let mut jumps: Vec<f64> = Vec::new();
     let mut jump_ends: Vec<usize> = Vec::new();
     // Leave states that displacement control finds unstable (see below); switched off for the
@@ -299,7 +300,6 @@ pub fn run_model<M: Indentable>(
         // unstable branch of a snap-back is long compared with the cut steps near its limit.
         let ds = last_step;
         let ds_max = regular_step_norm.map_or(ds, |r| (2.0 * r).max(ds));
-        arc_segments += 1;
         let control = PathControl::ArcLength {
             initial_step: 0.5 * ds,
             min_step: 1e-4 * ds,
@@ -333,6 +333,7 @@ pub fn run_model<M: Indentable>(
         total_iterations += result.total_iterations;
         let progressed = seg.last().is_some_and(|(_, l, _)| *l > failed_at);
         if progressed && matches!(result.termination, Termination::ObserverStopped) {
+            snap_backs_traced += 1;
             raw.extend(seg.into_iter().skip(1));
             continue;
         }
@@ -391,10 +392,10 @@ pub fn run_model<M: Indentable>(
         });
         states.push(model.surface_displacement(u, *lambda));
     }
-    if termination == "completed" && (arc_segments > 0 || !jumps.is_empty()) {
+    if termination == "completed" && (snap_backs_traced > 0 || !jumps.is_empty()) {
         termination = format!(
             "completed ({} snap-back(s) traced by arc-length, jumps at displacement {:?} mm)",
-            arc_segments - jumps.len(),
+            snap_backs_traced,
             jumps
         );
     }
