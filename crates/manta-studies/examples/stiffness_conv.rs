@@ -15,7 +15,8 @@
 //!   fold at R unless NOFOLD), D=x indentation.
 //! * `stiffness_conv boss B`: closed-form rigid-boss plate stiffness (a = 8).
 //! * `stiffness_conv fold THETA NX...`: plane-strain folded plate against the frame solution.
-//! * `stiffness_conv indent H T M CLAMP`: full indentation run (classification, peak).
+//! * `stiffness_conv indent H T M CLAMP`: full indentation run (classification, peak). Env:
+//!   DEPTH=x final displacement as a multiple of h (e.g. 1.45 for the peak of h = 6.5 only).
 //! * `stiffness_conv axi RISE OUTER H...`: cap (R = 8) + flat annulus to OUTER on a conformal
 //!   mesh of size H, clamped at OUTER (HINGED=1: pinned, moment-free), rigid fold at R
 //!   (NOFOLD=1: smooth fits), pressure 1 kPa, linear compliance f . u against an axisymmetric
@@ -333,7 +334,10 @@ fn main() {
                 clamp_patch_edge: args[3] > 0.5,
                 ..DomeCell::default()
             };
-            let opts = manta_studies::dome::indentation::IndentationOptions::default();
+            let mut opts = manta_studies::dome::indentation::IndentationOptions::default();
+            if let Some(depth) = env_f("DEPTH") {
+                opts.depth_factor = depth;
+            }
             let r = manta_studies::dome::indentation::run(&cell, &opts).unwrap();
             println!(
                 "h {} t {} m {} clamp {}: {} peak {:?} zeros {:?} {} ({:.1} s)",
@@ -346,6 +350,10 @@ fn main() {
                 r.features.zero_crossings,
                 r.termination,
                 r.wall_s
+            );
+            println!(
+                "nodes {} newton iterations {}",
+                r.nodes, r.newton_iterations
             );
         }
         _ => panic!("mode cell|cap|boss|fold"),

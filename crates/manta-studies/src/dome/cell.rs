@@ -144,8 +144,8 @@ impl DomeCell {
     ///
     /// The sheet of a clamped cell is no far field: the annulus between the base circle and
     /// the clamped edge (3 mm wide at the edge mid-points for the paper's cell) carries the
-    /// fold's bending moment into the clamp. With the generic far-field size (`UC / 10`,
-    /// 3.3 `mesh_size`) it had two to three elements across, and at h = 6.5, mesh 0.4, the
+    /// fold's bending moment into the clamp. With the generic far-field size (`UC / 10` scaled
+    /// by `mesh_size / (R / 12)`, i.e. 3.3 `mesh_size`) it had two to three elements across, and at h = 6.5, mesh 0.4, the
     /// indentation peak force rose +1.0 % when only the sheet size was halved and +2.0 % at
     /// the dome size, more than halving the dome (+1.3 %) or the rim (+0.7 %) alone.
     pub fn sizing(&self, design: &SheetDesign) -> Sizing {

@@ -4,9 +4,11 @@
 //! Curve: apex displacement (mm), indenter force (N), strain energy (mJ), negative pivots.
 //! A displacement step that lands on an equilibrium with negative pivots (the symmetric path
 //! past a bifurcation) is left as a test machine leaves it: the state is pushed along its most
-//! unstable mode and relaxed by energy minimisation at the same displacement, and the path goes
-//! on from that stable state (a jump in the curve). So every mesh follows the stable branch
-//! after a bifurcation, not whichever branch its round-off picks.
+//! unstable mode and relaxed by energy minimisation at the same displacement (or a step or two
+//! on, where a stalled minimisation is retried), and the path goes on from that stable state (a
+//! jump in the curve from the last stable point; the unstable landing point is dropped). So
+//! every mesh follows the stable branch after a bifurcation, not whichever branch its
+//! round-off picks.
 //! Then the inverted zero-force state is released (patch free) and certified.
 
 use std::time::Instant;
@@ -105,43 +107,60 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
 /// (just past a bifurcation the unstable ones are; sign fixed by its largest component, so the
 /// choice is deterministic), relaxed by energy minimisation at the first load of `targets`
 /// where the minimisation converges (a stall in a flat valley at `lambda` is retried a step or
-/// two on, where the valley is steeper). Returns the state, its load and the iterations spent.
+/// two on, where the valley is steeper). Returns the state, its load and the iterations spent;
+/// the error says why, with the iterations spent.
 fn leave_unstable_state<P: Problem + ?Sized>(
     model: &mut P,
     u: &[f64],
+    lambda: f64,
     eta: f64,
     targets: &[f64],
-) -> Result<(Vec<f64>, f64, usize), String> {
-    let lambda = *targets.first().ok_or("no target load")?;
-    let opts = StabilityOptions {
-        eigen_count: 4,
-        ..StabilityOptions::default()
+) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
+    let certify = |model: &mut P, count: usize| {
+        let opts = StabilityOptions {
+            eigen_count: count,
+            ..StabilityOptions::default()
+        };
+        stability_certificate(model, u, lambda, &opts).map_err(|e| (e.to_string(), 0))
     };
-    let cert = stability_certificate(model, u, lambda, &opts).map_err(|e| e.to_string())?;
-    let (phi, _) = cert
-        .eigenvectors
-        .iter()
-        .zip(&cert.eigenvalues)
-        .filter(|(_, mu)| **mu < 0.0)
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| {
+    let most_negative = |cert: &manta_solvers::StabilityCertificate| {
+        cert.eigenvectors
+            .iter()
+            .zip(&cert.eigenvalues)
+            .filter(|(_, mu)| **mu < 0.0)
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(phi, _)| phi.clone())
+    };
+    let mut cert = certify(model, 4)?;
+    if most_negative(&cert).is_none() && cert.negative > 0 {
+        // More negative eigenvalues than the estimates reached: ask for all of them.
+        cert = certify(model, cert.negative + 4)?;
+    }
+    let phi = most_negative(&cert).ok_or_else(|| {
+        (
             format!(
-                "no negative eigenvalue estimate ({:?}) for {} negative pivots",
-                cert.eigenvalues, cert.negative
-            )
-        })?;
+                "no negative eigenvalue estimate ({:?}{}) for {} negative pivots",
+                cert.eigenvalues,
+                cert.eigen_error
+                    .as_deref()
+                    .map_or(String::new(), |e| format!(", {e}")),
+                cert.negative
+            ),
+            0,
+        )
+    })?;
     let norm = phi.iter().map(|v| v * v).sum::<f64>().sqrt();
     let largest = phi
         .iter()
         .copied()
         .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
     if norm <= 0.0 || !norm.is_finite() {
-        return Err("zero eigenvector estimate".into());
+        return Err(("zero eigenvector estimate".into(), 0));
     }
     let scale = eta * largest.signum() / norm;
-    let start: Vec<f64> = u.iter().zip(phi).map(|(a, p)| a + scale * p).collect();
+    let start: Vec<f64> = u.iter().zip(&phi).map(|(a, p)| a + scale * p).collect();
     let mut iterations = 0;
-    let mut last_error = String::new();
+    let mut last_error = String::from("no target load");
     for &target in targets {
         let mut v = start.clone();
         match minimize_energy(model, &mut v, target, &MinimizeOptions::default()) {
@@ -150,11 +169,11 @@ fn leave_unstable_state<P: Problem + ?Sized>(
                 if let SolveError::NotConverged { iteration, .. } = &e {
                     iterations += iteration;
                 }
-                last_error = format!("at {target:.5} mm: {e}");
+                last_error = format!("at {target:.4} mm: {e}");
             }
         }
     }
-    Err(last_error)
+    Err((last_error, iterations))
 }
 
 /// Runs the indentation test.
@@ -207,6 +226,8 @@ pub fn run_model<M: Indentable>(
     // Leave states that displacement control finds unstable (see below); switched off for the
     // rest of the run if that ever fails.
     let mut leave_unstable = true;
+    // Remarks appended to the termination line.
+    let mut notes: Vec<String> = Vec::new();
     loop {
         let (u0, l0, _) = raw.last().cloned().expect("start point");
         if l0 >= depth || raw.len() > opts.max_steps {
@@ -251,11 +272,12 @@ pub fn run_model<M: Indentable>(
             // next stable state at this displacement is the energy minimum reached from the
             // unstable state pushed along its most unstable mode.
             let amplitude = regular_step_norm.unwrap_or_else(|| distance(&u_end, &u0));
-            let targets: Vec<f64> = [0.0, 1.0, 2.0]
+            let mut targets: Vec<f64> = [0.0, 1.0, 2.0]
                 .iter()
                 .map(|k| (l_end + k * step).min(depth))
                 .collect();
-            match leave_unstable_state(&mut model, &u_end, amplitude, &targets) {
+            targets.dedup();
+            match leave_unstable_state(&mut model, &u_end, l_end, amplitude, &targets) {
                 Ok((u_stable, target, iterations)) => {
                     total_iterations += iterations;
                     if debug {
@@ -263,15 +285,21 @@ pub fn run_model<M: Indentable>(
                             "left the unstable state at {l_end:.5} for {target:.5} ({iterations} its)"
                         );
                     }
-                    jumps.push(l_end);
+                    // The unstable landing point is not part of the traced path: the jump
+                    // starts at the last stable point, as the snap-back jumps below do.
+                    raw.pop();
+                    let (_, l_stable, _) = raw.last().expect("start point");
+                    jumps.push(*l_stable);
                     jump_ends.push(raw.len());
                     raw.push((u_stable, target, Some(0)));
                 }
-                Err(e) => {
+                Err((e, iterations)) => {
                     // Follow the unstable branch instead (the curve marks it unstable).
-                    if debug {
-                        eprintln!("leaving the unstable state at {l_end:.5} failed: {e}");
-                    }
+                    total_iterations += iterations;
+                    notes.push(format!(
+                        "leaving the unstable state at {l_end:.4} mm failed ({e}), the unstable \
+                         branch was followed"
+                    ));
                     leave_unstable = false;
                 }
             }
@@ -395,9 +423,11 @@ pub fn run_model<M: Indentable>(
     if termination == "completed" && (snap_backs_traced > 0 || !jumps.is_empty()) {
         termination = format!(
             "completed ({} snap-back(s) traced by arc-length, jumps at displacement {:?} mm)",
-            snap_backs_traced,
-            jumps
+            snap_backs_traced, jumps
         );
+    }
+    for note in &notes {
+        termination = format!("{termination}; {note}");
     }
     let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
     let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
@@ -483,8 +513,8 @@ mod tests {
 
     use super::leave_unstable_state;
 
-    /// `Π = a (x² - 1)² / 4 + y² / 2 + z² + c x y`: a saddle at the origin (unstable along
-    /// `x`), minima near `x = ±1`.
+    /// `Π = a (x² - 1)² / 4 + y² / 2 + z² + c x y - λ x⁶`: at `λ = 0` a saddle at the origin
+    /// (unstable along `x`) and minima near `x = ±1`; for `λ > 0` (with `a = 1`) no minimum.
     struct DoubleWell {
         a: f64,
         c: f64,
@@ -513,29 +543,35 @@ mod tests {
         fn residual(
             &mut self,
             u: &[f64],
-            _lambda: f64,
+            lambda: f64,
             r: &mut [f64],
             q: &mut [f64],
         ) -> Result<Option<f64>, ProblemError> {
             let (x, y, z) = (u[0], u[1], u[2]);
-            r[0] = self.a * x * (x * x - 1.0) + self.c * y;
+            r[0] = self.a * x * (x * x - 1.0) + self.c * y - 6.0 * lambda * x.powi(5);
             r[1] = y + self.c * x;
             r[2] = 2.0 * z;
             q.iter_mut().for_each(|v| *v = 0.0);
-            let pi = 0.25 * self.a * (x * x - 1.0).powi(2) + 0.5 * y * y + z * z + self.c * x * y;
+            q[0] = 6.0 * x.powi(5);
+            let pi = 0.25 * self.a * (x * x - 1.0).powi(2) + 0.5 * y * y + z * z + self.c * x * y
+                - lambda * x.powi(6);
             Ok(Some(pi))
         }
         fn tangent(
             &mut self,
             u: &[f64],
-            _lambda: f64,
+            lambda: f64,
             values: &mut [f64],
             _low_rank: &mut Vec<LowRankTerm>,
         ) -> Result<(), ProblemError> {
             let x = u[0];
             let p = self.pattern.clone();
             for (i, j, v) in [
-                (0, 0, self.a * (3.0 * x * x - 1.0)),
+                (
+                    0,
+                    0,
+                    self.a * (3.0 * x * x - 1.0) - 30.0 * lambda * x.powi(4),
+                ),
                 (0, 1, self.c),
                 (1, 1, 1.0),
                 (2, 2, 2.0),
@@ -551,7 +587,7 @@ mod tests {
         for (a, c) in [(1.0, 0.0), (0.5, 0.3)] {
             let mut problem = DoubleWell::new(a, c);
             let (u, _, iterations) =
-                leave_unstable_state(&mut problem, &[0.0; 3], 0.1, &[0.0]).expect("a minimum");
+                leave_unstable_state(&mut problem, &[0.0; 3], 0.0, 0.1, &[0.0]).expect("a minimum");
             // The minimum of the coupled well: a x (x² - 1) = c² x, y = -c x.
             let x_min = (1.0 + c * c / a).sqrt();
             assert!(
@@ -560,17 +596,34 @@ mod tests {
                 u[0]
             );
             assert!((u[1] + c * u[0]).abs() < 1e-6 && u[2].abs() < 1e-9, "{u:?}");
-            // Deterministic: the same state again.
-            let (again, _, _) =
-                leave_unstable_state(&mut problem, &[0.0; 3], 0.1, &[0.0]).expect("a minimum");
-            assert_eq!(u, again);
+            // The sign rule: the mode's largest component (x) is pushed positive.
+            assert!(u[0] > 0.0, "a {a} c {c}: went to x = {}", u[0]);
         }
+    }
+
+    #[test]
+    fn a_failed_minimisation_is_retried_at_the_next_target() {
+        let mut problem = DoubleWell::new(1.0, 0.0);
+        // No minimum at λ = 1 (the energy falls without bound along x); one at λ = 0.
+        let (u, target, iterations) =
+            leave_unstable_state(&mut problem, &[0.0; 3], 0.0, 0.1, &[1.0, 0.0])
+                .expect("a minimum at the second target");
+        assert_eq!(target, 0.0);
+        assert!((u[0] - 1.0).abs() < 1e-6, "{u:?}");
+        assert!(iterations > 0);
+        let (message, _) = leave_unstable_state(&mut problem, &[0.0; 3], 0.0, 0.1, &[1.0])
+            .expect_err("no minimum at λ = 1");
+        assert!(message.starts_with("at 1.0000 mm"), "{message}");
+        let (message, _) =
+            leave_unstable_state(&mut problem, &[0.0; 3], 0.0, 0.1, &[]).unwrap_err();
+        assert_eq!(message, "no target load");
     }
 
     #[test]
     fn a_stable_equilibrium_has_no_unstable_mode_to_leave_along() {
         let mut problem = DoubleWell::new(1.0, 0.0);
-        let err = leave_unstable_state(&mut problem, &[1.0, 0.0, 0.0], 0.1, &[0.0]).unwrap_err();
-        assert!(err.contains("no negative eigenvalue"), "{err}");
+        let err =
+            leave_unstable_state(&mut problem, &[1.0, 0.0, 0.0], 0.0, 0.1, &[0.0]).unwrap_err();
+        assert!(err.0.contains("no negative eigenvalue"), "{err:?}");
     }
 }
