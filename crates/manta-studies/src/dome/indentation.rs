@@ -102,47 +102,51 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
 }
 
-/// `u + eta phi`, with `phi` the unit eigenvector of the smallest of the tangent eigenvalues
-/// nearest zero at `(u, lambda)` (sign fixed by its largest component, so the choice is
-/// deterministic). At an unstable state that is the most negative of them (just past a
-/// bifurcation the unstable eigenvalues are the ones nearest zero; if none of the estimates is
-/// negative, all `negative + 4` are asked for); at a stable state near a limit point it is the
-/// softest mode, the one the snap starts along.
-fn push_along_softest_mode<P: Problem + ?Sized>(
+/// The stable state reached from the unstable equilibrium `(u, lambda)`: `u + eta phi`, with
+/// `phi` the unit eigenvector of the most negative of the tangent eigenvalues nearest zero
+/// (just past a bifurcation the unstable ones are; sign fixed by its largest component, so the
+/// choice is deterministic), relaxed by energy minimisation at the first load of `targets`
+/// where the minimisation converges (a stall in a flat valley at `lambda` is retried a step or
+/// two on, where the valley is steeper). Returns the state, its load and the iterations spent;
+/// the error says why, with the iterations spent.
+fn leave_unstable_state<P: Problem + ?Sized>(
     model: &mut P,
     u: &[f64],
     lambda: f64,
     eta: f64,
-) -> Result<Vec<f64>, String> {
+    targets: &[f64],
+) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
     let certify = |model: &mut P, count: usize| {
         let opts = StabilityOptions {
             eigen_count: count,
             ..StabilityOptions::default()
         };
-        stability_certificate(model, u, lambda, &opts).map_err(|e| e.to_string())
+        stability_certificate(model, u, lambda, &opts).map_err(|e| (e.to_string(), 0))
     };
-    let softest = |cert: &manta_solvers::StabilityCertificate| {
+    let most_negative = |cert: &manta_solvers::StabilityCertificate| {
         cert.eigenvectors
             .iter()
             .zip(&cert.eigenvalues)
-            .filter(|(_, mu)| cert.negative == 0 || **mu < 0.0)
+            .filter(|(_, mu)| **mu < 0.0)
             .min_by(|a, b| a.1.total_cmp(b.1))
             .map(|(phi, _)| phi.clone())
     };
     let mut cert = certify(model, 4)?;
-    if softest(&cert).is_none() && cert.negative > 0 {
+    if most_negative(&cert).is_none() && cert.negative > 0 {
         // More negative eigenvalues than the estimates reached: ask for all of them.
         cert = certify(model, cert.negative + 4)?;
     }
-    let phi = softest(&cert).ok_or_else(|| {
-        format!(
-            "no {}eigenvalue estimate ({:?}{}) for {} negative pivots",
-            if cert.negative > 0 { "negative " } else { "" },
-            cert.eigenvalues,
-            cert.eigen_error
-                .as_deref()
-                .map_or(String::new(), |e| format!(", {e}")),
-            cert.negative
+    let phi = most_negative(&cert).ok_or_else(|| {
+        (
+            format!(
+                "no negative eigenvalue estimate ({:?}{}) for {} negative pivots",
+                cert.eigenvalues,
+                cert.eigen_error
+                    .as_deref()
+                    .map_or(String::new(), |e| format!(", {e}")),
+                cert.negative
+            ),
+            0,
         )
     })?;
     let norm = phi.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -151,25 +155,10 @@ fn push_along_softest_mode<P: Problem + ?Sized>(
         .copied()
         .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
     if norm <= 0.0 || !norm.is_finite() {
-        return Err("zero eigenvector estimate".into());
+        return Err(("zero eigenvector estimate".into(), 0));
     }
     let scale = eta * largest.signum() / norm;
-    Ok(u.iter().zip(&phi).map(|(a, p)| a + scale * p).collect())
-}
-
-/// The stable state reached from the unstable equilibrium `(u, lambda)`: `u` pushed along its
-/// most unstable mode ([`push_along_softest_mode`]), relaxed by energy minimisation at the
-/// first load of `targets` where the minimisation converges (a stall in a flat valley at
-/// `lambda` is retried a step or two on, where the valley is steeper). Returns the state, its
-/// load and the iterations spent; the error says why, with the iterations spent.
-fn leave_unstable_state<P: Problem + ?Sized>(
-    model: &mut P,
-    u: &[f64],
-    lambda: f64,
-    eta: f64,
-    targets: &[f64],
-) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
-    let start = push_along_softest_mode(model, u, lambda, eta).map_err(|e| (e, 0))?;
+    let start: Vec<f64> = u.iter().zip(&phi).map(|(a, p)| a + scale * p).collect();
     let mut iterations = 0;
     let mut last_error = String::from("no target load");
     for &target in targets {
@@ -383,44 +372,23 @@ pub fn run_model<M: Indentable>(
         // A minimisation that stalls in a flat valley of the energy at the next displacement
         // is retried a step or three further on, where the valley of the next stable state is
         // steeper (the test machine jumps there anyway).
-        // The second attempt starts from the last point pushed along its softest mode (the
-        // one the snap starts along), which gets the minimisation out of the shallow valley
-        // of the state it leaves.
         let mut u_jump = u1.clone();
         let mut target = (l1 + step).min(depth);
         let mut jump =
             minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
-        for (advance, push) in [(1.0, true), (2.0, false), (4.0, false)] {
+        for advance in [2.0, 4.0] {
             if debug {
                 eprintln!("jump from {l1:.5} to {target:.5}: {jump:?}");
             }
             let Err(SolveError::NotConverged { iteration, .. }) = &jump else {
                 break;
             };
-            total_iterations += iteration;
-            let next = (l1 + advance * step).min(depth);
-            if next <= target && !push {
+            if target >= depth {
                 break;
             }
-            target = next;
+            total_iterations += iteration;
             u_jump.clone_from(&u1);
-            if push {
-                let amplitude = regular_step_norm.unwrap_or(last_step);
-                match push_along_softest_mode(&mut model, &u1, l1, amplitude) {
-                    Ok(pushed) => u_jump = pushed,
-                    Err(e) => {
-                        // Counted already: move on to the next displacement.
-                        jump = Err(SolveError::NotConverged {
-                            step: None,
-                            iteration: 0,
-                            lambda: target,
-                            residual_norm: f64::NAN,
-                            reason: format!("no softest mode at {l1:.4} mm: {e}"),
-                        });
-                        continue;
-                    }
-                }
-            }
+            target = (l1 + advance * step).min(depth);
             jump = minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
         }
         if let Ok(report) = &jump {
