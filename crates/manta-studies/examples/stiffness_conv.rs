@@ -19,9 +19,9 @@
 //!   DEPTH=x final displacement as a multiple of h (e.g. 1.45 for the peak of h = 6.5 only).
 //! * `stiffness_conv axi RISE OUTER H...`: cap (R = 8) + flat annulus to OUTER on a conformal
 //!   mesh of size H, clamped at OUTER (HINGED=1: pinned, moment-free), rigid fold at R
-//!   (NOFOLD=1: smooth fits), pressure 1 kPa, linear compliance f . u against an axisymmetric
-//!   conical-frustum solution (AXI_N segments, Richardson with 2 AXI_N; round-off beyond
-//!   ~1000). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
+//!   (NOFOLD=1: smooth fits), pressure 1 kPa, linear compliance f . u against the axisymmetric
+//!   conical-frustum solution of `manta_verify::axisymmetric` (AXI_N segments, Richardson
+//!   with 2 AXI_N). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
 //!   FOLD_H=f, FOLD_BAND=b: size f H within b mm of the base circle.
 
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
@@ -601,14 +601,37 @@ fn linear_compliance(spec: ShellSpec) -> (f64, Vec<f64>, usize) {
 
 /// `axi RISE OUTER H...`: cap (R = 8, rise RISE) + flat annulus to OUTER, clamped at OUTER,
 /// rigid fold at R (NOFOLD=1: smooth fits across), pressure 1 kPa on both, linear; against
-/// the axisymmetric reference of [`axisymmetric_reference`] (Richardson of two fine solves).
+/// the axisymmetric reference of [`manta_verify::axisymmetric`] (Richardson of two fine
+/// solves).
 fn axi_mode(args: &[f64]) {
+    use manta_verify::axisymmetric::{AxisymmetricLoad, AxisymmetricShell, Domain, Edge};
     let (hr, outer) = (args[0], args[1]);
     let (a, t, e, nu, p) = (8.0, 0.75, 26.0, 0.45, 1e-3);
     let n1 = env_f("AXI_N").unwrap_or(250.0) as usize;
-    let (c1, w1) = axisymmetric_reference(a, hr, outer, t, e, nu, p, n1);
-    let (c2, w2) = axisymmetric_reference(a, hr, outer, t, e, nu, p, 2 * n1);
-    let (c_ref, w_ref) = ((4.0 * c2 - c1) / 3.0, (4.0 * w2 - w1) / 3.0);
+    let shell = AxisymmetricShell {
+        base_radius: a,
+        rise: hr,
+        outer_radius: outer,
+        thickness: t,
+        youngs: e,
+        poisson: nu,
+        edge: if std::env::var("HINGED").is_ok() {
+            Edge::Hinged
+        } else {
+            Edge::Clamped
+        },
+        domain: if std::env::var("ANNULUS").is_ok() {
+            Domain::AnnulusOnly
+        } else {
+            Domain::CapAndAnnulus
+        },
+    };
+    // PATCH=b: the rigid disk pushed by 1 mm, stiffness u . K u in place of the compliance
+    let load = env_f("PATCH").map_or(AxisymmetricLoad::Pressure(p), AxisymmetricLoad::RigidPatch);
+    let reference = shell.solve_extrapolated(load, n1).unwrap();
+    let (c1, w1) = (reference.coarse.work, reference.coarse.first_uz);
+    let (c2, w2) = (reference.fine.work, reference.fine.first_uz);
+    let (c_ref, w_ref) = (reference.work, reference.first_uz);
     println!(
         "axisymmetric reference: compliance {c_ref:.10e} (N {n1}: {c1:.10e}, 2N: {c2:.10e}) w_apex {w_ref:.10e} ({w1:.10e}, {w2:.10e})"
     );
@@ -699,243 +722,4 @@ fn axi_mode(args: &[f64]) {
         );
         prev = Some((h, (c / c_ref - 1.0).abs()));
     }
-}
-
-/// Linear axisymmetric thin shell (Kirchhoff–Love) of the cap `r <= a` (sphere of rise `hr`)
-/// plus the flat annulus `a <= r <= outer`, clamped at `outer`, rigid junction at `a`, normal
-/// pressure `p` pushing against the upward/outward normal. Conical frustum elements
-/// (Grafton–Strome: `u` linear, `w` cubic Hermite; nodal `U_r`, `U_z`, rotation `beta`) on
-/// `n` segments of equal length along the meridian; strains `e_s = u'`, `e_th = U_r / r`,
-/// `k_s = -w''`, `k_th = -cos(phi) w' / r`. Returns (compliance `f . u`, apex `U_z`).
-// dense index arithmetic of a banded matrix: index loops are clearer than iterators
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-fn axisymmetric_reference(
-    a: f64,
-    hr: f64,
-    outer: f64,
-    t: f64,
-    e: f64,
-    nu: f64,
-    p: f64,
-    n: usize,
-) -> (f64, f64) {
-    use std::f64::consts::PI;
-    // meridian points from the apex
-    let mut pts: Vec<[f64; 2]> = Vec::new();
-    let (s_cap, rho, alpha) = if hr > 0.0 {
-        let cap = manta_geometry::Cap::new(a, hr);
-        (cap.arc_length(), cap.sphere_radius(), cap.cap_angle())
-    } else {
-        (a, 0.0, 0.0)
-    };
-    let total = s_cap + outer - a;
-    let n_cap = ((n as f64 * s_cap / total).round() as usize).max(2);
-    let n_sheet = if outer > a { (n - n_cap).max(2) } else { 0 };
-    let annulus = std::env::var("ANNULUS").is_ok();
-    for i in 0..=n_cap {
-        if annulus && i < n_cap {
-            continue;
-        }
-        let mut f = i as f64 / n_cap as f64;
-        if let Some(b) = env_f("PATCH") {
-            // a node exactly on the patch circle: [0, f_b] and [f_b, 1] split uniformly
-            let fb = if hr > 0.0 {
-                (b / rho).asin() / alpha
-            } else {
-                b / a
-            };
-            let n_in = ((fb * n_cap as f64).round() as usize).clamp(1, n_cap - 1);
-            f = if i <= n_in {
-                fb * i as f64 / n_in as f64
-            } else {
-                fb + (1.0 - fb) * (i - n_in) as f64 / (n_cap - n_in) as f64
-            };
-        }
-        if hr > 0.0 {
-            let th = alpha * f;
-            pts.push([rho * th.sin(), rho * th.cos() - (rho - hr)]);
-        } else {
-            pts.push([a * f, 0.0]);
-        }
-    }
-    for i in 1..=n_sheet {
-        pts.push([a + (outer - a) * i as f64 / n_sheet as f64, 0.0]);
-    }
-    let nn = pts.len();
-    let nd = 3 * nn;
-    let bw = 6; // half bandwidth (element couples dofs 3i..3i+5)
-    let mut k = vec![vec![0.0; 2 * bw + 1]; nd]; // k[i][j - i + bw]
-    let mut f = vec![0.0; nd];
-    let am = e * t / (1.0 - nu * nu);
-    let dm = e * t * t * t / (12.0 * (1.0 - nu * nu));
-    let gauss = [
-        (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-        (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-        (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-        (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-    ];
-    for el in 0..nn - 1 {
-        let (pi, pj) = (pts[el], pts[el + 1]);
-        let (dr, dz) = (pj[0] - pi[0], pj[1] - pi[1]);
-        let l = dr.hypot(dz);
-        let (c, s) = (dr / l, dz / l);
-        // local dofs (u_i, w_i, b_i, u_j, w_j, b_j) from global (Ur, Uz, beta):
-        // u = c Ur + s Uz, w = -s Ur + c Uz
-        let mut tr = [[0.0; 6]; 6];
-        for (o, row) in [(0usize, 0usize), (3, 3)] {
-            tr[row][o] = c;
-            tr[row][o + 1] = s;
-            tr[row + 1][o] = -s;
-            tr[row + 1][o + 1] = c;
-            tr[row + 2][o + 2] = 1.0;
-        }
-        let mut kl = [[0.0; 6]; 6];
-        let mut fl = [0.0; 6];
-        for &(x, wg) in &gauss {
-            let xi = 0.5 * (x + 1.0);
-            let r = pi[0] + xi * dr;
-            let da = 2.0 * PI * r * wg * 0.5 * l;
-            // shape functions in local dofs
-            let nu_ = [1.0 - xi, 0.0, 0.0, xi, 0.0, 0.0];
-            let h1 = 1.0 - 3.0 * xi * xi + 2.0 * xi.powi(3);
-            let h2 = l * (xi - 2.0 * xi * xi + xi.powi(3));
-            let h3 = 3.0 * xi * xi - 2.0 * xi.powi(3);
-            let h4 = l * (-xi * xi + xi.powi(3));
-            let nw = [0.0, h1, h2, 0.0, h3, h4];
-            let du = [-1.0 / l, 0.0, 0.0, 1.0 / l, 0.0, 0.0];
-            let dh = [
-                (-6.0 * xi + 6.0 * xi * xi) / l,
-                1.0 - 4.0 * xi + 3.0 * xi * xi,
-                (6.0 * xi - 6.0 * xi * xi) / l,
-                -2.0 * xi + 3.0 * xi * xi,
-            ];
-            let dw = [0.0, dh[0], dh[1], 0.0, dh[2], dh[3]];
-            let d2 = [
-                (-6.0 + 12.0 * xi) / (l * l),
-                (-4.0 + 6.0 * xi) / l,
-                (6.0 - 12.0 * xi) / (l * l),
-                (-2.0 + 6.0 * xi) / l,
-            ];
-            let ddw = [0.0, d2[0], d2[1], 0.0, d2[2], d2[3]];
-            let mut b = [[0.0; 6]; 4];
-            for m in 0..6 {
-                b[0][m] = du[m];
-                b[1][m] = (c * nu_[m] - s * nw[m]) / r;
-                b[2][m] = -ddw[m];
-                b[3][m] = -c * dw[m] / r;
-            }
-            for m in 0..6 {
-                for q in 0..6 {
-                    let mem = b[0][m] * b[0][q]
-                        + b[1][m] * b[1][q]
-                        + nu * (b[0][m] * b[1][q] + b[1][m] * b[0][q]);
-                    let ben = b[2][m] * b[2][q]
-                        + b[3][m] * b[3][q]
-                        + nu * (b[2][m] * b[3][q] + b[3][m] * b[2][q]);
-                    kl[m][q] += (am * mem + dm * ben) * da;
-                }
-                fl[m] += -p * nw[m] * da;
-            }
-        }
-        let mut kg = [[0.0; 6]; 6];
-        let mut fg = [0.0; 6];
-        for m in 0..6 {
-            for x in 0..6 {
-                fg[m] += tr[x][m] * fl[x];
-            }
-            for q in 0..6 {
-                for x in 0..6 {
-                    for y in 0..6 {
-                        kg[m][q] += tr[x][m] * kl[x][y] * tr[y][q];
-                    }
-                }
-            }
-        }
-        for m in 0..6 {
-            let gm = 3 * el + m;
-            f[gm] += fg[m];
-            for q in 0..6 {
-                let gq = 3 * el + q;
-                k[gm][gq + bw - gm] += kg[m][q];
-            }
-        }
-    }
-    // boundary conditions: apex U_r = beta = 0; outer edge clamped
-    let mut fixed: Vec<usize> = if annulus {
-        vec![0, 1, 2, nd - 3, nd - 2, nd - 1]
-    } else {
-        vec![0, 2, nd - 3, nd - 2, nd - 1]
-    };
-    if std::env::var("HINGED").is_ok() {
-        fixed.retain(|&d| d != nd - 1 && !(annulus && d == 2));
-    }
-    for &d in &fixed {
-        for j in 0..=2 * bw {
-            let col = d as isize + j as isize - bw as isize;
-            if col >= 0 && (col as usize) < nd {
-                k[d][j] = 0.0;
-                let c = col as usize;
-                k[c][d + bw - c] = 0.0;
-            }
-        }
-        k[d][bw] = 1.0;
-        f[d] = 0.0;
-    }
-    // PATCH=b: U_z = -1 at the nodes with r <= b, rotation 0 at r = b, no pressure;
-    // returns the stiffness u . K u in place of the compliance
-    let mut prescribed: Vec<(usize, f64)> = Vec::new();
-    if let Some(b) = env_f("PATCH") {
-        f.iter_mut().for_each(|v| *v = 0.0);
-        let last = pts.iter().rposition(|q| q[0] <= b + 1e-12).unwrap();
-        for i in 0..=last {
-            prescribed.push((3 * i + 1, -1.0));
-        }
-        prescribed.push((3 * last + 2, 0.0));
-    }
-    let k_full = k.clone();
-    for &(d, v) in &prescribed {
-        for j in d.saturating_sub(bw)..(d + bw + 1).min(nd) {
-            if j != d {
-                f[j] -= k[j][d + bw - j] * v;
-                k[d][j + bw - d] = 0.0;
-                k[j][d + bw - j] = 0.0;
-            }
-        }
-        k[d][bw] = 1.0;
-        f[d] = v;
-    }
-    // banded Gaussian elimination (symmetric positive definite, no pivoting)
-    let mut kk = k.clone();
-    let mut x = f.clone();
-    for i in 0..nd {
-        let piv = kk[i][bw];
-        for r in i + 1..(i + bw + 1).min(nd) {
-            let fac = kk[r][i + bw - r] / piv;
-            if fac == 0.0 {
-                continue;
-            }
-            for c in i..(i + bw + 1).min(nd) {
-                kk[r][c + bw - r] -= fac * kk[i][c + bw - i];
-            }
-            x[r] -= fac * x[i];
-        }
-    }
-    for i in (0..nd).rev() {
-        let mut v = x[i];
-        for c in i + 1..(i + bw + 1).min(nd) {
-            v -= kk[i][c + bw - i] * x[c];
-        }
-        x[i] = v / kk[i][bw];
-    }
-    if !prescribed.is_empty() {
-        let mut e = 0.0;
-        for i in 0..nd {
-            for j in i.saturating_sub(bw)..(i + bw + 1).min(nd) {
-                e += x[i] * k_full[i][j + bw - i] * x[j];
-            }
-        }
-        return (e, x[1]);
-    }
-    let compliance: f64 = f.iter().zip(&x).map(|(a, b)| a * b).sum();
-    (compliance, x[1])
 }

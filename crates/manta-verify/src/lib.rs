@@ -4,6 +4,7 @@
 //! same model and solvers the studies use, and reports the computed quantity next to the
 //! published reference. No reference value enters a computation.
 
+pub mod axisymmetric;
 pub mod decks;
 pub mod linear;
 pub mod meshes;

@@ -1,7 +1,7 @@
 //! A rigid *curved* fold: spherical cap (base radius R = 8, rise 6.5 mm, a 78 degree kink at
 //! the base circle) joined to a flat annulus out to 12 mm, uniform pressure 1 kPa, linear,
-//! against an axisymmetric thin-shell solution (conical frustum elements, Richardson of two
-//! fine meshes) computed here.
+//! against the axisymmetric thin-shell solution of [`manta_verify::axisymmetric`] (conical
+//! frustum elements, Richardson of two fine meshes).
 //!
 //! Measured (compliance `f . u` relative to the axisymmetric value, meshes h = 0.8, 0.56,
 //! 0.4, 0.28 mm):
@@ -24,6 +24,7 @@ use manta_geometry::Cap;
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
 use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
 use manta_solvers::{linear_response, Problem};
+use manta_verify::axisymmetric::{AxisymmetricLoad, AxisymmetricShell, Domain, Edge};
 
 const R: f64 = 8.0;
 const RISE: f64 = 6.5;
@@ -129,181 +130,41 @@ fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
     -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda)
 }
 
-/// Linear axisymmetric Kirchhoff–Love shell: cap (`rise > 0`, or a flat disk) plus the flat
-/// annulus, rigid junction at `R`, outer circle clamped or hinged, normal pressure `P`.
-/// Conical frustum elements (`u` linear, `w` cubic Hermite; nodal `U_r`, `U_z`, rotation)
-/// on `n` equal meridian segments; `e_s = u'`, `e_th = U_r / r`, `k_s = -w''`,
-/// `k_th = -cos(phi) w' / r`. Returns (compliance, apex `U_z`).
-fn axisymmetric(rise: f64, outer: f64, clamped: bool, n: usize) -> (f64, f64) {
-    use std::f64::consts::PI;
-    let mut pts: Vec<[f64; 2]> = Vec::new();
-    let s_cap = if rise > 0.0 {
-        Cap::new(R, rise).arc_length()
-    } else {
-        R
-    };
-    let total = s_cap + outer - R;
-    let n_cap = ((n as f64 * s_cap / total).round() as usize).max(2);
-    let n_sheet = if outer > R { (n - n_cap).max(2) } else { 0 };
-    for i in 0..=n_cap {
-        let f = i as f64 / n_cap as f64;
-        if rise > 0.0 {
-            let cap = Cap::new(R, rise);
-            let (rho, th) = (cap.sphere_radius(), cap.cap_angle() * f);
-            pts.push([rho * th.sin(), rho * th.cos() - (rho - rise)]);
-        } else {
-            pts.push([R * f, 0.0]);
-        }
+/// The cap + annulus of this file as an axisymmetric shell, outer circle clamped or hinged.
+fn axisymmetric_shell(rise: f64, clamped: bool) -> AxisymmetricShell {
+    AxisymmetricShell {
+        base_radius: R,
+        rise,
+        outer_radius: OUTER,
+        thickness: T,
+        youngs: E,
+        poisson: NU,
+        edge: if clamped { Edge::Clamped } else { Edge::Hinged },
+        domain: Domain::CapAndAnnulus,
     }
-    for i in 1..=n_sheet {
-        pts.push([R + (outer - R) * i as f64 / n_sheet as f64, 0.0]);
-    }
-    let nd = 3 * pts.len();
-    let bw = 5; // an element couples dofs 3e .. 3e + 5
-    let mut k = vec![vec![0.0; 2 * bw + 1]; nd]; // k[i][j + bw - i]
-    let mut f = vec![0.0; nd];
-    let am = E * T / (1.0 - NU * NU);
-    let dm = E * T.powi(3) / (12.0 * (1.0 - NU * NU));
-    let gauss = [
-        (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-        (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-        (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
-        (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
-    ];
-    for el in 0..pts.len() - 1 {
-        let (pi, pj) = (pts[el], pts[el + 1]);
-        let (dr, dz) = (pj[0] - pi[0], pj[1] - pi[1]);
-        let l = dr.hypot(dz);
-        let (c, s) = (dr / l, dz / l);
-        // local (u, w, beta) per node from global (U_r, U_z, beta)
-        let mut tr = [[0.0; 6]; 6];
-        for o in [0, 3] {
-            tr[o][o] = c;
-            tr[o][o + 1] = s;
-            tr[o + 1][o] = -s;
-            tr[o + 1][o + 1] = c;
-            tr[o + 2][o + 2] = 1.0;
-        }
-        let mut kl = [[0.0; 6]; 6];
-        let mut fl = [0.0; 6];
-        for &(x, wg) in &gauss {
-            let xi = 0.5 * (x + 1.0);
-            let r = pi[0] + xi * dr;
-            let da = 2.0 * PI * r * wg * 0.5 * l;
-            let nu_ = [1.0 - xi, 0.0, 0.0, xi, 0.0, 0.0];
-            let x2 = xi * xi;
-            let x3 = x2 * xi;
-            let nw = [
-                0.0,
-                1.0 - 3.0 * x2 + 2.0 * x3,
-                l * (xi - 2.0 * x2 + x3),
-                0.0,
-                3.0 * x2 - 2.0 * x3,
-                l * (x3 - x2),
-            ];
-            let du = [-1.0 / l, 0.0, 0.0, 1.0 / l, 0.0, 0.0];
-            let dw = [
-                0.0,
-                (6.0 * x2 - 6.0 * xi) / l,
-                1.0 - 4.0 * xi + 3.0 * x2,
-                0.0,
-                (6.0 * xi - 6.0 * x2) / l,
-                3.0 * x2 - 2.0 * xi,
-            ];
-            let ddw = [
-                0.0,
-                (12.0 * xi - 6.0) / (l * l),
-                (6.0 * xi - 4.0) / l,
-                0.0,
-                (6.0 - 12.0 * xi) / (l * l),
-                (6.0 * xi - 2.0) / l,
-            ];
-            let mut b = [[0.0; 6]; 4];
-            for m in 0..6 {
-                b[0][m] = du[m];
-                b[1][m] = (c * nu_[m] - s * nw[m]) / r;
-                b[2][m] = -ddw[m];
-                b[3][m] = -c * dw[m] / r;
-            }
-            for m in 0..6 {
-                for q in 0..6 {
-                    let mem = b[0][m] * b[0][q]
-                        + b[1][m] * b[1][q]
-                        + NU * (b[0][m] * b[1][q] + b[1][m] * b[0][q]);
-                    let ben = b[2][m] * b[2][q]
-                        + b[3][m] * b[3][q]
-                        + NU * (b[2][m] * b[3][q] + b[3][m] * b[2][q]);
-                    kl[m][q] += (am * mem + dm * ben) * da;
-                }
-                // pressure against the upward / outward normal
-                fl[m] -= P * nw[m] * da;
-            }
-        }
-        for m in 0..6 {
-            let gm = 3 * el + m;
-            for x in 0..6 {
-                f[gm] += tr[x][m] * fl[x];
-            }
-            for q in 0..6 {
-                let mut v = 0.0;
-                for x in 0..6 {
-                    for y in 0..6 {
-                        v += tr[x][m] * kl[x][y] * tr[y][q];
-                    }
-                }
-                k[gm][3 * el + q + bw - gm] += v;
-            }
-        }
-    }
-    // apex: U_r = beta = 0; outer circle: U_r = U_z = 0 (and beta = 0 when clamped)
-    let mut fixed = vec![0, 2, nd - 3, nd - 2];
-    if clamped {
-        fixed.push(nd - 1);
-    }
-    for &d in &fixed {
-        for j in d.saturating_sub(bw)..(d + bw + 1).min(nd) {
-            k[d][j + bw - d] = 0.0;
-            k[j][d + bw - j] = 0.0;
-        }
-        k[d][bw] = 1.0;
-        f[d] = 0.0;
-    }
-    // banded Gaussian elimination (symmetric positive definite)
-    let mut x = f.clone();
-    for i in 0..nd {
-        for row in i + 1..(i + bw + 1).min(nd) {
-            let fac = k[row][i + bw - row] / k[i][bw];
-            if fac != 0.0 {
-                for col in i..(i + bw + 1).min(nd) {
-                    k[row][col + bw - row] -= fac * k[i][col + bw - i];
-                }
-                x[row] -= fac * x[i];
-            }
-        }
-    }
-    for i in (0..nd).rev() {
-        let mut v = x[i];
-        for col in i + 1..(i + bw + 1).min(nd) {
-            v -= k[i][col + bw - i] * x[col];
-        }
-        x[i] = v / k[i][bw];
-    }
-    (f.iter().zip(&x).map(|(a, b)| a * b).sum(), x[1])
 }
 
-/// Richardson extrapolation of the axisymmetric compliance from 250 and 500 segments (finer
-/// meshes lose digits to round-off in the elimination).
+/// Axisymmetric compliance on `n` meridian segments, and the apex `U_z`.
+fn axisymmetric(rise: f64, clamped: bool, n: usize) -> (f64, f64) {
+    let s = axisymmetric_shell(rise, clamped)
+        .solve(AxisymmetricLoad::Pressure(P), n)
+        .unwrap();
+    (s.work, s.first_uz)
+}
+
+/// Richardson extrapolation of the axisymmetric compliance from 250 and 500 segments.
 fn reference(rise: f64, clamped: bool) -> f64 {
-    let (c1, _) = axisymmetric(rise, OUTER, clamped, 250);
-    let (c2, _) = axisymmetric(rise, OUTER, clamped, 500);
-    (4.0 * c2 - c1) / 3.0
+    axisymmetric_shell(rise, clamped)
+        .solve_extrapolated(AxisymmetricLoad::Pressure(P), 250)
+        .unwrap()
+        .work
 }
 
 #[test]
 fn axisymmetric_reference_matches_the_clamped_disk() {
     // flat disk of radius 12 clamped at its edge: w0 = q a^4 / (64 D), f . u = pi q^2 a^6 / (192 D)
     let d = E * T.powi(3) / (12.0 * (1.0 - NU * NU));
-    let (c, w) = axisymmetric(0.0, OUTER, true, 250);
+    let (c, w) = axisymmetric(0.0, true, 250);
     let w_exact = P * OUTER.powi(4) / (64.0 * d);
     let c_exact = std::f64::consts::PI * P * P * OUTER.powi(6) / (192.0 * d);
     assert!((w.abs() / w_exact - 1.0).abs() < 1e-6, "{w} {w_exact}");
