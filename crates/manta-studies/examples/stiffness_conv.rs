@@ -21,7 +21,7 @@
 //!   mesh of size H, clamped at OUTER (HINGED=1: pinned, moment-free), rigid fold at R
 //!   (NOFOLD=1: smooth fits), pressure 1 kPa, linear compliance f . u against the axisymmetric
 //!   conical-frustum solution of `manta_verify::axisymmetric` (AXI_N segments, Richardson
-//!   with 2 AXI_N). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
+//!   with 2 AXI_N; round-off beyond ~1000). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
 //!   FOLD_H=f, FOLD_BAND=b: size f H within b mm of the base circle.
 
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};

@@ -44,7 +44,9 @@
 //!
 //! **Extrapolation.** Compliance and energy converge as `O(h^2)` (linear `u`), so
 //! [`richardson`] of `n` and `2 n` segments, `(4 c_2n - c_n) / 3`, cancels the leading
-//! error term.
+//! error term. Round-off grows with the conditioning (`~ n^4`, bending): on the dome cap +
+//! annulus the compliance is good to about 1e-9 at `n` = 250 / 500, while 1000 / 2000 segments
+//! already drift by ~1e-6 (with this solver and with the banded elimination it replaced).
 
 use std::f64::consts::PI;
 use std::sync::Arc;
