@@ -17,12 +17,14 @@
 //! * `stiffness_conv fold THETA NX...`: plane-strain folded plate against the frame solution.
 //! * `stiffness_conv indent H T M CLAMP`: full indentation run (classification, peak). Env:
 //!   DEPTH=x final displacement as a multiple of h (e.g. 1.45 for the peak of h = 6.5 only).
-//! * `stiffness_conv axi RISE OUTER H...`: cap (R = 8) + flat annulus to OUTER on a conformal
-//!   mesh of size H, clamped at OUTER (HINGED=1: pinned, moment-free), rigid fold at R
-//!   (NOFOLD=1: smooth fits), pressure 1 kPa, linear compliance f . u against the axisymmetric
-//!   conical-frustum solution of `manta_verify::axisymmetric` (AXI_N segments, Richardson
-//!   with 2 AXI_N; round-off beyond ~1000). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
-//!   FOLD_H=f, FOLD_BAND=b: size f H within b mm of the base circle.
+//! * `stiffness_conv axi RISE OUTER H...`: cap (R = 8) + flat annulus to OUTER on the
+//!   conformal mesh `manta_verify::meshes::CapAnnulus` of size H, clamped at OUTER (HINGED=1:
+//!   pinned, moment-free), rigid fold at R (NOFOLD=1: smooth fits), pressure 1 kPa, linear
+//!   compliance f . u against the axisymmetric conical-frustum solution of
+//!   `manta_verify::axisymmetric` (AXI_N segments, Richardson with 2 AXI_N; round-off beyond
+//!   ~1000). OUTER = 8: cap alone; ANNULUS=1: the annulus alone, both circles clamped;
+//!   FOLD_H=f, FOLD_BAND=b: size f H within b mm (default 1.5) of the base circle; PATCH=b:
+//!   a rigid disk of radius b pushed by 1 mm, stiffness (N/mm) in place of the compliance.
 
 use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
 use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
@@ -248,17 +250,7 @@ fn cap_mode(args: &[f64]) {
             spec.crease_penalty = beta;
         }
         if outer > a && std::env::var("NOFOLD").is_err() {
-            let reg: Vec<usize> = mesh
-                .triangles
-                .iter()
-                .map(|tri| {
-                    let c = tri.iter().fold([0.0, 0.0], |s, &n| {
-                        [s[0] + mesh.nodes[n][0] / 3.0, s[1] + mesh.nodes[n][1] / 3.0]
-                    });
-                    usize::from(c[0].hypot(c[1]) > a)
-                })
-                .collect();
-            spec.regions = Some(reg);
+            spec.regions = Some(manta_verify::meshes::regions_outside_circle(&mesh, a));
         }
         if std::env::var("INPLANE").is_ok() {
             for &k in &pn {
@@ -486,111 +478,13 @@ fn fold_mode(args: &[f64]) {
     }
 }
 
-/// Cap (base radius `a`, rise `hr`) plus a flat annulus to `outer`, meshed with physical
-/// size `h` everywhere: the cap by the conformal chart of [`manta_geometry::Cap`] (isotropic
-/// triangles also on tall caps), the sheet by the identity. Nodes of the base circle lie
-/// exactly on it (z = 0). Returns the mesh and the region id per triangle (1 = sheet).
-fn cap_sheet_mesh(a: f64, hr: f64, outer: f64, h: f64) -> (TriMesh, Vec<usize>) {
-    let cap = manta_geometry::Cap::new(a, hr);
-    let seg = |r: f64| ((2.0 * std::f64::consts::PI * r / h).ceil() as usize).max(12);
-    // PATCH=b: conforming circle at horizontal radius b on the cap
-    let patch_u = env_f("PATCH").map(|b| cap.chart_parameter_of_radius(b).unwrap());
-    let domain = PlanarDomain {
-        outer: circle_polygon([0.0, 0.0], outer, seg(outer)),
-        holes: if std::env::var("ANNULUS").is_ok() {
-            vec![circle_polygon([0.0, 0.0], a, seg(a))]
-        } else {
-            vec![]
-        },
-        constraints: if outer > a && std::env::var("ANNULUS").is_err() {
-            vec![circle_polygon([0.0, 0.0], a, seg(a))]
-        } else {
-            vec![]
-        }
-        .into_iter()
-        .chain(patch_u.map(|ub| circle_polygon([0.0, 0.0], ub, seg(ub * cap.chart_stretch(0.0)))))
-        .collect(),
-    };
-    // FOLD_H=f: size f h within FOLD_BAND (mm, default 1.5) of the base circle
-    let (fold_f, band) = (
-        env_f("FOLD_H").unwrap_or(1.0),
-        env_f("FOLD_BAND").unwrap_or(1.5),
-    );
-    let size = |p: [f64; 2]| {
-        let u = p[0].hypot(p[1]);
-        let local = if (u - a).abs() < band { fold_f * h } else { h };
-        if u < a {
-            local / cap.chart_stretch(u)
-        } else {
-            local
-        }
-    };
-    let flat = mesh_planar(&domain, &size, 4_000_000).unwrap();
-    // split points of the circle polygon are moved onto the circle
-    let sagitta = a * (1.0 - (std::f64::consts::PI / seg(a) as f64).cos());
-    let onto = |p: [f64; 3]| {
-        let u = p[0].hypot(p[1]);
-        if (u - a).abs() <= 1.01 * sagitta {
-            [p[0] * a / u, p[1] * a / u, 0.0]
-        } else {
-            p
-        }
-    };
-    let flat = flat.map(onto);
-    let flat = match patch_u {
-        Some(ub) => {
-            let sag =
-                ub * (1.0 - (std::f64::consts::PI / seg(ub * cap.chart_stretch(0.0)) as f64).cos());
-            flat.map(|p| {
-                let u = p[0].hypot(p[1]);
-                if (u - ub).abs() <= 1.01 * sag {
-                    [p[0] * ub / u, p[1] * ub / u, 0.0]
-                } else {
-                    p
-                }
-            })
-        }
-        None => flat,
-    };
-    let region: Vec<usize> = flat
-        .triangles
-        .iter()
-        .map(|tri| {
-            let c = tri.iter().fold([0.0, 0.0], |s, &n| {
-                [s[0] + flat.nodes[n][0] / 3.0, s[1] + flat.nodes[n][1] / 3.0]
-            });
-            usize::from(c[0].hypot(c[1]) > a)
-        })
-        .collect();
-    let mesh = flat.map(|p| {
-        let u = p[0].hypot(p[1]);
-        if u >= a * (1.0 - 1e-12) || hr == 0.0 {
-            [p[0], p[1], 0.0]
-        } else {
-            let (r, z) = cap.chart(u);
-            if u > 0.0 {
-                [p[0] * r / u, p[1] * r / u, z]
-            } else {
-                [0.0, 0.0, z]
-            }
-        }
-    });
-    (mesh, region)
-}
-
-/// Linear response of `spec` to its (scaled) loads: compliance `f . u` (N mm) and the
-/// displacement. Solved at a small load level so the follower-pressure stiffness vanishes.
+/// Linear response of `spec` to its (scaled) loads: compliance `f . u` (N mm), the full
+/// displacement per unit load factor and the node count.
 fn linear_compliance(spec: ShellSpec) -> (f64, Vec<f64>, usize) {
-    use manta_solvers::Problem;
+    use manta_verify::linear::{linear_compliance, COMPLIANCE_LOAD_FACTOR};
     let mut model = ShellModel::new(spec).unwrap();
-    let lambda = 1e-6;
-    let n = model.num_dofs();
-    let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
-    model
-        .residual(&vec![0.0; n], lambda, &mut r, &mut q)
-        .unwrap();
-    let u = linear_response(&mut model, lambda).unwrap();
-    let work: f64 = -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda);
+    let (work, u) = linear_compliance(&mut model).unwrap();
+    let lambda = COMPLIANCE_LOAD_FACTOR;
     let full = model.full_displacement(&u, lambda);
     (
         work,
@@ -605,6 +499,7 @@ fn linear_compliance(spec: ShellSpec) -> (f64, Vec<f64>, usize) {
 /// solves).
 fn axi_mode(args: &[f64]) {
     use manta_verify::axisymmetric::{AxisymmetricLoad, AxisymmetricShell, Domain, Edge};
+    use manta_verify::meshes::CapAnnulus;
     let (hr, outer) = (args[0], args[1]);
     let (a, t, e, nu, p) = (8.0, 0.75, 26.0, 0.45, 1e-3);
     let n1 = env_f("AXI_N").unwrap_or(250.0) as usize;
@@ -637,8 +532,21 @@ fn axi_mode(args: &[f64]) {
     );
     let mut prev: Option<(f64, f64)> = None;
     for &h in &args[2..] {
-        let (mesh, region) = cap_sheet_mesh(a, hr, outer, h);
         let annulus = std::env::var("ANNULUS").is_ok();
+        let (mesh, region) = CapAnnulus {
+            domain: if annulus {
+                Domain::AnnulusOnly
+            } else {
+                Domain::CapAndAnnulus
+            },
+            // FOLD_H=f: size f h within FOLD_BAND (mm, default 1.5) of the base circle
+            fold_refinement: env_f("FOLD_H").map(|f| (f, env_f("FOLD_BAND").unwrap_or(1.5))),
+            // PATCH=b: conforming circle at horizontal radius b on the cap
+            patch_radius: env_f("PATCH"),
+            ..CapAnnulus::new(a, hr, outer, h)
+        }
+        .mesh()
+        .unwrap();
         let on_rim = move |q: [f64; 3]| {
             let r = (q[0] * q[0] + q[1] * q[1]).sqrt();
             (r - outer).abs() < 1e-6 * outer || (annulus && (r - a).abs() < 1e-6 * a)

@@ -20,11 +20,10 @@
 //! The crease penalty beta = 1e3 -> 1e4 changes the compliance by -2e-4 (h = 0.8).
 //! Measured with `stiffness_conv axi` (manta-studies example).
 
-use manta_geometry::Cap;
-use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain, TriMesh};
 use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
-use manta_solvers::{linear_response, Problem};
 use manta_verify::axisymmetric::{AxisymmetricLoad, AxisymmetricShell, Domain, Edge};
+use manta_verify::linear::linear_compliance;
+use manta_verify::meshes::CapAnnulus;
 
 const R: f64 = 8.0;
 const RISE: f64 = 6.5;
@@ -34,65 +33,11 @@ const E: f64 = 26.0;
 const NU: f64 = 0.45;
 const P: f64 = 1e-3;
 
-/// Cap plus annulus meshed with physical size `h`: the cap through the conformal chart of
-/// [`Cap::chart`] (isotropic triangles on the tall cap), the sheet by the identity; base-circle
-/// nodes exactly on the circle. Region ids per triangle (1 = sheet).
-fn cap_and_annulus(rise: f64, h: f64) -> (TriMesh, Vec<usize>) {
-    let cap = Cap::new(R, rise);
-    let seg = |r: f64| ((2.0 * std::f64::consts::PI * r / h).ceil() as usize).max(12);
-    let domain = PlanarDomain {
-        outer: circle_polygon([0.0, 0.0], OUTER, seg(OUTER)),
-        holes: vec![],
-        constraints: vec![circle_polygon([0.0, 0.0], R, seg(R))],
-    };
-    let size = |p: [f64; 2]| {
-        let u = p[0].hypot(p[1]);
-        if u < R {
-            h / cap.chart_stretch(u)
-        } else {
-            h
-        }
-    };
-    let flat = mesh_planar(&domain, &size, 1_000_000).unwrap();
-    // split points of the circle's segments go onto the circle
-    let sagitta = R * (1.0 - (std::f64::consts::PI / seg(R) as f64).cos());
-    let flat = flat.map(|p| {
-        let u = p[0].hypot(p[1]);
-        if (u - R).abs() <= 1.01 * sagitta {
-            [p[0] * R / u, p[1] * R / u, 0.0]
-        } else {
-            p
-        }
-    });
-    let region = flat
-        .triangles
-        .iter()
-        .map(|tri| {
-            let c = tri.iter().fold([0.0, 0.0], |s, &n| {
-                [s[0] + flat.nodes[n][0] / 3.0, s[1] + flat.nodes[n][1] / 3.0]
-            });
-            usize::from(c[0].hypot(c[1]) > R)
-        })
-        .collect();
-    let mesh = flat.map(|p| {
-        let u = p[0].hypot(p[1]);
-        if u >= R * (1.0 - 1e-12) {
-            return [p[0], p[1], 0.0];
-        }
-        let (r, z) = cap.chart(u);
-        if u > 0.0 {
-            [p[0] * r / u, p[1] * r / u, z]
-        } else {
-            [0.0, 0.0, z]
-        }
-    });
-    (mesh, region)
-}
-
-/// Compliance `f . u` (N mm) of the shell model: outer circle pinned, clamped or hinged, fold
-/// at the base circle (`crease`) or smooth fits across it.
+/// Compliance `f . u` (N mm) of the shell model on the [`CapAnnulus`] mesh of size `h`: outer
+/// circle pinned, clamped or hinged, fold at the base circle (`crease`) or smooth fits across
+/// it.
 fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
-    let (mesh, region) = cap_and_annulus(rise, h);
+    let (mesh, region) = CapAnnulus::new(R, rise, OUTER, h).mesh().unwrap();
     let triangles = mesh.triangles.clone();
     let mut spec = ShellSpec::new(
         mesh,
@@ -118,16 +63,9 @@ fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
             scaled: true,
         },
     });
-    let mut model = ShellModel::new(spec).unwrap();
-    // a small load level: the follower-pressure stiffness vanishes
-    let lambda = 1e-6;
-    let n = model.num_dofs();
-    let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
-    model
-        .residual(&vec![0.0; n], lambda, &mut r, &mut q)
-        .unwrap();
-    let u = linear_response(&mut model, lambda).unwrap();
-    -r.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>() / (lambda * lambda)
+    linear_compliance(&mut ShellModel::new(spec).unwrap())
+        .unwrap()
+        .0
 }
 
 /// The cap + annulus of this file as an axisymmetric shell, outer circle clamped or hinged.
