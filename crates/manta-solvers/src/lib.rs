@@ -19,6 +19,7 @@ pub mod error;
 pub mod line_search;
 pub mod linear;
 pub mod minimize;
+mod negative_curvature;
 pub mod newton;
 pub mod path;
 pub mod problem;

@@ -10,6 +10,16 @@
 //! where `K` is positive definite and `μ = 0`), a failed search multiplies `μ` by 4.
 //! Converged when `‖r_free‖ ≤ rtol · force_scale` and the unshifted `K` has no negative pivot.
 //!
+//! Negative curvature: where the unshifted tangent factorises with negative pivots, the
+//! shifted step barely moves along the unstable modes (its component along one is
+//! `−(r·φ)/(λ + μ)`, `λ < 0 < λ + μ`), so from near a saddle the plain iteration crawls (the
+//! h = 6.5 dome at mesh 0.28: 2 negative pivots, the residual growing by 2 % per iteration,
+//! still 1 negative pivot after 200 iterations). After such a step the potential is also
+//! searched along the most negative curvature direction of that tangent
+//! ([`crate::negative_curvature`]); at an equilibrium with negative pivots that search comes
+//! first, and the error is reported only if it finds no fall. Where the tangent is positive
+//! definite the iterates are those of the plain iteration.
+//!
 //! This is the jump of a displacement-controlled test (or a quasi-static release) to the next
 //! stable state: Newton at fixed `λ` from a state past a limit point either diverges or lands
 //! on whatever equilibrium is nearest, stable or not.
@@ -17,6 +27,7 @@
 use manta_linalg::{inertia_low_rank_updated, solve_low_rank_updated, LdltSolver, SymmetricMatrix};
 
 use crate::error::SolveError;
+use crate::negative_curvature::{search_negative_curvature, IndefiniteTangent, ENERGY_ROUND_OFF};
 use crate::problem::{dot, free_norm, Problem};
 
 /// Settings of [`minimize_energy`].
@@ -32,6 +43,9 @@ pub struct MinimizeOptions {
     pub armijo: f64,
     /// Halvings of the step per iteration before the shift is raised (default 8).
     pub max_backtracks: usize,
+    /// Search along directions of negative curvature where the tangent is indefinite
+    /// (default true; off gives the plain shifted iteration).
+    pub negative_curvature: bool,
 }
 
 impl Default for MinimizeOptions {
@@ -42,6 +56,7 @@ impl Default for MinimizeOptions {
             initial_shift: 1e-4,
             armijo: 1e-4,
             max_backtracks: 8,
+            negative_curvature: true,
         }
     }
 }
@@ -59,6 +74,8 @@ pub struct MinimizeReport {
     pub residual_norm: f64,
     /// Largest shift `μ` used, relative to the mean `|diag K|`.
     pub max_relative_shift: f64,
+    /// Steps taken along directions of negative curvature.
+    pub negative_curvature_steps: usize,
 }
 
 fn failure(iteration: usize, lambda: f64, residual_norm: f64, reason: String) -> SolveError {
@@ -71,12 +88,41 @@ fn failure(iteration: usize, lambda: f64, residual_norm: f64, reason: String) ->
     }
 }
 
+/// One search along the most negative curvature of `tangent` from `u`; on a fall `u`, `energy`
+/// and `r` move to the lowest sample.
+fn escape<F>(
+    tangent: &IndefiniteTangent<'_>,
+    u: &mut [f64],
+    energy: &mut f64,
+    r: &mut Vec<f64>,
+    first_step: f64,
+    evaluate: &mut F,
+) -> bool
+where
+    F: FnMut(&[f64], &mut [f64]) -> Option<f64>,
+{
+    let Some((direction, curvature)) = tangent.negative_curvature_direction() else {
+        return false;
+    };
+    let Some(sample) =
+        search_negative_curvature(u, *energy, r, &direction, curvature, first_step, evaluate)
+    else {
+        return false;
+    };
+    u.copy_from_slice(&sample.u);
+    *energy = sample.energy;
+    *r = sample.residual;
+    true
+}
+
 /// Minimises `Π(·, λ)` from `u` (overwritten with the minimum on success).
 ///
 /// # Errors
 /// [`SolveError::NotConverged`] (iteration, residual) if the problem has no potential, the
-/// iteration budget runs out or no shift makes the tangent positive definite; `u` is then left
-/// at the lowest-energy state reached.
+/// iteration budget runs out (negative-curvature steps count as part of their iteration), no
+/// shift makes the tangent positive definite, or an equilibrium with negative pivots is
+/// reached from which no direction of negative curvature lowers the potential; `u` is then
+/// left at the lowest-energy state reached.
 pub fn minimize_energy<P: Problem + ?Sized>(
     problem: &mut P,
     u: &mut [f64],
@@ -98,6 +144,8 @@ pub fn minimize_energy<P: Problem + ?Sized>(
     let pattern = problem.pattern();
     let mut solver = LdltSolver::new(&pattern)?;
     solver.set_parallel(false);
+    let mut unshifted = LdltSolver::new(&pattern)?;
+    unshifted.set_parallel(false);
     let mut k = SymmetricMatrix::zeros(pattern.clone());
     let diag: Vec<usize> = (0..n)
         .map(|i| pattern.position(i, i).expect("diagonal in the pattern"))
@@ -109,7 +157,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
     let mut q = vec![0.0; n];
     let mut evaluate = |problem: &mut P, x: &[f64], r: &mut [f64]| -> Option<f64> {
         match problem.residual(x, lambda, r, &mut q) {
-            Ok(Some(e)) if e.is_finite() => Some(e),
+            Ok(Some(e)) if e.is_finite() && r.iter().all(|v| v.is_finite()) => Some(e),
             _ => None,
         }
     };
@@ -125,6 +173,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
     let mut mu = 0.0_f64;
     let mut max_mu: f64 = 0.0;
     let mut factorizations = 0;
+    let mut negative_curvature_steps = 0;
     let mut low_rank = Vec::new();
     let mut trial_r = vec![0.0; n];
     for it in 0..opts.max_iter {
@@ -162,6 +211,10 @@ pub fn minimize_energy<P: Problem + ?Sized>(
         // unshifted tangent tells whether it is a minimum.
         let base = k.values.clone();
         let mut shift = if rnorm <= tol { 0.0 } else { mu };
+        // Whether the unshifted tangent was factorised with negative pivots (then its
+        // factorisation is kept in `unshifted` for the negative-curvature estimate).
+        let mut indefinite = false;
+        let mut negative_pivots = 0;
         loop {
             for i in 0..n {
                 k.values[diag[i]] = base[diag[i]] + shift * d[i] / scale;
@@ -176,6 +229,18 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             if ok {
                 break;
             }
+            let negative = if !solver.is_factorized() {
+                0
+            } else if low_rank.is_empty() {
+                solver.inertia().map_or(0, |i| i.negative)
+            } else {
+                inertia_low_rank_updated(&solver, &low_rank).map_or(0, |i| i.negative)
+            };
+            if shift == 0.0 && negative > 0 {
+                indefinite = true;
+                negative_pivots = negative;
+                std::mem::swap(&mut solver, &mut unshifted);
+            }
             shift = if shift == 0.0 { mu0 } else { 4.0 * shift };
             if shift > 1e12 * scale {
                 return Err(failure(
@@ -187,6 +252,11 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             }
         }
         max_mu = max_mu.max(shift / scale);
+        let negative_curvature = opts.negative_curvature && indefinite;
+        let unshifted_k = SymmetricMatrix {
+            pattern: pattern.clone(),
+            values: base,
+        };
         if rnorm <= tol {
             if shift == 0.0 {
                 return Ok(MinimizeReport {
@@ -195,7 +265,26 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                     energy,
                     residual_norm: rnorm,
                     max_relative_shift: max_mu,
+                    negative_curvature_steps,
                 });
+            }
+            // An equilibrium with negative pivots: a saddle, left along its unstable mode.
+            let tangent = IndefiniteTangent {
+                matrix: &unshifted_k,
+                solver: &unshifted,
+                low_rank: &low_rank,
+                metric: &d,
+                fixed: fixed.as_deref(),
+                negative_pivots,
+            };
+            if negative_curvature
+                && escape(&tangent, u, &mut energy, &mut r, 0.0, &mut |x, rx| {
+                    evaluate(problem, x, rx)
+                })
+            {
+                negative_curvature_steps += 1;
+                mu = shift;
+                continue;
             }
             return Err(failure(
                 it,
@@ -219,7 +308,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 // Near the minimum the predicted decrease drops below the round-off of the
                 // potential (a sum of large cancelling terms): then a step that reduces the
                 // residual is accepted.
-                let at_round_off = (s * slope).abs() <= 1e-11 * energy.abs().max(1e-300);
+                let at_round_off = (s * slope).abs() <= ENERGY_ROUND_OFF * energy.abs().max(1e-300);
                 let descends = e <= energy + opts.armijo * s * slope;
                 if descends || (at_round_off && free_norm(&trial_r, fixed.as_deref()) < rnorm) {
                     u.copy_from_slice(&trial);
@@ -230,6 +319,29 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 }
             }
             s *= 0.5;
+        }
+        let step_length = s * dot(&delta, &delta).sqrt();
+        let tangent = IndefiniteTangent {
+            matrix: &unshifted_k,
+            solver: &unshifted,
+            low_rank: &low_rank,
+            metric: &d,
+            fixed: fixed.as_deref(),
+            negative_pivots,
+        };
+        if negative_curvature
+            && escape(
+                &tangent,
+                u,
+                &mut energy,
+                &mut r,
+                step_length,
+                &mut |x, rx| evaluate(problem, x, rx),
+            )
+        {
+            negative_curvature_steps += 1;
+            mu = shift;
+            continue;
         }
         mu = if accepted && s == 1.0 {
             if shift / 4.0 < mu0 {

@@ -102,6 +102,19 @@ fn interpolate(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
 }
 
+/// Energy minimisation of a jump to the next stable state. The budget is above the default
+/// 200: on fine meshes the energy falls along a long valley of negative curvature (h = 6.5 at
+/// mesh 0.28, the jump past 10.44 mm: 2 negative pivots at the start, still 1 after 200
+/// iterations of the plain shifted iteration, residual 0.056 N).
+const JUMP_MINIMIZATION: MinimizeOptions = MinimizeOptions {
+    max_iter: 600,
+    rtol: 1e-8,
+    initial_shift: 1e-4,
+    armijo: 1e-4,
+    max_backtracks: 8,
+    negative_curvature: true,
+};
+
 /// The stable state reached from the unstable equilibrium `(u, lambda)`: `u + eta phi`, with
 /// `phi` the unit eigenvector of the most negative of the tangent eigenvalues nearest zero
 /// (just past a bifurcation the unstable ones are; sign fixed by its largest component, so the
@@ -163,7 +176,7 @@ fn leave_unstable_state<P: Problem + ?Sized>(
     let mut last_error = String::from("no target load");
     for &target in targets {
         let mut v = start.clone();
-        match minimize_energy(model, &mut v, target, &MinimizeOptions::default()) {
+        match minimize_energy(model, &mut v, target, &JUMP_MINIMIZATION) {
             Ok(report) => return Ok((v, target, iterations + report.iterations)),
             Err(e) => {
                 if let SolveError::NotConverged { iteration, .. } = &e {
@@ -374,8 +387,7 @@ pub fn run_model<M: Indentable>(
         // steeper (the test machine jumps there anyway).
         let mut u_jump = u1.clone();
         let mut target = (l1 + step).min(depth);
-        let mut jump =
-            minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
+        let mut jump = minimize_energy(&mut model, &mut u_jump, target, &JUMP_MINIMIZATION);
         for advance in [2.0, 4.0] {
             if debug {
                 eprintln!("jump from {l1:.5} to {target:.5}: {jump:?}");
@@ -389,7 +401,7 @@ pub fn run_model<M: Indentable>(
             total_iterations += iteration;
             u_jump.clone_from(&u1);
             target = (l1 + advance * step).min(depth);
-            jump = minimize_energy(&mut model, &mut u_jump, target, &MinimizeOptions::default());
+            jump = minimize_energy(&mut model, &mut u_jump, target, &JUMP_MINIMIZATION);
         }
         if let Ok(report) = &jump {
             total_iterations += report.iterations;
