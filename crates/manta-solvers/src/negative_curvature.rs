@@ -24,8 +24,9 @@
 //! well), and the lowest sample is taken. `α0` is the larger of the shifted step's length and
 //! the step whose predicted fall `|κ| α²/2` is `10⁻¹⁰ |Π|`, above the round-off of the
 //! potential (a sum of large cancelling terms), and at least `10⁻⁸ max(‖u‖, 1)`; if `α0`
-//! already rises, it is halved up to four times. A fall counts only beyond that round-off. (After Moré and Sorensen's use of
-//! directions of negative curvature; theirs is a backtracking curvilinear search.)
+//! already rises, it is halved up to four times. A fall counts only beyond that round-off.
+//! (After Moré and Sorensen's use of directions of negative curvature; theirs is a
+//! backtracking curvilinear search.)
 
 use manta_linalg::{
     eigenvalues_near_zero_of, solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix,
