@@ -211,34 +211,28 @@ pub fn minimize_energy<P: Problem + ?Sized>(
         // unshifted tangent tells whether it is a minimum.
         let base = k.values.clone();
         let mut shift = if rnorm <= tol { 0.0 } else { mu };
-        // Whether the unshifted tangent was factorised with negative pivots (then its
+        // Negative pivots of the unshifted tangent when it factorised indefinite (then its
         // factorisation is kept in `unshifted` for the negative-curvature estimate).
-        let mut indefinite = false;
         let mut negative_pivots = 0;
         loop {
             for i in 0..n {
                 k.values[diag[i]] = base[diag[i]] + shift * d[i] / scale;
             }
             factorizations += 1;
-            let ok = solver.factorize(&k.values).is_ok()
-                && if low_rank.is_empty() {
-                    solver.inertia().is_some_and(|i| i.negative == 0)
-                } else {
-                    inertia_low_rank_updated(&solver, &low_rank).is_ok_and(|i| i.negative == 0)
-                };
-            if ok {
+            let negative = if solver.factorize(&k.values).is_err() {
+                None
+            } else if low_rank.is_empty() {
+                solver.inertia().map(|i| i.negative)
+            } else {
+                inertia_low_rank_updated(&solver, &low_rank)
+                    .ok()
+                    .map(|i| i.negative)
+            };
+            if negative == Some(0) {
                 break;
             }
-            let negative = if !solver.is_factorized() {
-                0
-            } else if low_rank.is_empty() {
-                solver.inertia().map_or(0, |i| i.negative)
-            } else {
-                inertia_low_rank_updated(&solver, &low_rank).map_or(0, |i| i.negative)
-            };
-            if shift == 0.0 && negative > 0 {
-                indefinite = true;
-                negative_pivots = negative;
+            if let Some(count) = negative.filter(|_| shift == 0.0) {
+                negative_pivots = count;
                 std::mem::swap(&mut solver, &mut unshifted);
             }
             shift = if shift == 0.0 { mu0 } else { 4.0 * shift };
@@ -252,10 +246,18 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             }
         }
         max_mu = max_mu.max(shift / scale);
-        let negative_curvature = opts.negative_curvature && indefinite;
+        let negative_curvature = opts.negative_curvature && negative_pivots > 0;
         let unshifted_k = SymmetricMatrix {
             pattern: pattern.clone(),
             values: base,
+        };
+        let tangent = IndefiniteTangent {
+            matrix: &unshifted_k,
+            solver: &unshifted,
+            low_rank: &low_rank,
+            metric: &d,
+            fixed: fixed.as_deref(),
+            negative_pivots,
         };
         if rnorm <= tol {
             if shift == 0.0 {
@@ -269,14 +271,6 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 });
             }
             // An equilibrium with negative pivots: a saddle, left along its unstable mode.
-            let tangent = IndefiniteTangent {
-                matrix: &unshifted_k,
-                solver: &unshifted,
-                low_rank: &low_rank,
-                metric: &d,
-                fixed: fixed.as_deref(),
-                negative_pivots,
-            };
             if negative_curvature
                 && escape(&tangent, u, &mut energy, &mut r, 0.0, &mut |x, rx| {
                     evaluate(problem, x, rx)
@@ -321,14 +315,6 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             s *= 0.5;
         }
         let step_length = s * dot(&delta, &delta).sqrt();
-        let tangent = IndefiniteTangent {
-            matrix: &unshifted_k,
-            solver: &unshifted,
-            low_rank: &low_rank,
-            metric: &d,
-            fixed: fixed.as_deref(),
-            negative_pivots,
-        };
         if negative_curvature
             && escape(
                 &tangent,

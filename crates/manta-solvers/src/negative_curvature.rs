@@ -157,43 +157,32 @@ where
         return None;
     }
     let mut residual = vec![0.0; u.len()];
-    let mut sample = |alpha: f64, residual: &mut Vec<f64>| -> Option<(Vec<f64>, f64)> {
-        let trial: Vec<f64> = u.iter().zip(&d).map(|(a, b)| a + alpha * b).collect();
-        evaluate(&trial, residual).map(|e| (trial, e))
-    };
     let mut best: Option<Sample> = None;
-    for _ in 0..=MAX_HALVINGS {
-        match sample(alpha, &mut residual) {
-            Some((trial, e)) if e < energy - noise => {
-                let descending = dot(&residual, &d) < 0.0;
-                best = Some(Sample {
-                    u: trial,
-                    energy: e,
-                    residual: residual.clone(),
-                });
-                if !descending {
-                    return best;
-                }
-                break;
-            }
-            _ => alpha *= 0.5,
-        }
-    }
-    best.as_ref()?;
-    for _ in 0..MAX_DOUBLINGS {
-        alpha *= 2.0;
+    let (mut halvings, mut doublings) = (0, 0);
+    loop {
         let lowest = best.as_ref().map_or(energy, |b| b.energy);
-        match sample(alpha, &mut residual) {
-            Some((trial, e)) if e < lowest - noise => {
+        let trial: Vec<f64> = u.iter().zip(&d).map(|(a, b)| a + alpha * b).collect();
+        // Some(still descending along the ray) if the sample is a new lowest point.
+        let descending = match evaluate(&trial, &mut residual) {
+            Some(e) if e < lowest - noise => {
                 let descending = dot(&residual, &d) < 0.0;
                 best = Some(Sample {
                     u: trial,
                     energy: e,
                     residual: residual.clone(),
                 });
-                if !descending {
-                    break;
-                }
+                Some(descending)
+            }
+            _ => None,
+        };
+        match descending {
+            Some(true) if doublings < MAX_DOUBLINGS => {
+                alpha *= 2.0;
+                doublings += 1;
+            }
+            None if best.is_none() && halvings < MAX_HALVINGS => {
+                alpha *= 0.5;
+                halvings += 1;
             }
             _ => break,
         }
