@@ -28,6 +28,10 @@ use super::indentable::Indentable;
 use super::indentation::{self, IndentationOptions, IndentationResult};
 use crate::StudyError;
 
+/// Elements through the thickness when none are asked for (`manta dome --element solid`,
+/// the solid decks): the smallest count [`SolidCell::new`] accepts.
+pub const DEFAULT_LAYERS: usize = 2;
+
 /// A solid model of the cell with the map from mid-surface vertices to solid nodes.
 pub struct SolidCellModel {
     pub model: SolidModel,
