@@ -31,6 +31,15 @@ pub enum MassArg {
     Consistent,
 }
 
+impl MassArg {
+    pub fn kind(self) -> MassKind {
+        match self {
+            MassArg::Lumped => MassKind::Lumped,
+            MassArg::Consistent => MassKind::Consistent,
+        }
+    }
+}
+
 /// Flags of `manta dome dynamic`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct DynamicArgs {
@@ -159,10 +168,7 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         o.scheme = Scheme::GeneralizedAlpha { rho_inf: r };
     }
     if let Some(m) = args.mass {
-        o.mass = match m {
-            MassArg::Lumped => MassKind::Lumped,
-            MassArg::Consistent => MassKind::Consistent,
-        };
+        o.mass = m.kind();
     }
     if let Some(t) = args.tolerance {
         o.adaptive_tolerance_mm = Some(t);

@@ -7,6 +7,7 @@ pub mod dynamic;
 pub mod indentable;
 pub mod indentation;
 pub mod map;
+pub mod modes;
 pub mod pneumatic;
 pub mod report;
 pub mod solid;
