@@ -1,17 +1,14 @@
 //! `manta dome dynamic`: snap dynamics of the pneumatic dome cell (pressure pulse, hold,
 //! venting, ring-down) or the strongly dissipative quasi-static mode; CSV time histories, PNG
-//! plots, a ParaView animation and a JSON summary.
+//! plots, a ParaView animation and a JSON summary ([`manta_studies::dome::dynamic_report`]).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use manta_dynamics::Scheme;
-use manta_output::{write_plot, LinePlot, PvdSeries, Series, SeriesStyle, SurfaceFrame, Table};
-use manta_studies::dome::dynamic::{
-    self, DynamicDomeOptions, DynamicDomeResult, MassKind, Protocol,
-};
+use manta_studies::dome::dynamic::{self, DynamicDomeOptions, MassKind, Protocol};
+use manta_studies::dome::dynamic_report::{self, DynamicSummary};
 use manta_studies::dome::DomeCell;
-use serde::Serialize;
 
 use crate::dome::DomeFlags;
 
@@ -107,23 +104,6 @@ struct Config {
     dynamic: DynamicDomeOptions,
 }
 
-/// JSON summary.
-#[derive(Serialize)]
-struct Summary<'a> {
-    final_state: &'a str,
-    snap_time_s: Option<f64>,
-    #[serde(rename = "ringing_frequency_Hz")]
-    ringing_frequency_hz_: Option<f64>,
-    energy_balance_error: f64,
-    steps: usize,
-    wall_s: f64,
-    #[serde(flatten)]
-    result: &'a DynamicDomeResult,
-    height_mm: f64,
-    thickness_mm: f64,
-    files: Vec<String>,
-}
-
 pub fn run(args: &DynamicArgs) -> Result<i32> {
     let cfg: Config = match &args.config {
         Some(p) => {
@@ -197,31 +177,19 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         Ok(r) => r,
         Err(e) => return Err(crate::outdir::abandon(dir, e)),
     };
-    let files = match write_outputs(&result, &cell, dir.path()) {
+    let files = match dynamic_report::write_outputs(&result, &cell, dir.path()) {
         Ok(f) => f,
-        Err(e) => return Err(crate::outdir::abandon(dir, e)),
+        Err(e) => return Err(crate::outdir::abandon(dir, e.into())),
     };
-    let summary = Summary {
-        final_state: &result.final_state,
-        snap_time_s: result.snap_time_s,
-        ringing_frequency_hz_: result.ringing_frequency_hz,
-        energy_balance_error: result.energy_balance_error,
-        steps: result.steps,
-        wall_s: result.wall_s,
-        result: &result,
-        height_mm: cell.height,
-        thickness_mm: cell.thickness,
-        files: files
-            .iter()
-            .map(|f| dir.final_path(f).display().to_string())
-            .collect(),
+    let files = files
+        .iter()
+        .map(|f| dir.final_path(f).display().to_string())
+        .collect();
+    let summary = DynamicSummary::new(&result, &cell, files);
+    let json = match dynamic_report::write_summary(&summary, dir.path()) {
+        Ok(j) => j,
+        Err(e) => return Err(crate::outdir::abandon(dir, e.into())),
     };
-    let json = manta_output::to_json_pretty(&summary);
-    if let Err(e) =
-        manta_output::write_file_atomic(&dir.path().join("summary.json"), json.as_bytes())
-    {
-        return Err(crate::outdir::abandon(dir, e.into()));
-    }
     if args.json {
         println!("{json}");
     } else {
@@ -308,170 +276,4 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         dir,
         if result.failure.is_some() { 1 } else { 0 },
     ))
-}
-
-fn write_outputs(r: &DynamicDomeResult, cell: &DomeCell, out: &Path) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
-    let mut t = Table::new(&[
-        "time_s",
-        "pressure_kpa",
-        "apex_displacement_mm",
-        "apex_velocity_mm_per_s",
-        "dt_s",
-        "kinetic_mJ",
-        "strain_mJ",
-        "external_work_mJ",
-        "dissipated_mJ",
-        "balance_mJ",
-    ]);
-    for s in &r.history {
-        t.push(vec![
-            s.time_s,
-            s.pressure_kpa,
-            s.apex_displacement_mm,
-            s.apex_velocity_mm_s,
-            s.dt_s,
-            s.energy.kinetic,
-            s.energy.strain,
-            s.energy.external_work,
-            s.energy.dissipated,
-            s.energy.balance,
-        ])?;
-    }
-    let csv = out.join("history.csv");
-    t.write_csv(&csv)?;
-    files.push(csv);
-    let ms = |x: f64| 1e3 * x;
-    let line = |label: &str, pts: Vec<(f64, f64)>| Series {
-        label: label.into(),
-        points: pts,
-        style: SeriesStyle::default(),
-    };
-    let apex = LinePlot {
-        title: format!("apex displacement, h = {} mm", cell.height),
-        x_label: "time [ms]".into(),
-        y_label: "apex displacement (down) [mm]".into(),
-        series: vec![line(
-            "apex",
-            r.history
-                .iter()
-                .map(|s| (ms(s.time_s), s.apex_displacement_mm))
-                .collect(),
-        )],
-        hlines: vec![(cell.height, "sheet plane".into())],
-        ..LinePlot::default()
-    };
-    let p = out.join("apex.png");
-    write_plot(&apex, &p, None)?;
-    files.push(p);
-    let pressure = LinePlot {
-        title: "chamber pressure".into(),
-        x_label: "time [ms]".into(),
-        y_label: "pressure [kPa]".into(),
-        series: vec![line(
-            "pressure",
-            r.history
-                .iter()
-                .map(|s| (ms(s.time_s), s.pressure_kpa))
-                .collect(),
-        )],
-        ..LinePlot::default()
-    };
-    let p = out.join("pressure.png");
-    write_plot(&pressure, &p, None)?;
-    files.push(p);
-    let energy = LinePlot {
-        title: "energy audit".into(),
-        x_label: "time [ms]".into(),
-        y_label: "energy [mJ]".into(),
-        series: vec![
-            line(
-                "kinetic",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.kinetic))
-                    .collect(),
-            ),
-            line(
-                "strain",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.strain))
-                    .collect(),
-            ),
-            line(
-                "work of pressure",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.external_work))
-                    .collect(),
-            ),
-            line(
-                "dissipated",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.dissipated))
-                    .collect(),
-            ),
-            line(
-                "balance",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.balance))
-                    .collect(),
-            ),
-        ],
-        ..LinePlot::default()
-    };
-    let p = out.join("energy.png");
-    write_plot(&energy, &p, None)?;
-    files.push(p);
-    if r.protocol == Protocol::QuasiStatic {
-        let path = LinePlot {
-            title: "quasi-static dynamics: pressure vs apex".into(),
-            x_label: "apex displacement (down) [mm]".into(),
-            y_label: "pressure [kPa]".into(),
-            series: vec![line(
-                "quasi-static",
-                r.history
-                    .iter()
-                    .map(|s| (s.apex_displacement_mm, s.pressure_kpa))
-                    .collect(),
-            )],
-            hlines: r
-                .static_inversion_pressure_kpa
-                .map(|p| vec![(p, "static inversion (arc-length)".into())])
-                .unwrap_or_default(),
-            ..LinePlot::default()
-        };
-        let p = out.join("pressure_apex.png");
-        write_plot(&path, &p, None)?;
-        files.push(p);
-    }
-    // animation
-    let mesh = &r.mesh.mesh;
-    let mut pvd = PvdSeries::new(out, "dome_dynamic")?;
-    for (time, u) in &r.frames {
-        let nn = mesh.nodes.len();
-        let disp: Vec<[f64; 3]> = (0..nn)
-            .map(|k| [u[3 * k], u[3 * k + 1], u[3 * k + 2]])
-            .collect();
-        let nodes: Vec<[f64; 3]> = (0..nn)
-            .map(|k| {
-                let x = mesh.nodes[k];
-                [x[0] + disp[k][0], x[1] + disp[k][1], x[2] + disp[k][2]]
-            })
-            .collect();
-        pvd.add(
-            *time,
-            &SurfaceFrame {
-                nodes: &nodes,
-                triangles: &mesh.triangles,
-                point_vectors: vec![("displacement_mm", &disp)],
-                ..SurfaceFrame::default()
-            },
-        )?;
-    }
-    files.push(pvd.finish()?);
-    Ok(files)
 }

@@ -4,6 +4,7 @@ pub mod cell;
 pub mod classify;
 pub mod convergence;
 pub mod dynamic;
+pub mod dynamic_report;
 pub mod indentable;
 pub mod indentation;
 pub mod map;
