@@ -7,19 +7,22 @@
 //! The timed state is genuinely deformed: the linear (first Newton step) solution scaled so that
 //! the largest deflection equals the thickness, with the load factor scaled alike.
 //!
-//! "One Newton iteration" is exactly what `manta_solvers::newton_core` pays per correction:
-//! residual + tangent assembly (values zeroed, filled, finiteness check, as in `Tangent::assemble`)
-//! + numeric factorisation + solve + vector update. Every phase is timed with
-//!   [`std::time::Instant`]; the median over `repeats` runs is reported.
+//! "One Newton iteration" is what `manta_solvers::newton_core` pays per correction: the
+//! model's own residual and tangent ([`Problem::residual`], [`Problem::tangent`] of
+//! [`ShellModel`]) + numeric factorisation + solve + vector update (the solver's finiteness
+//! scan of the tangent values is not included). Every phase is timed with
+//! [`std::time::Instant`]; the median over `repeats` runs is reported.
 //!
-//! A breakdown of the assembly (element kernel vs. scatter vs. model overhead) is measured at
-//! every size, using the public element kernel ([`KlTriangle::evaluate`](manta_model::KlTriangle))
-//! and a second [`Assembler`] with a no-op kernel.
+//! A breakdown of the assembly is measured at every size: the element kernel alone (gather +
+//! [`KlTriangle::evaluate`](manta_model::KlTriangle) over the model's public `elements`, no
+//! scatter), and the rest of the model's assembly beyond it (scatter into the global
+//! vectors and matrix, positions, loads, fixed DOFs); the model's residual and tangent are
+//! also timed in a one-thread pool.
 
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use manta_linalg::{Assembler, LdltSolver, LowRankTerm};
+use manta_linalg::LdltSolver;
 use manta_mesh::{mesh_planar, rectangle_polygon, PlanarDomain, TriMesh};
 use manta_model::{EdgeCondition, ElementOutput, Load, Material, ShellModel, ShellSpec};
 use manta_solvers::Problem;
@@ -48,33 +51,18 @@ pub struct AssemblyBreakdown {
     /// Mean / max number of nodes per element stencil.
     pub mean_element_nodes: f64,
     pub max_element_nodes: usize,
-    /// Number of colours of the assembler's element colouring (= parallel phases).
-    pub colors: usize,
     /// Element kernel only (gather + `KlTriangle::evaluate`), energy + gradient, parallel.
     pub kernel_gradient_s: f64,
     /// Element kernel only, energy + gradient + Hessian, parallel.
     pub kernel_hessian_s: f64,
     /// Same as `kernel_hessian_s` on one thread.
     pub kernel_hessian_serial_s: f64,
-    /// `Assembler::assemble` without values and a no-op kernel: colour loop, local buffer
-    /// set-up and gradient scatter.
-    pub scatter_gradient_s: f64,
-    /// `Assembler::assemble` with values and a no-op kernel: plus Hessian buffer zeroing and
-    /// the Hessian scatter into the global values.
-    pub scatter_hessian_s: f64,
-    /// Of which: zeroing the local Hessian buffers alone (ndof_e² per element), parallel.
-    pub local_hessian_zeroing_s: f64,
-    /// Residual total minus kernel_gradient and scatter_gradient: serial model overhead
-    /// (positions, full displacement, load vector, fixed-DOF zeroing, error mapping).
-    pub residual_overhead_s: f64,
-    /// Tangent total minus kernel_hessian and scatter_hessian: serial overhead (values zero,
-    /// identity rows for the fixed DOFs, finiteness check, positions...).
-    pub tangent_overhead_s: f64,
-    /// Of which: the fixed-DOF identity-row pass over all nnz (replica of `ShellModel::tangent`).
-    pub fixed_dof_pass_s: f64,
-    /// Replica of the model's tangent assembly from public pieces: a second `Assembler` (same
-    /// element lists, colour order) whose kernel gathers positions and calls `KlTriangle::evaluate`.
-    pub tangent_replica_s: f64,
+    /// The model's residual minus `kernel_gradient_s`: scatter and serial model work
+    /// (positions, full displacement, load vector, fixed-DOF zeroing).
+    pub residual_beyond_kernel_s: f64,
+    /// The model's tangent minus `kernel_hessian_s`: Hessian scatter into the global values
+    /// and serial model work (identity rows for the fixed DOFs, positions...).
+    pub tangent_beyond_kernel_s: f64,
     /// `ShellModel::residual` / `ShellModel::tangent` inside a one-thread rayon pool.
     pub residual_one_thread_s: f64,
     pub tangent_one_thread_s: f64,
@@ -197,20 +185,15 @@ fn build_model(mesh: TriMesh) -> Result<ShellModel> {
     Ok(ShellModel::new(spec)?)
 }
 
-/// Tangent assembly exactly as `Tangent::assemble` does it (zero, fill, finiteness check).
-pub(crate) fn assemble_tangent(
-    model: &mut ShellModel,
+/// The model's own tangent at `(u, lambda)` ([`Problem::tangent`]).
+pub(crate) fn tangent(
+    model: &mut impl Problem,
     u: &[f64],
     lambda: f64,
     values: &mut [f64],
-    low_rank: &mut Vec<LowRankTerm>,
 ) -> Result<()> {
-    low_rank.clear();
-    values.iter_mut().for_each(|v| *v = 0.0);
-    model.tangent(u, lambda, values, low_rank)?;
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        bail!("tangent value {i} is not finite");
-    }
+    let mut low_rank = Vec::new();
+    model.tangent(u, lambda, values, &mut low_rank)?;
     if !low_rank.is_empty() {
         bail!("unexpected low-rank tangent terms");
     }
@@ -281,112 +264,33 @@ fn breakdown(
         .map(|n| n.get())
         .unwrap_or(1);
     let x = model.positions(u, lambda);
-    let nn = model.num_nodes();
-    let lists: Vec<Vec<usize>> = model.elements.iter().map(|e| e.nodes.clone()).collect();
-    let nodes_total: usize = lists.iter().map(|l| l.len()).sum();
-    let max_nodes = lists.iter().map(|l| l.len()).max().unwrap_or(0);
-    let mean_nodes = nodes_total as f64 / lists.len().max(1) as f64;
-    let hess_len_total: usize = lists.iter().map(|l| 9 * l.len() * l.len()).sum();
-    let assembler = Assembler::new(nn, 3, lists);
-    let colors = assembler.num_colors();
-    let n = 3 * nn;
-    let mut grad = vec![0.0; n];
-    let mut values = vec![0.0; assembler.pattern().nnz()];
-    let (mut kg, mut kh, mut khs, mut sg, mut sh, mut z, mut fx) =
-        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-    let (mut rep, mut r1, mut t1) = (vec![], vec![], vec![]);
+    let sizes: Vec<usize> = model.elements.iter().map(|e| e.nodes.len()).collect();
+    let max_nodes = sizes.iter().copied().max().unwrap_or(0);
+    let mean_nodes = sizes.iter().sum::<usize>() as f64 / sizes.len().max(1) as f64;
+    let n = model.num_dofs();
+    let mut values = vec![0.0; model.pattern().nnz()];
+    let (mut kg, mut kh, mut khs, mut r1, mut t1) = (vec![], vec![], vec![], vec![], vec![]);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let mut r = vec![0.0; n];
     let mut q = vec![0.0; n];
-    let mut low_rank = Vec::new();
     for _ in 0..repeats {
-        rep.push(
-            timed(|| {
-                assembler.assemble(&mut grad, Some(&mut values), |e, local| {
-                    let el = &model.elements[e];
-                    let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&k| x[k]).collect();
-                    let hessian = Some(&mut local.hessian[..]);
-                    el.evaluate(
-                        &xl,
-                        ElementOutput {
-                            energy: &mut local.energy,
-                            gradient: &mut local.gradient,
-                            hessian,
-                        },
-                    )
-                })
-            })
-            .1,
-        );
         r1.push(timed(|| one.install(|| model.residual(u, lambda, &mut r, &mut q))).1);
-        t1.push(
-            timed(|| {
-                one.install(|| assemble_tangent(model, u, lambda, &mut values, &mut low_rank))
-            })
-            .1,
-        );
+        t1.push(timed(|| one.install(|| tangent(model, u, lambda, &mut values))).1);
         kg.push(timed(|| kernel_only(model, &x, false, threads)).1);
         kh.push(timed(|| kernel_only(model, &x, true, threads)).1);
         khs.push(timed(|| kernel_only(model, &x, true, 1)).1);
-        sg.push(timed(|| assembler.assemble(&mut grad, None, |_, _| Ok::<(), ()>(()))).1);
-        sh.push(
-            timed(|| assembler.assemble(&mut grad, Some(&mut values), |_, _| Ok::<(), ()>(()))).1,
-        );
-        // local Hessian buffer zeroing alone (what the assembler does per element)
-        z.push(
-            timed(|| {
-                let per_thread = hess_len_total.div_ceil(threads);
-                par_chunks(threads, threads, |_| {
-                    let mut buf: Vec<f64> = Vec::new();
-                    let mut done = 0usize;
-                    while done < per_thread {
-                        let len = (9 * max_nodes * max_nodes).min(per_thread - done);
-                        buf.clear();
-                        buf.resize(len, 0.0);
-                        std::hint::black_box(&buf);
-                        done += len;
-                    }
-                });
-            })
-            .1,
-        );
-        // fixed-DOF identity-row pass of ShellModel::tangent (replica)
-        fx.push(
-            timed(|| {
-                let pattern = assembler.pattern();
-                let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
-                for col in 0..model.fixed.len() {
-                    for p in col_ptr[col]..col_ptr[col + 1] {
-                        let row = row_idx[p];
-                        if model.fixed[col] || model.fixed[row] {
-                            values[p] = if row == col { 1.0 } else { 0.0 };
-                        }
-                    }
-                }
-                std::hint::black_box(&values);
-            })
-            .1,
-        );
     }
     let kernel_gradient_s = median(kg);
     let kernel_hessian_s = median(kh);
-    let scatter_gradient_s = median(sg);
-    let scatter_hessian_s = median(sh);
     Ok(AssemblyBreakdown {
         threads,
         mean_element_nodes: mean_nodes,
         max_element_nodes: max_nodes,
-        colors,
         kernel_gradient_s,
         kernel_hessian_s,
         kernel_hessian_serial_s: median(khs),
-        scatter_gradient_s,
-        scatter_hessian_s,
-        local_hessian_zeroing_s: median(z),
-        residual_overhead_s: residual_s - kernel_gradient_s - scatter_gradient_s,
-        tangent_overhead_s: tangent_s - kernel_hessian_s - scatter_hessian_s,
-        fixed_dof_pass_s: median(fx),
-        tangent_replica_s: median(rep),
+        residual_beyond_kernel_s: residual_s - kernel_gradient_s,
+        tangent_beyond_kernel_s: tangent_s - kernel_hessian_s,
         residual_one_thread_s: median(r1),
         tangent_one_thread_s: median(t1),
     })
@@ -444,11 +348,10 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
 
     // ---- deformed state: linear solution (first Newton step from u = 0) scaled to w_max = t
     let mut values = vec![0.0; row.nnz];
-    let mut low_rank = Vec::new();
     let mut r = vec![0.0; n];
     let mut q = vec![0.0; n];
     let zero = vec![0.0; n];
-    assemble_tangent(&mut model, &zero, 1.0, &mut values, &mut low_rank)?;
+    tangent(&mut model, &zero, 1.0, &mut values)?;
     solver
         .factorize(&values)
         .context("factorising the linear stiffness")?;
@@ -479,7 +382,7 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
         let t0 = Instant::now();
         model.residual(&u, lambda, &mut r, &mut q)?;
         let t1 = Instant::now();
-        assemble_tangent(&mut model, &u, lambda, &mut values, &mut low_rank)?;
+        tangent(&mut model, &u, lambda, &mut values)?;
         let t2 = Instant::now();
         solver
             .factorize(&values)
@@ -601,61 +504,43 @@ pub fn format_table(rows: &[BenchRow]) -> String {
             );
         }
     }
-    let _ = writeln!(s, "\nassembly breakdown (s; kernel = gather + KlTriangle::evaluate, scatter = Assembler with a no-op kernel):");
+    let _ = writeln!(s, "\nassembly breakdown (s; kernel = gather + KlTriangle::evaluate over the model's elements, beyond = the model's assembly minus the kernel: scatter and model work):");
     let _ = writeln!(
         s,
-        "{:>8} {:>5} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "dofs",
-        "thr",
-        "nodes/e",
-        "colors",
-        "k_grad",
-        "k_hess",
-        "k_hess1",
-        "sc_grad",
-        "sc_hess",
-        "zero_loc",
-        "res_ovh",
-        "tan_ovh",
-        "fixpass"
+        "{:>8} {:>5} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9}",
+        "dofs", "thr", "nodes/e", "k_grad", "k_hess", "k_hess1", "res_beyond", "tan_beyond"
     );
     let mut s2 = String::new();
     let _ = writeln!(
         s2,
-        "{:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "dofs", "resid_s", "resid1_s", "tangent_s", "tangent1_s", "replica_s"
+        "{:>8} {:>9} {:>9} {:>9} {:>9}",
+        "dofs", "resid_s", "resid1_s", "tangent_s", "tangent1_s"
     );
     for r in rows {
         let b = &r.breakdown;
         let _ = writeln!(
             s,
-            "{:>8} {:>5} {:>7.1} {:>6} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
+            "{:>8} {:>5} {:>7.1} {:>8.3} {:>8.3} {:>8.3} {:>9.3} {:>9.3}",
             r.dofs,
             b.threads,
             b.mean_element_nodes,
-            b.colors,
             b.kernel_gradient_s,
             b.kernel_hessian_s,
             b.kernel_hessian_serial_s,
-            b.scatter_gradient_s,
-            b.scatter_hessian_s,
-            b.local_hessian_zeroing_s,
-            b.residual_overhead_s,
-            b.tangent_overhead_s,
-            b.fixed_dof_pass_s
+            b.residual_beyond_kernel_s,
+            b.tangent_beyond_kernel_s
         );
         let _ = writeln!(
             s2,
-            "{:>8} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3}",
+            "{:>8} {:>9.3} {:>9.3} {:>9.3} {:>9.3}",
             r.dofs,
             r.assembly_residual_s,
             b.residual_one_thread_s,
             r.assembly_tangent_s,
-            b.tangent_one_thread_s,
-            b.tangent_replica_s
+            b.tangent_one_thread_s
         );
     }
-    let _ = writeln!(s, "\nassembly threads (1 = one-thread rayon pool; replica = own Assembler + public kernel, parallel):");
+    let _ = writeln!(s, "\nassembly threads (1 = one-thread rayon pool):");
     s.push_str(&s2);
     s
 }

@@ -14,14 +14,14 @@
 use std::time::Instant;
 
 use anyhow::{bail, Result};
-use manta_linalg::{phases, LdltSolver, LowRankTerm, Phase, PhaseTotals};
+use manta_linalg::{phases, LdltSolver, Phase, PhaseTotals};
 use manta_solvers::Problem;
 use manta_studies::dome::indentation::{self, IndentationOptions};
 use manta_studies::dome::report::{self, DomeSummary};
 use manta_studies::dome::DomeCell;
 use serde::Serialize;
 
-use crate::bench::{assemble_tangent, median};
+use crate::bench::{median, tangent};
 use crate::dome::DomeFlags;
 
 /// Flags of `manta bench dome`.
@@ -126,10 +126,7 @@ fn bench_mesh(cell: &DomeCell, repeats: usize) -> Result<BenchDomeRow> {
         Ok(())
     })?;
     let mut values = vec![0.0; pattern.nnz()];
-    let mut low_rank: Vec<LowRankTerm> = Vec::new();
-    let tangent_ms = timed_ms(repeats, || {
-        assemble_tangent(&mut model, &u, lambda, &mut values, &mut low_rank)
-    })?;
+    let tangent_ms = timed_ms(repeats, || tangent(&mut model, &u, lambda, &mut values))?;
     let factorization_ms = timed_ms(repeats, || {
         solver.factorize(&values)?;
         Ok(())
