@@ -30,10 +30,10 @@ pub struct BenchDomeArgs {
     #[command(flatten)]
     cell: DomeFlags,
     /// Dome element sizes (mm), comma separated.
-    #[arg(long, allow_hyphen_values = true, value_delimiter = ',', value_name = "LIST", default_values_t = vec![0.8])]
+    #[arg(long, allow_hyphen_values = true, value_delimiter = ',', value_name = "LIST", default_values_t = vec![DomeCell::default().mesh_size])]
     meshes: Vec<f64>,
     /// Repeats of each phase timing (the median is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = crate::bench::DEFAULT_REPEATS)]
     repeats: usize,
     /// Print JSON rows instead of the table.
     #[arg(long)]

@@ -23,7 +23,8 @@ use manta_studies::dome::dynamic::{self, DynamicDomeOptions, DynamicDomeResult};
 use manta_studies::dome::DomeCell;
 use serde::Serialize;
 
-use crate::dome::DomeFlags;
+use crate::dome::{with_default, DomeFlags};
+use crate::dome_dynamic::tolerance_default;
 
 /// Flags of `manta bench dynamics`.
 #[derive(clap::Args, Clone, Debug)]
@@ -36,17 +37,17 @@ pub struct BenchDynamicsArgs {
     /// Steps per period of the reference run.
     #[arg(long, allow_hyphen_values = true, default_value_t = 400.0)]
     reference_steps: f64,
-    /// Local error tolerance of the adaptive run (mm).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 2e-3)]
-    tolerance: f64,
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Local error tolerance of the adaptive run (mm)", tolerance_default()))]
+    tolerance: Option<f64>,
     /// Rise time of the pulse (s).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 2e-3)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = DynamicDomeOptions::default().rise_s)]
     rise: f64,
     /// Hold time at the peak pressure (s).
     #[arg(long, allow_hyphen_values = true, default_value_t = 2e-3)]
     hold: f64,
     /// Venting time (s).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 2e-3)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = DynamicDomeOptions::default().vent_s)]
     vent: f64,
     /// Ring-down after venting, in periods of f1.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
@@ -111,8 +112,12 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     let mut model = cell.pneumatic_model(&mesh, None)?;
     let p_inv = dynamic::static_inversion_pressure(&cell, &mut model, mesh.apex_nodes[0], 2000.0)?
         .ok_or_else(|| anyhow::anyhow!("no inversion pressure found on the static path"))?;
+    let defaults = DynamicDomeOptions::default();
+    let Some(tolerance) = args.tolerance.or(defaults.adaptive_tolerance_mm) else {
+        bail!("invalid --tolerance: give one (the default dynamic options use fixed steps)");
+    };
     let base = DynamicDomeOptions {
-        pulse_pressure_kpa: Some(1.5 * p_inv),
+        pulse_pressure_kpa: Some(defaults.pulse_factor * p_inv),
         rise_s: args.rise,
         vent_s: args.vent,
         // the hold ends at the same time in every run
@@ -140,9 +145,9 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
         fixed(args.reference_steps),
     )?;
     let mut runs = vec![run_with(
-        format!("adaptive, tol {:.0e} mm", args.tolerance),
+        format!("adaptive, tol {tolerance:.0e} mm"),
         DynamicDomeOptions {
-            adaptive_tolerance_mm: Some(args.tolerance),
+            adaptive_tolerance_mm: Some(tolerance),
             ..base.clone()
         },
     )?];

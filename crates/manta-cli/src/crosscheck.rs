@@ -29,13 +29,13 @@ pub struct CrosscheckDomeArgs {
     #[command(flatten)]
     pub cell: DomeFlags,
     /// Element family: shell (manta KL triangle vs CalculiX S6) or solid (C3D10 in both).
-    #[arg(long, value_enum, default_value_t = ElementArg::Shell)]
+    #[arg(long, value_enum, default_value_t = CrosscheckOptions::default().element.into())]
     pub element: ElementArg,
-    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Solid elements through the thickness (2..=16; with `--element solid`).
+    #[arg(long, value_name = "N", default_value_t = CrosscheckOptions::default().layers)]
     pub layers: usize,
     /// Fixed increments of the CalculiX step over the depth 2.2 h.
-    #[arg(long, default_value_t = 88)]
+    #[arg(long, default_value_t = CrosscheckOptions::default().increments)]
     pub increments: usize,
     /// CalculiX automatic incrementation instead of fixed increments: increments of
     /// 2.2 h / INCREMENTS at most, cut down to this fraction of the depth where Newton does
@@ -43,9 +43,9 @@ pub struct CrosscheckDomeArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "FRACTION")]
     pub ccx_min_increment: Option<f64>,
     /// Threads for CalculiX (OMP_NUM_THREADS); manta's factorisation is sequential.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = CrosscheckOptions::default().ccx_threads)]
     pub ccx_threads: usize,
-    /// Output directory [default: out/crosscheck].
+    /// Output directory.
     #[arg(long, value_name = "DIR", default_value = "out/crosscheck")]
     pub out: PathBuf,
     /// Print the summary as JSON on stdout.

@@ -7,7 +7,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use manta_studies::dome::indentation::{self, IndentationOptions};
 use manta_studies::dome::pneumatic::{self, PneumaticOptions};
 use manta_studies::dome::report::{self, DomeSummary, PneumaticSummary};
-use manta_studies::dome::solid;
+use manta_studies::dome::solid::{self, DEFAULT_LAYERS};
 use manta_studies::dome::{DomeCell, EdgeSupport, MaterialLaw};
 use manta_studies::StudyError;
 
@@ -25,6 +25,15 @@ pub enum EdgeArg {
     Pinned,
 }
 
+impl From<EdgeSupport> for EdgeArg {
+    fn from(e: EdgeSupport) -> Self {
+        match e {
+            EdgeSupport::Clamped => EdgeArg::Clamped,
+            EdgeSupport::Pinned => EdgeArg::Pinned,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, clap::ValueEnum)]
 pub enum ElementArg {
     /// Rotation-free Kirchhoff–Love shell triangles on the mid-surface.
@@ -40,42 +49,72 @@ pub enum MaterialArg {
     NeoHookean,
 }
 
-/// Parameters of the dome cell; every flag left out keeps the default (or the scenario file's
-/// value with `manta run`).
+impl From<MaterialLaw> for MaterialArg {
+    fn from(m: MaterialLaw) -> Self {
+        match m {
+            MaterialLaw::Svk => MaterialArg::Svk,
+            MaterialLaw::NeoHookean => MaterialArg::NeoHookean,
+        }
+    }
+}
+
+/// `text [default: value]`: the help of a flag left out by default (an `Option`), whose
+/// default lives in an options struct (`DomeCell::default()`, ...).
+pub(crate) fn with_default(text: &str, default: impl std::fmt::Display) -> String {
+    format!("{text} [default: {default}]")
+}
+
+/// The name a value enum's `value` has on the command line.
+pub(crate) fn value_name(value: impl clap::ValueEnum) -> String {
+    value
+        .to_possible_value()
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// Help of `--force`.
+pub(crate) fn force_help() -> String {
+    format!(
+        "Run even when the mesh is estimated above {} nodes (a study of hours)",
+        crate::cost::NODE_LIMIT
+    )
+}
+
+/// Parameters of the dome cell; every flag left out keeps the default (`DomeCell::default()`,
+/// or the scenario file's value with `manta run`).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct DomeFlags {
-    /// Dome apex height h (mm) [default: 6.5].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Dome apex height h (mm)", DomeCell::default().height))]
     height: Option<f64>,
-    /// Sheet and dome thickness t (mm) [default: 0.75].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Sheet and dome thickness t (mm)", DomeCell::default().thickness))]
     thickness: Option<f64>,
-    /// Dome base radius R (mm), R < UC/2 [default: 8].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Dome base radius R (mm), R < UC/2", DomeCell::default().radius))]
     radius: Option<f64>,
-    /// Unit-cell side UC (mm) [default: 22].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Unit-cell side UC (mm)", DomeCell::default().cell))]
     cell: Option<f64>,
-    /// Young's modulus E (MPa) [default: 26].
-    #[arg(long, allow_hyphen_values = true, value_name = "MPA")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MPA",
+        help = with_default("Young's modulus E (MPa)", DomeCell::default().youngs))]
     youngs: Option<f64>,
-    /// Poisson's ratio nu, -1 < nu < 0.5 [default: 0.45].
-    #[arg(long, allow_hyphen_values = true, value_name = "NU")]
+    #[arg(long, allow_hyphen_values = true, value_name = "NU",
+        help = with_default("Poisson's ratio nu, -1 < nu < 0.5", DomeCell::default().poisson))]
     poisson: Option<f64>,
-    /// Radius of the indenter patch at the apex (mm) [default: 1].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Radius of the indenter patch at the apex (mm)", DomeCell::default().patch_radius))]
     patch_radius: Option<f64>,
-    /// Support of the cell edges [default: clamped].
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum,
+        help = with_default("Support of the cell edges", value_name(EdgeArg::from(DomeCell::default().edge))))]
     edge: Option<EdgeArg>,
-    /// Constitutive law [default: svk].
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum,
+        help = with_default("Constitutive law", value_name(MaterialArg::from(DomeCell::default().material))))]
     material: Option<MaterialArg>,
-    /// Element size on the dome (mm), at most R/3 [default: 0.8].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Element size on the dome (mm), at most R/3", DomeCell::default().mesh_size))]
     mesh_size: Option<f64>,
-    /// Run even when the mesh is estimated above 100000 nodes (a study of hours).
-    #[arg(long)]
+    #[arg(long, help = force_help())]
     pub(crate) force: bool,
 }
 
@@ -124,14 +163,13 @@ pub struct DomeArgs {
     /// Also run the pneumatic inversion test (chamber pressurised, then vented; shell only).
     #[arg(long)]
     pneumatic: bool,
-    /// Element of the indentation model [default: shell].
+    /// Element of the indentation model.
     #[arg(long, value_enum, default_value_t)]
     element: ElementArg,
-    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Solid elements through the thickness (2..=16; with `--element solid`).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_LAYERS)]
     layers: usize,
-    /// Output directory [default: out/dome].
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", help = with_default("Output directory", DEFAULT_OUT))]
     out: Option<PathBuf>,
     /// Print the summary as JSON on stdout (and nothing else on stdout).
     #[arg(long)]

@@ -10,11 +10,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Result};
 use manta_studies::dome::convergence::{
     self, ConvergenceOptions, ConvergenceSummary, MeshProgress, MeshStudy, CSV_FILE,
-    DEFAULT_TOLERANCE,
 };
 use manta_studies::dome::DomeCell;
 
-use crate::dome::{run_study, DomeArgs, DomeFlags};
+use crate::dome::{run_study, with_default, DomeArgs, DomeFlags};
 
 /// Default output directory.
 const DEFAULT_OUT: &str = "out/dome_convergence";
@@ -37,10 +36,9 @@ pub struct ConvergenceArgs {
     #[arg(long)]
     pneumatic: bool,
     /// Converged when the change over the last two meshes is below this (percent).
-    #[arg(long, allow_hyphen_values = true, value_name = "PERCENT", default_value_t = 100.0 * DEFAULT_TOLERANCE)]
+    #[arg(long, allow_hyphen_values = true, value_name = "PERCENT", default_value_t = ConvergenceOptions::default().tolerance_percent)]
     tolerance: f64,
-    /// Output directory [default: out/dome_convergence].
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", help = with_default("Output directory", DEFAULT_OUT))]
     out: Option<PathBuf>,
     /// Print the summary as JSON on stdout (and nothing else on stdout).
     #[arg(long)]

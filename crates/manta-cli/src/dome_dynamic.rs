@@ -5,12 +5,13 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use manta_dynamics::scheme::DEFAULT_RHO_INF;
 use manta_dynamics::Scheme;
 use manta_studies::dome::dynamic::{self, DynamicDomeOptions, MassKind, Protocol};
 use manta_studies::dome::dynamic_report::{self, DynamicSummary};
 use manta_studies::dome::DomeCell;
 
-use crate::dome::DomeFlags;
+use crate::dome::{value_name, with_default, DomeFlags};
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum SchemeArg {
@@ -20,6 +21,16 @@ pub enum SchemeArg {
     Alpha,
     /// Newmark average acceleration (trapezoidal).
     Newmark,
+}
+
+impl From<Scheme> for SchemeArg {
+    fn from(s: Scheme) -> Self {
+        match s {
+            Scheme::EnergyConsistent => SchemeArg::EnergyConsistent,
+            Scheme::GeneralizedAlpha { .. } => SchemeArg::Alpha,
+            Scheme::Newmark { .. } => SchemeArg::Newmark,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -37,7 +48,30 @@ impl MassArg {
     }
 }
 
-/// Flags of `manta dome dynamic`.
+impl From<MassKind> for MassArg {
+    fn from(m: MassKind) -> Self {
+        match m {
+            MassKind::Lumped => MassArg::Lumped,
+            MassKind::Consistent => MassArg::Consistent,
+        }
+    }
+}
+
+/// Default output directory.
+const DEFAULT_OUT: &str = "out/dome-dynamic";
+
+fn defaults() -> DynamicDomeOptions {
+    DynamicDomeOptions::default()
+}
+
+pub(crate) fn tolerance_default() -> String {
+    defaults()
+        .adaptive_tolerance_mm
+        .map_or("none (fixed steps)".into(), |t| t.to_string())
+}
+
+/// Flags of `manta dome dynamic`; every option left out keeps the default
+/// (`DynamicDomeOptions::default()`, or the `--config` file's value).
 #[derive(clap::Args, Clone, Debug)]
 pub struct DynamicArgs {
     #[command(flatten)]
@@ -45,33 +79,34 @@ pub struct DynamicArgs {
     /// Peak pulse pressure (kPa); default: --pulse-factor x the static inversion pressure.
     #[arg(long, allow_hyphen_values = true, value_name = "KPA")]
     pulse_pressure: Option<f64>,
-    /// Peak pressure as a multiple of the static inversion pressure [default: 1.5].
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true,
+        help = with_default("Peak pressure as a multiple of the static inversion pressure", defaults().pulse_factor))]
     pulse_factor: Option<f64>,
-    /// Rise time of the pulse (s) [default: 2e-3].
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    #[arg(long, allow_hyphen_values = true, value_name = "S",
+        help = with_default("Rise time of the pulse (s)", defaults().rise_s))]
     rise: Option<f64>,
-    /// Venting time (s) [default: 2e-3].
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    #[arg(long, allow_hyphen_values = true, value_name = "S",
+        help = with_default("Venting time (s)", defaults().vent_s))]
     vent: Option<f64>,
-    /// Rayleigh damping ratio at f1 and 10 f1 [default: 0.02].
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true,
+        help = with_default("Rayleigh damping ratio at f1 and 10 f1", defaults().damping_ratio))]
     damping: Option<f64>,
-    /// Relaxation time of the objective Kelvin–Voigt viscous material (s), in addition to the
-    /// Rayleigh damping; damping ratio tau omega / 2 per mode [default: 0 = none].
-    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS",
+        help = with_default("Relaxation time of the objective Kelvin–Voigt viscous material (s), in \
+            addition to the Rayleigh damping; damping ratio tau omega / 2 per mode; 0: none",
+            defaults().viscous_tau_s))]
     viscous_tau: Option<f64>,
-    /// Integrator [default: energy-consistent].
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum,
+        help = with_default("Integrator", value_name(SchemeArg::from(defaults().scheme))))]
     scheme: Option<SchemeArg>,
-    /// Spectral radius at infinity of generalized-alpha, 0..1 [default: 0.8].
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true,
+        help = with_default("Spectral radius at infinity of generalized-alpha, 0..1", DEFAULT_RHO_INF))]
     rho_inf: Option<f64>,
-    /// Mass matrix [default: lumped].
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum,
+        help = with_default("Mass matrix", value_name(MassArg::from(defaults().mass))))]
     mass: Option<MassArg>,
-    /// Local error tolerance of the adaptive steps (mm) [default: 2e-3].
-    #[arg(long, allow_hyphen_values = true, value_name = "MM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Local error tolerance of the adaptive steps (mm)", tolerance_default()))]
     tolerance: Option<f64>,
     /// Fixed steps of this fraction of the lowest period instead of adaptive steps.
     #[arg(long, allow_hyphen_values = true)]
@@ -84,8 +119,7 @@ pub struct DynamicArgs {
     /// flags override it.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Output directory [default: out/dome-dynamic].
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", help = with_default("Output directory", DEFAULT_OUT))]
     out: Option<PathBuf>,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
@@ -137,7 +171,7 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
         o.scheme = match s {
             SchemeArg::EnergyConsistent => Scheme::EnergyConsistent,
             SchemeArg::Alpha => Scheme::GeneralizedAlpha {
-                rho_inf: args.rho_inf.unwrap_or(0.8),
+                rho_inf: args.rho_inf.unwrap_or(DEFAULT_RHO_INF),
             },
             SchemeArg::Newmark => Scheme::Newmark {
                 beta: 0.25,
@@ -163,7 +197,7 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out/dome-dynamic"));
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
     // everything that needs no computation before the output directory, that before the run
     o.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     cell.validate(true).map_err(|e| anyhow::anyhow!("{e}"))?;

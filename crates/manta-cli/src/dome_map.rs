@@ -12,11 +12,23 @@ use std::time::Duration;
 
 use anyhow::{anyhow, Result};
 use manta_studies::dome::map::{parse_values, run_map, MapResult, MapSpec, DEFAULT_MAP_MESH_SIZE};
+use manta_studies::dome::DomeCell;
 use manta_studies::StudyError;
+
+use crate::dome::with_default;
 use serde::Serialize;
 
 /// Default output directory.
 const DEFAULT_OUT: &str = "out/dome_map";
+
+/// Help of `--mesh-size`: the map's default and the coarser mesh of `manta dome`.
+fn mesh_size_help() -> String {
+    format!(
+        "Element size on the dome (mm); maps default to a coarser mesh than `manta dome` ({}) \
+         [default: {DEFAULT_MAP_MESH_SIZE}]",
+        DomeCell::default().mesh_size
+    )
+}
 
 /// Flags of `manta dome map`.
 #[derive(clap::Args, Clone, Debug)]
@@ -37,52 +49,31 @@ pub struct MapArgs {
         default_value = "0.5:1.0:0.25"
     )]
     pub thicknesses: String,
-    /// Dome base radius R (mm).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "MM",
-        default_value_t = 8.0
-    )]
-    pub radius: f64,
-    /// Unit-cell side UC (mm).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "MM",
-        default_value_t = 22.0
-    )]
-    pub cell: f64,
-    /// Element size on the dome (mm); maps default to a coarser mesh than `manta dome` (0.8).
-    #[arg(long, allow_hyphen_values = true, value_name = "MM", default_value_t = DEFAULT_MAP_MESH_SIZE)]
-    pub mesh_size: f64,
-    /// Poisson's ratio nu, -1 < nu < 0.5.
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "NU",
-        default_value_t = 0.45
-    )]
-    pub poisson: f64,
-    /// Young's modulus E (MPa).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "MPA",
-        default_value_t = 26.0
-    )]
-    pub youngs: f64,
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Dome base radius R (mm)", DomeCell::default().radius))]
+    pub radius: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, value_name = "MM",
+        help = with_default("Unit-cell side UC (mm)", DomeCell::default().cell))]
+    pub cell: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, value_name = "MM", help = mesh_size_help())]
+    pub mesh_size: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, value_name = "NU",
+        help = with_default("Poisson's ratio nu, -1 < nu < 0.5", DomeCell::default().poisson))]
+    pub poisson: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, value_name = "MPA",
+        help = with_default("Young's modulus E (MPa)", DomeCell::default().youngs))]
+    pub youngs: Option<f64>,
     /// Worker threads (points computed at once) [default: available cores].
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Output directory; an existing map there is resumed [default: out/dome_map].
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR",
+        help = with_default("Output directory; an existing map there is resumed", DEFAULT_OUT))]
     pub out: Option<PathBuf>,
     /// Print the summary as JSON on stdout (and nothing else on stdout).
     #[arg(long)]
     pub json: bool,
-    /// Run even when a point's mesh is estimated above 100000 nodes.
-    #[arg(long)]
+    #[arg(long, help = format!(
+        "Run even when a point's mesh is estimated above {} nodes", crate::cost::NODE_LIMIT))]
     pub force: bool,
     /// No progress bar.
     #[arg(long, short = 'q')]
@@ -130,13 +121,22 @@ pub fn run(args: &MapArgs) -> Result<i32> {
         return Err(anyhow!("invalid --threads 0: expected at least 1"));
     }
     let mut spec = MapSpec::new(heights, thicknesses);
-    spec.radius = args.radius;
-    spec.cell = args.cell;
-    spec.base.radius = args.radius;
-    spec.base.cell = args.cell;
-    spec.base.mesh_size = args.mesh_size;
-    spec.base.poisson = args.poisson;
-    spec.base.youngs = args.youngs;
+    if let Some(r) = args.radius {
+        spec.radius = r;
+        spec.base.radius = r;
+    }
+    if let Some(c) = args.cell {
+        spec.cell = c;
+        spec.base.cell = c;
+    }
+    let set = |dst: &mut f64, v: Option<f64>| {
+        if let Some(v) = v {
+            *dst = v;
+        }
+    };
+    set(&mut spec.base.mesh_size, args.mesh_size);
+    set(&mut spec.base.poisson, args.poisson);
+    set(&mut spec.base.youngs, args.youngs);
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -183,7 +183,7 @@ pub fn run(args: &MapArgs) -> Result<i32> {
         resumed: r.resumed,
         counts: &r.counts,
         wall_s: r.wall_s,
-        mesh_size_mm: args.mesh_size,
+        mesh_size_mm: spec.base.mesh_size,
         threads,
         out: &out,
         files: &r.files,
@@ -198,7 +198,7 @@ pub fn run(args: &MapArgs) -> Result<i32> {
         r.computed,
         r.resumed,
         out.join("map.csv").display(),
-        args.mesh_size,
+        spec.base.mesh_size,
         threads,
         r.wall_s
     );

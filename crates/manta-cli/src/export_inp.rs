@@ -28,6 +28,15 @@ impl ElementArg {
     }
 }
 
+impl From<DeckElement> for ElementArg {
+    fn from(e: DeckElement) -> Self {
+        match e {
+            DeckElement::Shell => ElementArg::Shell,
+            DeckElement::Solid => ElementArg::Solid,
+        }
+    }
+}
+
 #[derive(clap::Subcommand, Clone, Debug)]
 pub enum ExportWhat {
     /// The dome cell indentation test (clamped or pinned cell edges, apex patch pushed down by
@@ -48,18 +57,19 @@ pub struct ExportArgs {
 pub struct DomeExportArgs {
     #[command(flatten)]
     pub cell: DomeFlags,
-    /// Element family [default: shell].
-    #[arg(long, value_enum, default_value_t = ElementArg::Shell)]
+    /// Element family.
+    #[arg(long, value_enum, default_value_t = DomeDeckOptions::default().element.into())]
     pub element: ElementArg,
-    /// Solid elements through the thickness (2..=16; with `--element solid`) [default: 2].
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Solid elements through the thickness (2..=16; with `--element solid`).
+    #[arg(long, value_name = "N", default_value_t = DomeDeckOptions::default().layers)]
     pub layers: usize,
     /// Quadratic shells (S6, mid-side nodes on the sphere for dome edges, on the chord
     /// elsewhere) instead of S3.
     #[arg(long)]
     pub quadratic: bool,
-    /// Increments of the indentation step (fixed size) [default: 88, i.e. 40 per h].
-    #[arg(long, default_value_t = 88)]
+    /// Increments of the indentation step (fixed size; the default is 40 per h over the depth
+    /// 2.2 h).
+    #[arg(long, default_value_t = DomeDeckOptions::default().increments)]
     pub increments: usize,
     /// Output deck.
     #[arg(long, value_name = "FILE", default_value = "out/export/dome.inp")]

@@ -14,10 +14,10 @@ pub struct ModesArgs {
     #[command(flatten)]
     cell: DomeFlags,
     /// Number of frequencies.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = ModesOptions::default().count)]
     count: usize,
     /// Mass matrix.
-    #[arg(long, value_enum, default_value = "consistent")]
+    #[arg(long, value_enum, default_value_t = ModesOptions::default().mass.into())]
     mass: MassArg,
     /// Also about the inverted state (runs the static pneumatic test first).
     #[arg(long)]

@@ -36,9 +36,14 @@ pub enum Scheme {
     EnergyConsistent,
 }
 
+/// Spectral radius at infinity of the default scheme ([`Scheme::default`]).
+pub const DEFAULT_RHO_INF: f64 = 0.8;
+
 impl Default for Scheme {
     fn default() -> Self {
-        Scheme::GeneralizedAlpha { rho_inf: 0.8 }
+        Scheme::GeneralizedAlpha {
+            rho_inf: DEFAULT_RHO_INF,
+        }
     }
 }
 
