@@ -1,6 +1,6 @@
 //! `manta export-inp`: writes a model manta builds as an ABAQUS/CalculiX deck that both run
 //! unchanged (and `manta solve` reads back): the dome cell indentation test, or a
-//! BENCHMARKS.md shell problem.
+//! verification shell problem of `manta_verify`.
 
 use std::path::{Path, PathBuf};
 
@@ -42,8 +42,8 @@ pub enum ExportWhat {
     /// The dome cell indentation test (clamped or pinned cell edges, apex patch pushed down by
     /// 2.2 h in fixed increments).
     Dome(DomeExportArgs),
-    /// A BENCHMARKS.md problem (1: Scordelis-Lo, 5: cantilever end shear) on the mesh `manta
-    /// verify` uses.
+    /// A verification problem of `manta verify` (1: Scordelis-Lo, 5: cantilever end shear) on
+    /// the mesh `manta verify` uses.
     Benchmark(BenchmarkExportArgs),
 }
 

@@ -36,7 +36,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the published verification problems (shared/BENCHMARKS.md 1-11) and print a table.
+    /// Run the published verification problems 1-11 (crates/manta-verify) and print a table.
+    ///
+    /// The problems, their published references and tolerances: the crate doc of manta-verify
+    /// (`cargo doc -p manta-verify --open`) and one module per problem in
+    /// crates/manta-verify/src/problems/.
     Verify(verify::VerifyArgs),
     /// Time assembly, numeric factorisation and one Newton iteration at several model sizes.
     Bench(BenchArgs),

@@ -1,4 +1,5 @@
-//! `manta verify`: the BENCHMARKS.md problems as a table (or JSON), and mesh convergence tables.
+//! `manta verify`: the verification problems of `manta_verify` (problems 1-11, their published
+//! references in its crate doc) as a table (or JSON), and mesh convergence tables.
 
 use anyhow::{bail, Result};
 use manta_verify::{Fidelity, VerifyRecord, PROBLEMS};

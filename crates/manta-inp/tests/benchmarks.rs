@@ -1,4 +1,4 @@
-//! BENCHMARKS.md shell problems as decks through the deck runner: the same numbers as the
+//! manta-verify's shell problems (its `decks`) as decks through the deck runner: the same numbers as the
 //! verification code on the same meshes, and within the published tolerances.
 
 use manta_inp::{parse_str, run::run_deck};

@@ -1,6 +1,6 @@
 //! Deterministic mutation fuzzing of the deck reader, the model builders and (for small decks,
 //! with a few increments) the step runner: valid small decks (those of the manta-inp tests and
-//! of manta-verify's BENCHMARKS decks) get lines deleted, duplicated, swapped, numbers replaced
+//! of manta-verify's verification decks) get lines deleted, duplicated, swapped, numbers replaced
 //! by huge, negative, NaN or infinite values, ids by 0 / negative / 2^63, truncation, junk
 //! keywords and parameters. Every case must give `Ok` or `Err`, never a panic, within a time
 //! and memory budget: the test binary's allocator refuses any single allocation above

@@ -1,5 +1,5 @@
-//! BENCHMARKS.md shell problems as ABAQUS/CalculiX input decks, on the same meshes the
-//! verification runs build, so `manta solve` on the deck must reproduce `manta verify`.
+//! Verification shell problems (see the crate doc) as ABAQUS/CalculiX input decks, on the
+//! same meshes the verification runs build, so `manta solve` on the deck must reproduce `manta verify`.
 //!
 //! Problem 1 (Scordelis–Lo, linear, self-weight as `*DLOAD GRAV`) and problem 5 (cantilever end
 //! shear, NLGEOM, tip forces as `*CLOAD`). Problem 4 (follower end moment) has no deck form: its

@@ -1,8 +1,24 @@
-//! Verification problems of `shared/BENCHMARKS.md`, run on meshes generated here.
+//! The published verification problems 1-11 (`manta verify`), run on meshes generated here.
 //!
 //! Every problem builds its own mesh (unstructured where the problem allows), solves it with the
 //! same model and solvers the studies use, and reports the computed quantity next to the
-//! published reference. No reference value enters a computation.
+//! published reference. No reference value enters a computation. Each problem's module
+//! ([`problems`]) states the problem (geometry, material, supports, load), its reference
+//! values and tolerances; the sources:
+//!
+//! | # | problem | module | reference |
+//! |---|---|---|---|
+//! | 1 | Scordelis–Lo roof | [`problems::scordelis_lo`] | MacNeal & Harder 1985; Belytschko et al. 1985 |
+//! | 2 | pinched cylinder with end diaphragms | [`problems::pinched_cylinder`] | MacNeal & Harder 1985; Belytschko et al. 1985 |
+//! | 3 | pinched hemisphere with an 18 deg hole | [`problems::hemisphere`] | MacNeal & Harder 1985; Belytschko et al. 1985 |
+//! | 4 | cantilever rolled up by an end moment | [`problems::cantilever`] | Sze, Liu & Lo 2004, Finite Elem. Anal. Des. 40:1551 (and the closed form) |
+//! | 5 | cantilever under end shear | [`problems::cantilever`] | Sze, Liu & Lo 2004 |
+//! | 6 | hinged cylindrical roof, snap-through and snap-back | [`problems::hinged_roof`] | Sze, Liu & Lo 2004 |
+//! | 7 | axisymmetric snap-through of clamped shallow caps | [`problems::spherical_cap`] | Budiansky 1959; Dumir & Nath 1984; Teng & Rotter 1989 |
+//! | 8 | asymmetric bifurcation of the same caps | [`problems::spherical_cap`] | Huang 1964; Teng & Rotter 1989 |
+//! | 9 | inflated incompressible neo-Hookean sphere | [`problems::sphere`] | membrane solution `p = 2 mu (t0/R0)(1/s - 1/s^7)` |
+//! | 10 | complete sphere under external pressure | [`problems::sphere`] | classical buckling pressure |
+//! | 11 | clamped circular plate, first natural frequency | [`problems::clamped_plate`] | `omega_1 = 10.2158 sqrt(D / (rho t)) / a^2` |
 
 pub mod axisymmetric;
 pub mod decks;
@@ -101,7 +117,7 @@ pub enum VerifyError {
     Solve { problem: String, message: String },
 }
 
-/// Identifiers of the problems, in BENCHMARKS.md order.
+/// Identifiers of the problems, in the order of the table above.
 pub const PROBLEMS: [u32; 11] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 
 /// Runs one problem.

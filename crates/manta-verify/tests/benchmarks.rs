@@ -1,4 +1,4 @@
-//! BENCHMARKS.md problems 1-11 on the test-suite meshes; every record must be within its
+//! The verification problems 1-11 (see the crate doc) on the test-suite meshes; every record must be within its
 //! tolerance (the `manta verify` command runs the same problems on finer meshes).
 
 use manta_verify::{run, Fidelity};
