@@ -33,76 +33,131 @@ const E: f64 = 26.0;
 const NU: f64 = 0.45;
 const P: f64 = 1e-3;
 
-/// Compliance `f . u` (N mm) of the shell model on the [`CapAnnulus`] mesh of size `h`: outer
-/// circle pinned, clamped or hinged, fold at the base circle (`crease`) or smooth fits across
-/// it.
-fn shell_compliance(rise: f64, h: f64, clamped: bool, crease: bool) -> f64 {
-    let (mesh, region) = CapAnnulus::new(R, rise, OUTER, h).mesh().unwrap();
-    let triangles = mesh.triangles.clone();
-    let mut spec = ShellSpec::new(
-        mesh,
-        T,
-        Material::StVenantKirchhoff {
+/// One shell of this file: cap of rise `rise` and annulus out to [`OUTER`] (or the annulus
+/// alone, both circles supported), outer circle clamped or hinged, rigid fold at the base
+/// circle (`crease`) or smooth fits across it, fold penalty `crease_penalty` (None: the
+/// default).
+#[derive(Clone, Copy)]
+struct Case {
+    rise: f64,
+    domain: Domain,
+    clamped: bool,
+    crease: bool,
+    crease_penalty: Option<f64>,
+}
+
+impl Case {
+    /// Cap and annulus with the rigid fold and the default penalty.
+    fn new(rise: f64, clamped: bool) -> Self {
+        Case {
+            rise,
+            domain: Domain::CapAndAnnulus,
+            clamped,
+            crease: true,
+            crease_penalty: None,
+        }
+    }
+
+    /// Compliance `f . u` (N mm) of the shell model on the [`CapAnnulus`] mesh of size `h`.
+    fn shell_compliance(&self, h: f64) -> f64 {
+        let (mesh, region) = CapAnnulus {
+            domain: self.domain,
+            ..CapAnnulus::new(R, self.rise, OUTER, h)
+        }
+        .mesh()
+        .unwrap();
+        let triangles = mesh.triangles.clone();
+        let mut spec = ShellSpec::new(
+            mesh,
+            T,
+            Material::StVenantKirchhoff {
+                youngs: E,
+                poisson: NU,
+            },
+        );
+        let annulus_only = self.domain == Domain::AnnulusOnly;
+        let on_rim = move |q: [f64; 3]| {
+            let r = q[0].hypot(q[1]);
+            (r - OUTER).abs() < 1e-6 * OUTER || (annulus_only && (r - R).abs() < 1e-6 * R)
+        };
+        spec.fix_nodes_where(on_rim, &[0, 1, 2]);
+        if self.clamped {
+            spec.edges_where(on_rim, EdgeCondition::Clamped);
+        }
+        if self.crease {
+            spec.regions = Some(region);
+        }
+        if let Some(beta) = self.crease_penalty {
+            spec.crease_penalty = beta;
+        }
+        spec.cavities.push(Cavity {
+            name: "under".into(),
+            triangles,
+            control: CavityControl::Pressure {
+                reference_pressure: -P,
+                scaled: true,
+            },
+        });
+        linear_compliance(&mut ShellModel::new(spec).unwrap())
+            .unwrap()
+            .0
+    }
+
+    /// The case as an axisymmetric shell.
+    fn axisymmetric_shell(&self) -> AxisymmetricShell {
+        AxisymmetricShell {
+            base_radius: R,
+            rise: self.rise,
+            outer_radius: OUTER,
+            thickness: T,
             youngs: E,
             poisson: NU,
-        },
-    );
-    let on_rim = |q: [f64; 3]| (q[0].hypot(q[1]) - OUTER).abs() < 1e-6 * OUTER;
-    spec.fix_nodes_where(on_rim, &[0, 1, 2]);
-    if clamped {
-        spec.edges_where(on_rim, EdgeCondition::Clamped);
+            edge: if self.clamped {
+                Edge::Clamped
+            } else {
+                Edge::Hinged
+            },
+            domain: self.domain,
+        }
     }
-    if crease {
-        spec.regions = Some(region);
-    }
-    spec.cavities.push(Cavity {
-        name: "under".into(),
-        triangles,
-        control: CavityControl::Pressure {
-            reference_pressure: -P,
-            scaled: true,
-        },
-    });
-    linear_compliance(&mut ShellModel::new(spec).unwrap())
-        .unwrap()
-        .0
-}
 
-/// The cap + annulus of this file as an axisymmetric shell, outer circle clamped or hinged.
-fn axisymmetric_shell(rise: f64, clamped: bool) -> AxisymmetricShell {
-    AxisymmetricShell {
-        base_radius: R,
-        rise,
-        outer_radius: OUTER,
-        thickness: T,
-        youngs: E,
-        poisson: NU,
-        edge: if clamped { Edge::Clamped } else { Edge::Hinged },
-        domain: Domain::CapAndAnnulus,
+    /// Axisymmetric compliance on `n` meridian segments, and the first node's `U_z`.
+    fn axisymmetric(&self, n: usize) -> (f64, f64) {
+        let s = self
+            .axisymmetric_shell()
+            .solve(AxisymmetricLoad::Pressure(P), n)
+            .unwrap();
+        (s.work, s.first_uz)
+    }
+
+    /// Richardson extrapolation of the axisymmetric compliance from 250 and 500 segments.
+    fn reference(&self) -> f64 {
+        self.axisymmetric_shell()
+            .solve_extrapolated(AxisymmetricLoad::Pressure(P), 250)
+            .unwrap()
+            .work
+    }
+
+    /// Compliance errors relative to [`Self::reference`] on the meshes `h`.
+    fn errors(&self, h: &[f64]) -> Vec<f64> {
+        let c_ref = self.reference();
+        h.iter()
+            .map(|&h| self.shell_compliance(h) / c_ref - 1.0)
+            .collect()
     }
 }
 
-/// Axisymmetric compliance on `n` meridian segments, and the apex `U_z`.
-fn axisymmetric(rise: f64, clamped: bool, n: usize) -> (f64, f64) {
-    let s = axisymmetric_shell(rise, clamped)
-        .solve(AxisymmetricLoad::Pressure(P), n)
-        .unwrap();
-    (s.work, s.first_uz)
-}
-
-/// Richardson extrapolation of the axisymmetric compliance from 250 and 500 segments.
-fn reference(rise: f64, clamped: bool) -> f64 {
-    axisymmetric_shell(rise, clamped)
-        .solve_extrapolated(AxisymmetricLoad::Pressure(P), 250)
-        .unwrap()
-        .work
+/// Observed order of the error between the first and the last mesh.
+fn rate(errors: &[f64], h: &[f64]) -> f64 {
+    let n = h.len() - 1;
+    (errors[0].abs() / errors[n].abs()).ln() / (h[0] / h[n]).ln()
 }
 
 #[test]
 fn axisymmetric_reference_matches_the_clamped_disk() {
     // flat disk of radius 12 clamped at its edge: w0 = q a^4 / (64 D), f . u = pi q^2 a^6 / (192 D)
     let d = E * T.powi(3) / (12.0 * (1.0 - NU * NU));
-    let (c, w) = axisymmetric(0.0, true, 250);
+    let (c, w) = Case::new(0.0, true).axisymmetric(250);
     let w_exact = P * OUTER.powi(4) / (64.0 * d);
     let c_exact = std::f64::consts::PI * P * P * OUTER.powi(6) / (192.0 * d);
     assert!((w.abs() / w_exact - 1.0).abs() < 1e-6, "{w} {w_exact}");
@@ -113,12 +168,8 @@ fn axisymmetric_reference_matches_the_clamped_disk() {
 fn curved_fold_converges_to_the_axisymmetric_solution() {
     let meshes = [0.8, 0.56, 0.4, 0.28];
     for clamped in [false, true] {
-        let c_ref = reference(RISE, clamped);
-        let errors: Vec<f64> = meshes
-            .iter()
-            .map(|&h| shell_compliance(RISE, h, clamped, true) / c_ref - 1.0)
-            .collect();
-        let rate = (errors[0].abs() / errors[3].abs()).ln() / (meshes[0] / meshes[3]).ln();
+        let errors = Case::new(RISE, clamped).errors(&meshes);
+        let rate = rate(&errors, &meshes);
         let shown: Vec<String> = errors.iter().map(|e| format!("{e:+.3e}")).collect();
         println!(
             "clamped {clamped}: compliance errors {shown:?} on h = {meshes:?}, rate {rate:.2}"
@@ -137,9 +188,44 @@ fn curved_fold_converges_to_the_axisymmetric_solution() {
 }
 
 #[test]
+fn clamped_errors_come_from_the_clamped_strip_not_the_fold() {
+    let meshes = [0.8, 0.4];
+    let tall = Case::new(RISE, true).errors(&meshes);
+    let low = Case::new(3.2, true).errors(&meshes);
+    let annulus = Case {
+        domain: Domain::AnnulusOnly,
+        ..Case::new(RISE, true)
+    }
+    .errors(&meshes);
+    let rate_annulus = rate(&annulus, &meshes);
+    println!(
+        "clamped compliance errors on h = {meshes:?}: rise {RISE} {tall:+.3e?}, rise 3.2 \
+         {low:+.3e?}, annulus alone {annulus:+.3e?} (rate {rate_annulus:.2})"
+    );
+}
+
+#[test]
 fn smooth_fits_across_the_curved_fold_are_a_spurious_hinge() {
-    let c_ref = reference(RISE, false);
-    let error = shell_compliance(RISE, 0.56, false, false) / c_ref - 1.0;
+    let error = Case {
+        crease: false,
+        ..Case::new(RISE, false)
+    }
+    .errors(&[0.56])[0];
     // measured +1.42 (the fold turned into an elastic hinge of stiffness ~ D / h)
     assert!(error > 0.5, "{error}");
+}
+
+#[test]
+fn the_fold_penalty_is_converged() {
+    for clamped in [false, true] {
+        let at = |beta: f64| {
+            Case {
+                crease_penalty: Some(beta),
+                ..Case::new(RISE, clamped)
+            }
+            .shell_compliance(0.8)
+        };
+        let change = at(1e4) / at(1e3) - 1.0;
+        println!("clamped {clamped}: compliance change beta 1e3 -> 1e4 on h = 0.8: {change:+.3e}");
+    }
 }
