@@ -198,10 +198,25 @@ fn clamped_errors_come_from_the_clamped_strip_not_the_fold() {
     }
     .errors(&meshes);
     let rate_annulus = rate(&annulus, &meshes);
+    let shown = |e: &[f64]| e.iter().map(|e| format!("{e:+.3e}")).collect::<Vec<_>>();
     println!(
-        "clamped compliance errors on h = {meshes:?}: rise {RISE} {tall:+.3e?}, rise 3.2 \
-         {low:+.3e?}, annulus alone {annulus:+.3e?} (rate {rate_annulus:.2})"
+        "clamped compliance errors on h = {meshes:?}: rise {RISE} {:?}, rise 3.2 {:?}, annulus \
+         alone {:?} (rate {rate_annulus:.2})",
+        shown(&tall),
+        shown(&low),
+        shown(&annulus)
     );
+    // measured: rise 6.5 +3.34e-2, +1.28e-2; rise 3.2 +3.40e-2, +1.12e-2; annulus alone
+    // +0.379, +0.118 (rate 1.68). The error does not depend on the fold's angle (the rise) and
+    // the clamped annulus alone has it too, converging at the clamped-edge rate.
+    for (t, l) in tall.iter().zip(&low) {
+        assert!(
+            t > &0.0 && l > &0.0 && (t / l - 1.0).abs() < 0.2,
+            "{tall:?} {low:?}"
+        );
+    }
+    assert!(annulus.iter().all(|&e| e > 0.0), "{annulus:?}");
+    assert!(rate_annulus > 1.4, "{rate_annulus}");
 }
 
 #[test]
@@ -227,5 +242,7 @@ fn the_fold_penalty_is_converged() {
         };
         let change = at(1e4) / at(1e3) - 1.0;
         println!("clamped {clamped}: compliance change beta 1e3 -> 1e4 on h = 0.8: {change:+.3e}");
+        // measured -2.8e-4 (hinged), -1.8e-4 (clamped): far below the discretisation error
+        assert!(change.abs() < 1e-3, "{change}");
     }
 }
