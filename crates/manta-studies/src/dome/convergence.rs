@@ -331,6 +331,10 @@ pub struct ConvergenceOutcome {
     pub plot_error: Option<OutputError>,
 }
 
+/// The dome study of one mesh: the cell and its result directory in, the mesh's figures out
+/// (`Ok(None)`: it failed and said why).
+pub type MeshStudyFn<'a, E> = dyn FnMut(&DomeCell, &Path) -> Result<Option<MeshStudy>, E> + 'a;
+
 /// Runs the convergence study of `base` over `opts.meshes` in `out` (an existing directory),
 /// resuming the meshes `convergence.csv` already holds. `study` runs the dome study of one
 /// cell with its result files in the directory given ([`mesh_dir`]); `Ok(None)`: it failed
@@ -342,7 +346,7 @@ pub fn run<E>(
     opts: &ConvergenceOptions,
     out: &Path,
     progress: &mut dyn FnMut(MeshProgress),
-    study: &mut dyn FnMut(&DomeCell, &Path) -> Result<Option<MeshStudy>, E>,
+    study: &mut MeshStudyFn<'_, E>,
 ) -> Result<ConvergenceOutcome, E>
 where
     E: From<StudyError> + From<OutputError>,
