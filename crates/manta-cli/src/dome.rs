@@ -214,6 +214,14 @@ pub fn run_dome(args: &DomeArgs) -> Result<i32> {
 /// `manta run FILE.toml`.
 pub fn run_file(run: &RunArgs) -> Result<i32> {
     let scenario = read_scenario(&run.file)?;
+    if scenario.study == "row" {
+        bail!(
+            "{}: study = \"row\" runs with `manta row --scenario {}` (its flags override the \
+             [row] table)",
+            run.file.display(),
+            run.file.display()
+        );
+    }
     if scenario.study != "dome" {
         bail!(
             "{}: invalid study = \"{}\": expected \"dome\"",
@@ -240,7 +248,7 @@ fn read_scenario(path: &Path) -> Result<Scenario> {
 
 /// `FILE:LINE: key `a.b`: message` for a scenario that does not parse or deserialize (the
 /// key, when known, names the offending entry; echoed values are cut down).
-fn scenario_error(path: &Path, text: &str, mut e: toml::de::Error) -> anyhow::Error {
+pub(crate) fn scenario_error(path: &Path, text: &str, mut e: toml::de::Error) -> anyhow::Error {
     let line = e
         .span()
         .map(|s| {

@@ -1,12 +1,13 @@
 //! `manta row`: the row actuator (flags → [`RowDesign`] and [`RowOptions`] → study → files,
 //! table or JSON).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use manta_studies::protocols::RiseControl;
 use manta_studies::row::{self, write_row, RowDesign, RowOptions, RowSummary};
 use manta_studies::StudyError;
+use serde::Deserialize;
 
 use crate::outdir;
 use crate::progress::spinner;
@@ -14,6 +15,11 @@ use crate::progress::spinner;
 /// Flags of `manta row`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RowArgs {
+    /// Scenario file (TOML) with a `[row]` table of the design's fields (heights, inlets, cell,
+    /// thickness, radius, chamber_radius_offset, chamber_height_offset, youngs, poisson,
+    /// density, mesh_size, gravity) and optionally `study = "row"`; flags override it.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
     /// Dome height of each cell from the root (mm), comma separated; `6.5x5` repeats a value.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     heights: Option<Vec<String>>,
@@ -96,7 +102,10 @@ fn parse_heights(items: &[String]) -> Result<Vec<f64>> {
 impl RowArgs {
     /// The design and options the flags give, over the defaults.
     pub fn apply(&self) -> Result<(RowDesign, RowOptions)> {
-        let mut d = RowDesign::default();
+        let mut d = match &self.scenario {
+            Some(path) => read_scenario(path)?,
+            None => RowDesign::default(),
+        };
         if let Some(h) = &self.heights {
             d.heights = parse_heights(h)?;
         }
@@ -114,7 +123,7 @@ impl RowArgs {
         set(&mut d.youngs, self.youngs);
         set(&mut d.poisson, self.poisson);
         set(&mut d.mesh_size, self.mesh_size);
-        d.gravity = self.gravity;
+        d.gravity |= self.gravity;
         let mut o = RowOptions::default();
         set(&mut o.inflation.step_kpa, self.pressure_step);
         set(&mut o.inflation.max_pressure_kpa, self.max_pressure);
@@ -134,6 +143,30 @@ impl RowArgs {
             bail!("invalid --actuate {bad}: expected one of the row's inlets {inlets:?}");
         }
         Ok((d, o))
+    }
+}
+
+/// Top level of a row scenario file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RowScenario {
+    study: Option<String>,
+    #[serde(default)]
+    row: RowDesign,
+}
+
+fn read_scenario(path: &Path) -> Result<RowDesign> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    let scenario = toml::from_str::<RowScenario>(&text)
+        .map_err(|e| crate::dome::scenario_error(path, &text, e))?;
+    match scenario.study.as_deref() {
+        None | Some("row") => Ok(scenario.row),
+        Some(other) => bail!(
+            "{}: invalid study = \"{}\": expected \"row\" (or no study key)",
+            path.display(),
+            manta_output::shorten(other)
+        ),
     }
 }
 

@@ -21,6 +21,7 @@ pub mod polygon;
 mod structured;
 mod surfaces;
 mod topology;
+pub mod vec3;
 
 pub use error::MeshError;
 pub use mesh::{MeshQuality, TriMesh};

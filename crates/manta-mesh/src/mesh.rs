@@ -1,3 +1,4 @@
+pub(crate) use crate::vec3::{cross, dot, norm, sub};
 use std::collections::HashMap;
 
 /// Triangulated surface: node coordinates and triangles (counter-clockwise seen
@@ -34,23 +35,6 @@ pub struct MeshQuality {
     pub num_triangles: usize,
     /// Number of triangles whose smallest angle is below 20 degrees.
     pub num_min_angle_below_20: usize,
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 /// Interior angles (radians) of the triangle `p` at its three vertices.

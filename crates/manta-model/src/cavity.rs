@@ -5,6 +5,8 @@
 //! `dV/dx1 = 1/6 x2 x x3` (cyclic), `d2V/dx1 dx2 = -1/6 [x3]x` (cyclic), exactly symmetric:
 //! the pressure load `p grad V` is conservative and its stiffness `p hess V` symmetric.
 
+use manta_mesh::vec3::cross;
+
 /// How the gas in a cavity is controlled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CavityControl {
@@ -30,14 +32,6 @@ pub struct Cavity {
     pub name: String,
     pub triangles: Vec<[usize; 3]>,
     pub control: CavityControl,
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Enclosed volume for current nodal positions.

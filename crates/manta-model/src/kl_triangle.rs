@@ -21,6 +21,7 @@
 
 use crate::material::Material;
 use crate::ModelError;
+use manta_mesh::vec3::{cross, dot, sub};
 
 /// How the conormal derivative at one edge mid-point is built from nodal positions:
 /// `d_nu = P sum_k w_k x_k`, with `P = I` or `P = u u^T` (clamped edges and symmetry planes).
@@ -110,19 +111,6 @@ pub struct EnergySplit {
 
 type Mat3 = [[f64; 3]; 3];
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 /// `[a]x` with `[a]x b = a x b`.
 fn skew(a: [f64; 3]) -> Mat3 {
     [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]

@@ -30,6 +30,7 @@ use crate::crease::Crease;
 use crate::kl_triangle::{EdgeStencil, KlTriangle};
 use crate::material::Material;
 use crate::ModelError;
+use manta_mesh::vec3::{cross, dot, scale, sub};
 
 /// Rotational condition of a boundary edge (position constraints are separate DOF constraints).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,22 +56,6 @@ pub struct StencilStats {
     pub crease_fallbacks: usize,
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
 fn normalize(a: [f64; 3]) -> [f64; 3] {
     scale(a, 1.0 / dot(a, a).sqrt())
 }

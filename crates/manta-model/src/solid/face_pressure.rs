@@ -22,14 +22,7 @@
 //!  + [X]x (N_a,t N_b,s - N_a,s N_b,t)` with `[v]x w = v x w`.
 
 use super::tet10::{face_rule, triangle6};
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
+use manta_mesh::vec3::cross;
 
 struct FacePoint {
     n: [f64; 6],
