@@ -199,6 +199,8 @@ struct Scenario {
     out: Option<PathBuf>,
     #[serde(default)]
     dome: DomeCell,
+    /// Read only to point a row scenario to `manta row --scenario`.
+    row: Option<toml::Table>,
 }
 
 /// `manta dome`.
@@ -214,10 +216,10 @@ pub fn run_dome(args: &DomeArgs) -> Result<i32> {
 /// `manta run FILE.toml`.
 pub fn run_file(run: &RunArgs) -> Result<i32> {
     let scenario = read_scenario(&run.file)?;
-    if scenario.study == "row" {
+    if scenario.study == "row" || scenario.row.is_some() {
         bail!(
-            "{}: study = \"row\" runs with `manta row --scenario {}` (its flags override the \
-             [row] table)",
+            "{}: a row scenario (study = \"row\", a [row] table) runs with `manta row \
+             --scenario {}` (its flags override the table)",
             run.file.display(),
             run.file.display()
         );
@@ -358,8 +360,8 @@ pub(crate) fn run_study(
         let t0 = manta_linalg::phases::snapshot();
         let r = indentation::run(cell, &IndentationOptions::default());
         let d = manta_linalg::phases::snapshot().since(&t0);
-        eprintln!(
-            "TMP factorizations {} split {:?}",
+        log::info!(
+            "indentation: {} factorisations; exclusive wall time by phase (s) {:?}",
             d.factorizations,
             manta_linalg::Phase::ALL
                 .iter()

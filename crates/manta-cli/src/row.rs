@@ -203,6 +203,9 @@ fn print_table(s: &RowSummary) {
     for n in s.notes {
         println!("note: {n}");
     }
+    for f in s.failures {
+        println!("failed: {f}");
+    }
     println!(
         "{} DOFs, {} factorisations, {:.1} s",
         s.dofs, s.factorizations, s.wall_s
@@ -238,7 +241,10 @@ pub fn run(args: &RowArgs) -> Result<i32> {
     } else {
         print_table(&summary);
     }
-    let code = if result.inflation.notes.is_empty() {
+    // exit 1 where a vent failed or the class could not be decided (the files are kept)
+    let code = if result.inflation.failures.is_empty()
+        && result.classification != row::RowClass::Inconclusive
+    {
         0
     } else {
         1

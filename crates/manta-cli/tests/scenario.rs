@@ -90,3 +90,63 @@ fn unreadable_files_are_errors() {
     let o = manta(&["run", dir.to_str().unwrap()]);
     assert_user_error(&o, &[dir.file_name().unwrap().to_str().unwrap()]);
 }
+
+fn row_text(tag: &str, text: &str, flags: &[&str]) -> std::process::Output {
+    let dir = temp_dir(tag);
+    let f = dir.join("row.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = dir.join("out");
+    let mut args = vec![
+        "row",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(flags);
+    manta_within(&args, Duration::from_secs(20))
+        .unwrap_or_else(|| panic!("{text} {flags:?} computed"))
+}
+
+#[test]
+fn row_scenarios_name_their_key_and_flags_override_them() {
+    for (tag, text, flags, needles) in [
+        (
+            "row-key",
+            "[row]\nheight = [6.5]\n",
+            vec![],
+            vec!["key `row`", "unknown field `height`", ":2"],
+        ),
+        (
+            "row-type",
+            "[row]\nheights = \"6.5\"\n",
+            vec![],
+            vec!["row.heights"],
+        ),
+        (
+            "row-value",
+            "[row]\nheights = [6.5]\nmesh_size = -1.0\n",
+            vec![],
+            vec!["mesh-size", "-1"],
+        ),
+        (
+            "row-study",
+            "study = \"dome\"\n[row]\nheights = [6.5]\n",
+            vec![],
+            vec!["study", "row"],
+        ),
+        // the table's two cells are read, the flag's single inlet does not match them
+        (
+            "row-override",
+            "[row]\nheights = [6.5, 3.2]\n",
+            vec!["--inlets", "0"],
+            vec!["inlets", "2 cells"],
+        ),
+    ] {
+        let o = row_text(tag, text, &flags);
+        assert_user_error(&o, &needles);
+    }
+    let o = run_text("run-row", b"study = \"row\"\n[row]\nheights = [6.5]\n");
+    assert_user_error(&o, &["manta row --scenario"]);
+}

@@ -20,6 +20,7 @@ use manta_solvers::{
 };
 use serde::Serialize;
 
+use super::relax::relax_to_stable;
 use crate::sheet::Sheet;
 use crate::StudyError;
 
@@ -161,8 +162,11 @@ pub struct Inflation {
     pub plateaus: Vec<VentedState>,
     /// Newton and minimisation iterations.
     pub iterations: usize,
-    /// Notes (a failed vent, a rise that stopped early, ...).
+    /// Notes (how the rise went on where volume control stopped, ...).
     pub notes: Vec<String>,
+    /// What failed (a vent that did not reach zero pressure): the states it would have given
+    /// are missing.
+    pub failures: Vec<String>,
 }
 
 fn total_volume(model: &ShellModel, cavities: &[usize], u: &[f64], lambda: f64) -> f64 {
@@ -237,12 +241,28 @@ fn vent(
         },
     )
     .map_err(|e| StudyError::solve("vented state certificate", e.to_string()))?;
+    let (mut negative_pivots, mut stable) = (cert.negative, cert.stable);
+    if !stable {
+        // The path's inertia comes from the last fresh factorisation of each step, so the
+        // vented end can be a saddle the path did not see: leave it by minimisation (which
+        // follows directions of negative curvature) and certify again.
+        let relaxed = relax_to_stable(sheet, &last_u, 0.0)?;
+        *iterations += relaxed.iterations;
+        end = format!(
+            "{end}; its end had {negative_pivots} negative pivot(s) and was relaxed by energy \
+             minimisation to a state with {} ({:+.3} mJ)",
+            relaxed.negative_pivots,
+            relaxed.strain_energy_mj - sheet.strain_energy_mj(&last_u)?
+        );
+        (negative_pivots, stable) = (relaxed.negative_pivots, relaxed.stable);
+        last_u = relaxed.u;
+    }
     Ok(VentedState {
         inverted: sheet.inverted(&last_u),
         dome_heights_mm: sheet.dome_heights(&last_u),
         strain_energy_mj: sheet.strain_energy_mj(&last_u)?,
-        negative_pivots: cert.negative,
-        stable: cert.stable,
+        negative_pivots,
+        stable,
         path,
         u: last_u,
         vent_end: end,
@@ -470,7 +490,7 @@ pub fn inflate_and_vent(
         .collect();
     sheet.pressurise(inlets)?;
     let mut iterations = 0;
-    let mut notes = Vec::new();
+    let (mut notes, mut failures) = (Vec::new(), Vec::new());
     let (rise, rise_end) = rise(
         sheet,
         &cavities,
@@ -488,7 +508,7 @@ pub fn inflate_and_vent(
     let vented = match vent(sheet, &cavities, &top_u, top_p, step, &mut iterations) {
         Ok(v) => Some(v),
         Err(e) => {
-            notes.push(format!("venting from {top_p:.2} kPa failed: {e}"));
+            failures.push(format!("venting from {top_p:.2} kPa failed: {e}"));
             None
         }
     };
@@ -500,7 +520,7 @@ pub fn inflate_and_vent(
             let (u, pressure) = (p.u.clone(), p.pressure_kpa);
             match vent(sheet, &cavities, &u, pressure, step, &mut iterations) {
                 Ok(v) => plateaus.push(v),
-                Err(e) => notes.push(format!(
+                Err(e) => failures.push(format!(
                     "venting the plateau at {pressure:.2} kPa failed: {e}"
                 )),
             }
@@ -517,5 +537,6 @@ pub fn inflate_and_vent(
         plateaus,
         iterations,
         notes,
+        failures,
     })
 }

@@ -210,6 +210,9 @@ pub enum RowClass {
     Metastable,
     /// Domes stay inverted after venting (the row stays curved).
     Bistable,
+    /// Domes inverted, but the state vented from the top of the rise is missing (its vent
+    /// failed) or could not be certified stable.
+    Inconclusive,
 }
 
 /// Everything the row study computed.
@@ -280,6 +283,8 @@ pub fn run(design: &RowDesign, opts: &RowOptions) -> Result<RowResult, StudyErro
     }
     let classification = if inflation.events.is_empty() {
         RowClass::Monostable
+    } else if inflation.vented.as_ref().is_none_or(|v| !v.stable) {
+        RowClass::Inconclusive
     } else if states.last().is_some_and(|s| s.inverted.iter().any(|&i| i)) {
         RowClass::Bistable
     } else {
