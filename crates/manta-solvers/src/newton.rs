@@ -72,7 +72,9 @@ pub struct NewtonOptions {
     /// Report the inertia of the last tangent factorised afresh during this solve (at an
     /// iterate of the last correction cycle, as commercial codes report negative pivots)
     /// instead of factorising again at the converged point; a solve that factorised nothing
-    /// still factorises at the converged point (default false).
+    /// still factorises at the converged point (default false). The converged point itself
+    /// can then have another inertia (a saddle reached within the last cycle): certify the
+    /// end states that matter with [`crate::stability_certificate`].
     pub inertia_from_last_factorization: bool,
     /// Fail once this many tangents have been factorised without convergence (default
     /// unbounded): a step that needs more is past a limit point, and each further attempt
