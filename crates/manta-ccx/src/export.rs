@@ -67,6 +67,47 @@ fn heading(cell: &DomeCell, what: &str) -> String {
     )
 }
 
+/// The indentation test as a deck: `edge` nodes supported in DOFs `1..=support_last`, the
+/// `patch` nodes pushed down to 2.2 h in `increments` fixed increments (NLGEOM), the patch's
+/// reaction printed.
+fn indentation_deck(
+    cell: &DomeCell,
+    heading: String,
+    (nodes, elements): (Vec<[f64; 3]>, ExportElements),
+    (edge, patch): (Vec<usize>, Vec<usize>),
+    support_last: usize,
+    increments: usize,
+) -> ExportDeck {
+    ExportDeck {
+        heading: vec![heading],
+        nodes,
+        elements,
+        thickness: cell.thickness,
+        youngs: cell.youngs,
+        poisson: cell.poisson,
+        density: cell.density,
+        nsets: vec![("EDGE".into(), edge), ("PATCH".into(), patch)],
+        supports: vec![ExportBoundary {
+            nset: "EDGE".into(),
+            first: 1,
+            last: support_last,
+            value: 0.0,
+        }],
+        step_boundaries: vec![ExportBoundary {
+            nset: "PATCH".into(),
+            first: 3,
+            last: 3,
+            value: -2.2 * cell.height,
+        }],
+        step_cloads: vec![],
+        nlgeom: true,
+        increment: 1.0 / increments as f64,
+        min_increment: None,
+        max_increments: increments + 10,
+        print_sets: vec!["PATCH".into()],
+    }
+}
+
 /// The solid (C3D10) dome cell of `manta dome --element solid --layers N` as a deck: the same
 /// nodes, tetrahedra, side-face supports (DOFs 1-3) and top-surface indenter nodes.
 pub fn solid_dome_deck(
@@ -83,34 +124,17 @@ pub fn solid_dome_deck(
     let mut edge: Vec<usize> = setup.spec.constraints.iter().map(|c| c.0).collect();
     edge.sort_unstable();
     edge.dedup();
-    let deck = ExportDeck {
-        heading: vec![heading(cell, &format!(", C3D10 with {layers} layers"))],
-        nodes: setup.spec.nodes.clone(),
-        elements: ExportElements::C3D10(setup.spec.tets.clone()),
-        thickness: cell.thickness,
-        youngs: cell.youngs,
-        poisson: cell.poisson,
-        density: cell.density,
-        nsets: vec![("EDGE".into(), edge), ("PATCH".into(), setup.patch.clone())],
-        supports: vec![ExportBoundary {
-            nset: "EDGE".into(),
-            first: 1,
-            last: 3,
-            value: 0.0,
-        }],
-        step_boundaries: vec![ExportBoundary {
-            nset: "PATCH".into(),
-            first: 3,
-            last: 3,
-            value: -depth,
-        }],
-        step_cloads: vec![],
-        nlgeom: true,
-        increment: 1.0 / increments as f64,
-        min_increment: None,
-        max_increments: increments + 10,
-        print_sets: vec!["PATCH".into()],
-    };
+    let deck = indentation_deck(
+        cell,
+        heading(cell, &format!(", C3D10 with {layers} layers")),
+        (
+            setup.spec.nodes.clone(),
+            ExportElements::C3D10(setup.spec.tets.clone()),
+        ),
+        (edge, setup.patch.clone()),
+        3,
+        increments,
+    );
     Ok(DomeDeck {
         deck,
         depth_mm: depth,
@@ -214,42 +238,20 @@ pub fn dome_deck(cell: &DomeCell, opts: &DomeDeckOptions) -> Result<DomeDeck, Cc
         EdgeSupport::Clamped => 6,
         EdgeSupport::Pinned => 3,
     };
-    let deck = ExportDeck {
-        heading: vec![heading(cell, "")],
-        nodes: all_nodes,
-        elements,
-        thickness: cell.thickness,
-        youngs: cell.youngs,
-        poisson: cell.poisson,
-        density: cell.density,
-        nsets: vec![
-            ("EDGE".into(), edge_set),
-            ("PATCH".into(), patch_set.clone()),
-        ],
-        supports: vec![ExportBoundary {
-            nset: "EDGE".into(),
-            first: 1,
-            last: support_last,
-            value: 0.0,
-        }],
-        step_boundaries: vec![ExportBoundary {
-            nset: "PATCH".into(),
-            first: 3,
-            last: 3,
-            value: -depth,
-        }],
-        step_cloads: vec![],
-        nlgeom: true,
-        increment: 1.0 / increments as f64,
-        min_increment: None,
-        max_increments: increments + 10,
-        print_sets: vec!["PATCH".into()],
-    };
+    let patch_nodes = patch_set.len();
+    let deck = indentation_deck(
+        cell,
+        heading(cell, ""),
+        (all_nodes, elements),
+        (edge_set, patch_set),
+        support_last,
+        increments,
+    );
     Ok(DomeDeck {
         deck,
         depth_mm: depth,
         corner_nodes,
-        patch_nodes: patch_set.len(),
+        patch_nodes,
     })
 }
 
