@@ -250,7 +250,7 @@ fn vent(
         *iterations += relaxed.iterations;
         end = format!(
             "{end}; its end had {negative_pivots} negative pivot(s) and was relaxed by energy \
-             minimisation to a state with {} ({:+.3} mJ)",
+             minimisation to a state with {} negative pivot(s) ({:+.3} mJ of strain energy)",
             relaxed.negative_pivots,
             relaxed.strain_energy_mj - sheet.strain_energy_mj(&last_u)?
         );
