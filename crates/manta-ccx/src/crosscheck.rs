@@ -226,7 +226,7 @@ pub fn run(
         curve,
         &res.jump_ends,
         res.wall_s,
-        res.termination.starts_with("completed"),
+        res.path_end.completed(),
         format!(
             "{} ({} DOFs, {} Newton iterations)",
             res.termination, res.dofs, res.newton_iterations

@@ -564,6 +564,7 @@ mod tests {
             newton_iterations: 10,
             wall_s: Some(1.0),
             termination: "completed".into(),
+            reached_final_depth: true,
             min_angle_deg: None,
             input: cell.clone(),
         }

@@ -95,6 +95,9 @@ pub struct DomeSummary {
     pub wall_s: Option<f64>,
     /// Why the path ended (`"completed"` when the final depth was reached).
     pub termination: String,
+    /// The path reached its final depth (the typed end of the stable path).
+    #[serde(skip)]
+    pub reached_final_depth: bool,
     pub min_angle_deg: Option<f64>,
     /// The input parameters (same names as the `[dome]` table of a scenario file).
     pub input: DomeCell,
@@ -129,6 +132,7 @@ impl DomeSummary {
             newton_iterations: result.newton_iterations,
             wall_s: finite(result.wall_s),
             termination: result.termination.clone(),
+            reached_final_depth: result.path_end.completed(),
             min_angle_deg: finite(result.min_angle_deg),
             input: cell.clone(),
         }
@@ -136,7 +140,7 @@ impl DomeSummary {
 
     /// True when the indentation path reached its final depth.
     pub fn completed(&self) -> bool {
-        self.termination.starts_with("completed")
+        self.reached_final_depth
     }
 }
 
