@@ -208,6 +208,17 @@ struct Correction {
     reused: bool,
 }
 
+/// What became of the last Newton correction ([`Context::judge_last`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LastCorrection {
+    /// Made with a fresh factorisation (or there was none).
+    Fresh,
+    /// Made with the held factorisation, and kept.
+    Reused,
+    /// Made with the held factorisation and taken back (it did not reduce the residual).
+    Undone,
+}
+
 struct Converged {
     u: Vec<f64>,
     v: Vec<f64>,
@@ -328,6 +339,28 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             });
         }
         Ok(Correction { step: x, reused })
+    }
+
+    /// Judges the last correction `last` now that the step residual went from `before` to
+    /// `after`: one made with the held factorisation that did not reduce the residual is
+    /// taken back from `u` ([`Self::judge_reused`]).
+    fn judge_last(
+        &mut self,
+        last: Option<Correction>,
+        u: &mut [f64],
+        before: f64,
+        after: f64,
+    ) -> LastCorrection {
+        match last.filter(|c| c.reused) {
+            None => LastCorrection::Fresh,
+            Some(c) if self.judge_reused(before, after) => {
+                for (ui, d) in u.iter_mut().zip(&c.step) {
+                    *ui -= d;
+                }
+                LastCorrection::Undone
+            }
+            Some(_) => LastCorrection::Reused,
+        }
     }
 
     /// After a correction made with the held factorisation changed the step residual from
@@ -507,18 +540,13 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
                 last.as_ref().is_some_and(|c| c.reused)
             );
-            // the last correction was made with a fresh factorisation
-            let mut fresh = true;
-            if let Some(c) = last.take().filter(|c| c.reused) {
-                fresh = false;
-                if self.judge_reused(last_res, res) {
-                    for (ui, d) in u.iter_mut().zip(&c.step) {
-                        *ui -= d;
-                    }
+            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+                LastCorrection::Undone => {
                     tiny = false;
                     continue;
                 }
-            }
+                verdict => verdict == LastCorrection::Fresh,
+            };
             let scale = free_norm(&ma, &self.fixed)
                 .max(free_norm(&cv, &self.fixed))
                 .max(free_norm(&fv, &self.fixed))
@@ -671,18 +699,13 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
                 last.as_ref().is_some_and(|c| c.reused)
             );
-            // the last correction was made with a fresh factorisation
-            let mut fresh = true;
-            if let Some(c) = last.take().filter(|c| c.reused) {
-                fresh = false;
-                if self.judge_reused(last_res, res) {
-                    for (ui, d) in u.iter_mut().zip(&c.step) {
-                        *ui -= d;
-                    }
+            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+                LastCorrection::Undone => {
                     tiny = false;
                     continue;
                 }
-            }
+                verdict => verdict == LastCorrection::Fresh,
+            };
             let scale = free_norm(&ma, &self.fixed)
                 .max(free_norm(&cv, &self.fixed))
                 .max(free_norm(&fv, &self.fixed))
