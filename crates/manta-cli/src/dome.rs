@@ -201,6 +201,8 @@ struct Scenario {
     dome: DomeCell,
     /// Read only to point a row scenario to `manta row --scenario`.
     row: Option<toml::Table>,
+    /// Read only to point a fin scenario to `manta fin --scenario`.
+    fin: Option<toml::Table>,
 }
 
 /// `manta dome`.
@@ -219,6 +221,14 @@ pub fn run_file(run: &RunArgs) -> Result<i32> {
     if scenario.study == "row" || scenario.row.is_some() {
         bail!(
             "{}: a row scenario (study = \"row\", a [row] table) runs with `manta row \
+             --scenario {}` (its flags override the table)",
+            run.file.display(),
+            run.file.display()
+        );
+    }
+    if scenario.study == "fin" || scenario.fin.is_some() {
+        bail!(
+            "{}: a fin scenario (study = \"fin\", a [fin] table) runs with `manta fin \
              --scenario {}` (its flags override the table)",
             run.file.display(),
             run.file.display()

@@ -11,6 +11,7 @@ mod dome_convergence;
 mod dome_dynamic;
 mod dome_map;
 mod export_inp;
+mod fin;
 mod logger;
 mod modes;
 mod outdir;
@@ -61,6 +62,9 @@ enum Command {
     /// Row actuator: N dome cells in a line (root clamped), inflated through their
     /// inversions, held and vented; the stable states (tip, curvature, energy) and the class.
     Row(Box<row::RowArgs>),
+    /// Manta fin: domes in rows from the leading edge (bistable zones h1, h2 and metastable
+    /// rows); the stable state of every subset of active bistable rows, P1, P2, criterion F.
+    Fin(Box<fin::FinArgs>),
 }
 
 #[derive(clap::Args)]
@@ -146,6 +150,7 @@ fn main() {
         }) => dome_convergence::run(&c),
         Command::Modes(args) => modes::run(&args),
         Command::Row(args) => row::run(&args),
+        Command::Fin(args) => fin::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
         Command::Solve(args) => solve::run(&args),

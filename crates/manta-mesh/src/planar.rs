@@ -184,6 +184,7 @@ fn split_loop(
     size: &(dyn Fn([f64; 2]) -> f64 + Sync),
     max_nodes: usize,
     count: &mut usize,
+    split_slanted: &mut bool,
 ) -> Result<Vec<[f64; 2]>, MeshError> {
     let n = pts.len();
     let mut out = Vec::new();
@@ -221,6 +222,7 @@ fn split_loop(
             pass += 1;
         };
         let nseg = total.round().max(1.0) as usize;
+        *split_slanted |= nseg > 1 && a[0] != b[0] && a[1] != b[1];
         if *count + nseg > max_nodes {
             return Err(MeshError::NodeBudgetExceeded {
                 max_nodes,
@@ -245,6 +247,39 @@ fn split_loop(
         }
     }
     Ok(out)
+}
+
+/// Surrounds an outer boundary with a constraint frame: the axis-parallel box of its bounding
+/// box grown by a quarter of its size on every side. Used where a slanted (neither
+/// horizontal nor vertical) outer segment was split into pieces.
+///
+/// Points interpolated on a slanted segment are not exactly collinear in floating point.
+/// Where the outer boundary is the convex hull, three consecutive such points can form a
+/// sliver outside it whose circumcentre lies far outside the hull, and the angle refinement
+/// (which refines the hull's outer faces too) then splits hull edges without end (a
+/// 140 x 150 mm pentagon with one 45 degree edge split in three: no end in 100,000
+/// vertices). Inside the frame the boundary has points on both sides, no such sliver is
+/// Delaunay, and the triangles between boundary and frame are dropped with the other
+/// outer faces. Axis-parallel segments are split exactly, and polygons whose slanted sides
+/// are not split (circles at the mesh size) have no such triples: both keep the plain hull,
+/// and their meshes stay as they were.
+fn add_frame(outer: &[[f64; 2]], vertices: &mut Vec<Point2<f64>>, edges: &mut Vec<[usize; 2]>) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in outer {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let grow = 0.25 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let (x0, y0, x1, y1) = (lo[0] - grow, lo[1] - grow, hi[0] + grow, hi[1] + grow);
+    let base = vertices.len();
+    for [x, y] in [[x0, y0], [x1, y0], [x1, y1], [x0, y1]] {
+        vertices.push(Point2::new(x, y));
+    }
+    for i in 0..4 {
+        edges.push([base + i, base + (i + 1) % 4]);
+    }
 }
 
 fn circumcircle(p: [[f64; 2]; 3]) -> ([f64; 2], f64) {
@@ -365,14 +400,20 @@ pub fn mesh_planar(
     let mut count = 0usize;
     let mut vertices = Vec::new();
     let mut edges = Vec::new();
-    for (_, pts) in &loops {
-        let split = split_loop(pts, size, max_nodes, &mut count)?;
+    let mut outer_split_slanted = false;
+    for (k, (_, pts)) in loops.iter().enumerate() {
+        let mut split_slanted = false;
+        let split = split_loop(pts, size, max_nodes, &mut count, &mut split_slanted)?;
+        outer_split_slanted |= k == 0 && split_slanted;
         let base = vertices.len();
         let n = split.len();
         for (i, p) in split.iter().enumerate() {
             vertices.push(Point2::new(p[0], p[1]));
             edges.push([base + i, base + (i + 1) % n]);
         }
+    }
+    if outer_split_slanted {
+        add_frame(&outer, &mut vertices, &mut edges);
     }
     let mut conflict = false;
     let mut cdt = Cdt::try_bulk_load_cdt(vertices, edges, |_| conflict = true)

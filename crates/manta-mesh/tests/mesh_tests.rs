@@ -447,3 +447,50 @@ fn bench_graded_20k() {
         m.quality()
     );
 }
+
+/// A boundary with slanted segments (the fin outlines) used to make the angle refinement run
+/// without end (the pentagon with one 45 degree edge at size 2.4, no end in 2,000,000
+/// vertices); every node of the mesh lies in the polygon and the area is the polygon's.
+#[test]
+fn mesh_planar_slanted_boundaries_terminate() {
+    let pentagon = vec![
+        [0.0, 0.0],
+        [140.0, 0.0],
+        [140.0, 100.0],
+        [100.0, 150.0],
+        [0.0, 150.0],
+    ];
+    let fin_like = vec![
+        [0.0, 0.0],
+        [140.0, 0.0],
+        [126.0, 52.5],
+        [112.0, 105.0],
+        [100.8, 142.5],
+        [86.8, 150.0],
+        [42.0, 145.5],
+        [25.2, 120.0],
+        [8.4, 67.5],
+    ];
+    for outer in [pentagon, fin_like] {
+        let area = polygon_area(&outer);
+        for h in [2.4, 1.0] {
+            let dom = PlanarDomain {
+                outer: outer.clone(),
+                holes: vec![],
+                constraints: vec![circle_polygon([30.0, 30.0], 8.0, 40)],
+            };
+            let m = mesh_planar(&dom, &|_: [f64; 2]| h, 200_000).unwrap();
+            let rel = (m.total_area() - area).abs() / area;
+            assert!(rel < 1e-9, "h = {h}: area rel err {rel}");
+            let q = m.quality();
+            assert!(q.min_angle_deg >= 20.0, "h = {h}: {q:?}");
+            let (lo, hi) = (-1e-9, 150.0 + 1e-9);
+            assert!(
+                m.nodes
+                    .iter()
+                    .all(|p| p[0] >= lo && p[0] <= 140.0 + 1e-9 && p[1] >= lo && p[1] <= hi),
+                "h = {h}: a node of the frame is left in the mesh"
+            );
+        }
+    }
+}

@@ -4,6 +4,7 @@
 
 pub mod dome;
 pub mod error;
+pub mod fin;
 pub mod protocols;
 pub mod row;
 pub mod sheet;

@@ -1,0 +1,293 @@
+//! `manta fin`: the manta fin (flags → [`FinDesign`] and [`FinOptions`] → study → files,
+//! table or JSON).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context, Result};
+use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinSummary};
+use manta_studies::StudyError;
+use serde::Deserialize;
+
+use crate::outdir;
+
+/// Flags of `manta fin`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct FinArgs {
+    /// Scenario file (TOML) with a `[fin]` table of the design's fields (outline, root_chord,
+    /// span, cell, rows, bistable_rows, h1, h2_offset, zone_split, metastable_height, margin,
+    /// thickness, radius, chamber_radius_offset, chamber_height_offset, youngs, poisson,
+    /// density, mesh_size, gravity, body_width, p1_span_fraction, p2_span_fraction) and
+    /// optionally `study = "fin"`; flags override it.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Unit-cell size UC (mm).
+    #[arg(long, allow_hyphen_values = true)]
+    uc: Option<f64>,
+    /// Dome height of bistable zone 1, the root side (mm).
+    #[arg(long, allow_hyphen_values = true)]
+    h1: Option<f64>,
+    /// h2 = h1 + this (mm); negative for h1 > h2.
+    #[arg(long, allow_hyphen_values = true)]
+    h2_offset: Option<f64>,
+    /// Spanwise fraction where bistable zone 1 ends.
+    #[arg(long, allow_hyphen_values = true)]
+    zone_split: Option<f64>,
+    /// Dome height of the metastable rows (mm).
+    #[arg(long, allow_hyphen_values = true)]
+    metastable_height: Option<f64>,
+    /// Rows of domes from the leading edge.
+    #[arg(long)]
+    rows: Option<usize>,
+    /// The first this many rows are bistable.
+    #[arg(long)]
+    bistable_rows: Option<usize>,
+    /// Root chord of the default outline (mm).
+    #[arg(long, allow_hyphen_values = true)]
+    root_chord: Option<f64>,
+    /// Span of the default outline (mm).
+    #[arg(long, allow_hyphen_values = true)]
+    span: Option<f64>,
+    /// Element size on the domes and the sheet (mm), at most R/3.
+    #[arg(long, allow_hyphen_values = true)]
+    mesh_size: Option<f64>,
+    /// Gravity along -z (fin horizontal; TPU 95A density).
+    #[arg(long)]
+    gravity: bool,
+    /// Activation subsets to compute, `;`-separated lists of bistable rows from 1 (e.g.
+    /// `1;1,2;1,2,3`; `none` for the as-made fin); default: every subset.
+    #[arg(long)]
+    subsets: Option<String>,
+    /// Nominal pressure step (kPa).
+    #[arg(long, allow_hyphen_values = true)]
+    pressure_step: Option<f64>,
+    /// Highest pressure (kPa) if not every dome has inverted before.
+    #[arg(long, allow_hyphen_values = true)]
+    max_pressure: Option<f64>,
+    /// Write the design only (planform, domes) without solving.
+    #[arg(long)]
+    dry_run: bool,
+    /// Output directory.
+    #[arg(long, default_value = "out/fin")]
+    out: PathBuf,
+    /// Print the JSON summary on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress display.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// `1;1,2;none` → `[[0], [0, 1], []]`.
+fn parse_subsets(text: &str) -> Result<Vec<Vec<usize>>> {
+    text.split(';')
+        .map(|part| {
+            let part = part.trim();
+            if part.eq_ignore_ascii_case("none") || part.is_empty() {
+                return Ok(vec![]);
+            }
+            part.split(',')
+                .map(|r| match r.trim().parse::<usize>() {
+                    Ok(k) if k >= 1 => Ok(k - 1),
+                    _ => Err(anyhow!(
+                        "invalid --subsets item `{}`: expected bistable row numbers from 1, \
+                         comma separated, subsets separated by `;`",
+                        manta_output::shorten(r)
+                    )),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+impl FinArgs {
+    /// The design and options the flags give, over the defaults.
+    pub fn apply(&self) -> Result<(FinDesign, FinOptions)> {
+        let mut d = match &self.scenario {
+            Some(path) => read_scenario(path)?,
+            None => FinDesign::default(),
+        };
+        let set = |slot: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        };
+        set(&mut d.cell, self.uc);
+        set(&mut d.h1, self.h1);
+        set(&mut d.h2_offset, self.h2_offset);
+        set(&mut d.zone_split, self.zone_split);
+        set(&mut d.metastable_height, self.metastable_height);
+        set(&mut d.root_chord, self.root_chord);
+        set(&mut d.span, self.span);
+        set(&mut d.mesh_size, self.mesh_size);
+        if let Some(r) = self.rows {
+            d.rows = r;
+        }
+        if let Some(r) = self.bistable_rows {
+            d.bistable_rows = r;
+        }
+        d.gravity |= self.gravity;
+        let mut o = FinOptions::default();
+        set(&mut o.inflation.step_kpa, self.pressure_step);
+        set(&mut o.inflation.max_pressure_kpa, self.max_pressure);
+        if let Some(s) = &self.subsets {
+            o.subsets = parse_subsets(s)?;
+        }
+        d.validate().map_err(|e| anyhow!("{e}"))?;
+        o.inflation.validate().map_err(|e| anyhow!("{e}"))?;
+        if let Some(bad) = o.subsets.iter().flatten().find(|&&r| r >= d.bistable_rows) {
+            bail!(
+                "invalid --subsets row {}: the fin has bistable rows 1 to {}",
+                bad + 1,
+                d.bistable_rows
+            );
+        }
+        Ok((d, o))
+    }
+}
+
+/// Top level of a fin scenario file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FinScenario {
+    study: Option<String>,
+    #[serde(default)]
+    fin: FinDesign,
+}
+
+fn read_scenario(path: &Path) -> Result<FinDesign> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    let scenario = toml::from_str::<FinScenario>(&text)
+        .map_err(|e| crate::dome::scenario_error(path, &text, e))?;
+    match scenario.study.as_deref() {
+        None | Some("fin") => Ok(scenario.fin),
+        Some(other) => bail!(
+            "{}: invalid study = \"{}\": expected \"fin\" (or no study key)",
+            path.display(),
+            manta_output::shorten(other)
+        ),
+    }
+}
+
+fn print_table(s: &FinSummary) {
+    let d = &s.design;
+    println!(
+        "fin: {} domes (per row {:?}), UC = {} mm, h1 = {} mm, h2 = {} mm, RS = {} mm",
+        d.domes, d.domes_per_row, d.uc_mm, d.h1_mm, d.h2_mm, d.rs_mm
+    );
+    println!(
+        "{:>12} {:>9} {:>9} {:>9} {:>11} {:>7} {:>9}  inverted",
+        "active rows", "P1(mm)", "P2(mm)", "tip(mm)", "energy(mJ)", "stable", "intended"
+    );
+    for st in s.states {
+        let inv: String = st
+            .inverted
+            .iter()
+            .map(|&i| if i { 'I' } else { '-' })
+            .collect();
+        println!(
+            "{:>12} {:>9.2} {:>9.2} {:>9.2} {:>11.3} {:>7} {:>9}  {inv}",
+            format!("{:?}", st.active_rows),
+            st.p1_mm,
+            st.p2_mm,
+            st.tip_mm,
+            st.strain_energy_mj,
+            st.stable,
+            st.as_intended
+        );
+        for f in &st.failures {
+            println!("    failed: {f}");
+        }
+    }
+    println!("fully multistable: {}", s.fully_multistable);
+    let show = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
+    println!(
+        "F = {} (literal), F_distance = {}",
+        show(s.f_literal),
+        show(s.f_distance)
+    );
+    println!(
+        "{} DOFs, {} factorisations, {:.1} s",
+        s.dofs, s.factorizations, s.wall_s
+    );
+}
+
+fn print_design(d: &FinDesign) {
+    let domes = d.domes();
+    let per_row: Vec<usize> = (0..d.rows)
+        .map(|k| domes.iter().filter(|x| x.row == k).count())
+        .collect();
+    println!(
+        "fin: {} domes (per row from the leading edge {per_row:?}), UC = {} mm, h1 = {} mm, \
+         h2 = {} mm, span {} mm, RS = {} mm",
+        domes.len(),
+        d.cell,
+        d.h1,
+        d.h2(),
+        d.fin_span(),
+        d.robot_span()
+    );
+}
+
+/// Runs `manta fin`.
+pub fn run(args: &FinArgs) -> Result<i32> {
+    let (design, opts) = args.apply()?;
+    if args.dry_run {
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&design.domes())?);
+        } else {
+            print_design(&design);
+        }
+        return Ok(0);
+    }
+    let dir = outdir::open(&args.out)?;
+    let total = if opts.subsets.is_empty() {
+        1u64 << design.bistable_rows
+    } else {
+        opts.subsets.len() as u64
+    };
+    let bar = crate::progress::counter(
+        args.quiet || args.json,
+        total,
+        "{bar:30} {pos}/{len} activation subsets [{elapsed} elapsed, {eta} left]",
+    );
+    let result = fin::run(&design, &opts, &mut |k, _| bar.set_position(k as u64));
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(r) => r,
+        Err(e @ StudyError::Invalid(_)) => return Err(outdir::abandon(dir, anyhow!("{e}"))),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(outdir::finish(dir, 1));
+        }
+    };
+    if let Err(e) = write_fin(&result, dir.path()) {
+        eprintln!("error: writing results: {e}");
+        return Ok(outdir::finish(dir, 1));
+    }
+    let summary = FinSummary::of(&result);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        print_table(&summary);
+    }
+    let failed = result.states.iter().any(|s| !s.failures.is_empty());
+    Ok(outdir::finish(dir, i32::from(failed)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn subsets_parse_and_bad_items_are_named() {
+        assert_eq!(
+            parse_subsets("none;1;1,3").unwrap(),
+            vec![vec![], vec![0], vec![0, 2]]
+        );
+        let e = parse_subsets("1;0").unwrap_err().to_string();
+        assert!(e.contains("`0`"), "{e}");
+        let e = parse_subsets("1,x").unwrap_err().to_string();
+        assert!(e.contains("`x`"), "{e}");
+    }
+}

@@ -1,0 +1,107 @@
+//! The fin study on a narrow two-dome fin with a slanted trailing edge (coarse mesh): its grid,
+//! the as-made state and the one-row activation through the physical path (inflate, hold,
+//! vent), and the criterion of the all-active state computed from its P1 and P2.
+
+use manta_studies::fin::{criterion, run, write_fin, FinDesign, FinOptions};
+
+fn narrow_fin() -> FinDesign {
+    FinDesign {
+        outline: vec![[0.0, 0.0], [30.0, 0.0], [26.0, 60.0], [0.0, 60.0]],
+        cell: 22.0,
+        rows: 1,
+        bistable_rows: 1,
+        mesh_size: 2.4,
+        ..FinDesign::default()
+    }
+}
+
+#[test]
+fn the_narrow_fin_has_one_row_of_two_zones() {
+    let d = narrow_fin();
+    d.validate().unwrap();
+    let domes = d.domes();
+    assert_eq!(domes.len(), 2);
+    // zone 1 at the root (h1), zone 2 outboard (h2 = h1 + 1)
+    assert_eq!((domes[0].zone, domes[0].height), (1, 5.5));
+    assert_eq!((domes[1].zone, domes[1].height), (2, 6.5));
+    assert_eq!(d.robot_span(), 2.0 * 60.0 + 80.0);
+}
+
+#[test]
+fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
+    let d = narrow_fin();
+    let r = run(&d, &FinOptions::default(), &mut |_, _| {}).unwrap();
+    for s in &r.states {
+        println!(
+            "rows {:?}: inversions {:?}, inverted {:?}, P1 {:.3} P2 {:.3} tip {:.3} mm, \
+             {:.3} mJ, stable {} ({} negative pivots), failures {:?}, {:.1} s",
+            s.active_rows,
+            s.inversions,
+            s.inverted,
+            s.p1_mm,
+            s.p2_mm,
+            s.tip_mm,
+            s.strain_energy_mj,
+            s.stable,
+            s.negative_pivots,
+            s.failures,
+            s.wall_s
+        );
+    }
+    println!("F {:?} / {:?}, {} DOFs", r.f_literal, r.f_distance, r.dofs);
+    assert_eq!(r.states.len(), 2);
+    let (flat, active) = (&r.states[0], &r.states[1]);
+    assert!(flat.active_rows.is_empty() && flat.stable && flat.as_intended);
+    assert_eq!(flat.inverted, vec![false, false]);
+    assert_eq!((flat.p1_mm, flat.p2_mm), (0.0, 0.0));
+    assert!(
+        flat.strain_energy_mj.abs() < 1e-12,
+        "{}",
+        flat.strain_energy_mj
+    );
+    assert_eq!(active.active_rows, vec![1]);
+    assert!(active.failures.is_empty(), "{:?}", active.failures);
+    // both domes of the row invert under the pressure, each once
+    let mut inverted: Vec<usize> = active.inversions.iter().map(|x| x.0).collect();
+    inverted.sort_unstable();
+    assert_eq!(inverted, vec![0, 1]);
+    assert!(active.stable, "{} negative pivots", active.negative_pivots);
+    // the intended state is exactly the inverted row; the fin study says whether it held
+    // (at mesh 2.4, 2079 DOFs: both domes invert, at 74.9 and 85.3 kPa; after venting the
+    // root dome (h1 = 5.5) stays inverted and the outboard one (h2 = 6.5) snaps back, P1
+    // 12.9, P2 33.4, tip 37.3 mm, 46.2 mJ: not fully multistable)
+    assert_eq!(
+        active.as_intended,
+        active.inverted == vec![true, true],
+        "{:?}",
+        active.inverted
+    );
+    assert_eq!(r.fully_multistable, active.as_intended);
+    assert!(active.strain_energy_mj > 0.0);
+    // an inverted dome bends its sheet: the tip moves out of the plane
+    assert!(active.tip_mm.abs() > 1.0, "{}", active.tip_mm);
+    let (f, fd) = criterion(d.robot_span(), active.p1_mm, active.p2_mm);
+    assert_eq!((r.f_literal, r.f_distance), (Some(f), Some(fd)));
+    let dir = std::env::temp_dir().join(format!("manta-fin-test-{}", std::process::id()));
+    let files = write_fin(&r, &dir).unwrap();
+    for name in [
+        "states.csv",
+        "domes.csv",
+        "planform.png",
+        "summary.json",
+        "states.pvd",
+    ] {
+        assert!(files.iter().any(|f| f.ends_with(name)), "{name} missing");
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    for key in [
+        "\"F\"",
+        "\"F_distance\"",
+        "\"fully_multistable\"",
+        "\"p1_mm\"",
+        "\"rs_mm\"",
+    ] {
+        assert!(summary.contains(key), "{key} missing from summary.json");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
