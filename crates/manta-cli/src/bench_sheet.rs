@@ -86,6 +86,7 @@ fn paper_sheet(rows: usize, cols: usize, mesh_size: f64) -> Result<Sheet> {
         },
         density: 1.22e-9,
         mesh_size,
+        sheet_size_factor: 1.0,
         clamped_segments: vec![3],
         gravity: None,
     })?)

@@ -258,6 +258,31 @@ fn read_scenario(path: &Path) -> Result<Scenario> {
     toml::from_str::<Scenario>(&text).map_err(|e| scenario_error(path, &text, e))
 }
 
+/// Reads a study's scenario file `S` (a `study` key and the study's table) and returns the
+/// table, refusing a `study` other than `name`.
+pub(crate) fn read_study_table<S, T>(
+    path: &Path,
+    name: &str,
+    split: impl FnOnce(S) -> (Option<String>, T),
+) -> Result<T>
+where
+    S: serde::de::DeserializeOwned,
+{
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    let scenario = toml::from_str::<S>(&text).map_err(|e| scenario_error(path, &text, e))?;
+    let (study, table) = split(scenario);
+    match study.as_deref() {
+        None => Ok(table),
+        Some(s) if s == name => Ok(table),
+        Some(other) => bail!(
+            "{}: invalid study = \"{}\": expected \"{name}\" (or no study key)",
+            path.display(),
+            manta_output::shorten(other)
+        ),
+    }
+}
+
 /// `FILE:LINE: key `a.b`: message` for a scenario that does not parse or deserialize (the
 /// key, when known, names the offending entry; echoed values are cut down).
 pub(crate) fn scenario_error(path: &Path, text: &str, mut e: toml::de::Error) -> anyhow::Error {

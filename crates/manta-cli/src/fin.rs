@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinSummary};
 use manta_studies::StudyError;
 use serde::Deserialize;
@@ -155,18 +155,7 @@ struct FinScenario {
 }
 
 fn read_scenario(path: &Path) -> Result<FinDesign> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
-    let scenario = toml::from_str::<FinScenario>(&text)
-        .map_err(|e| crate::dome::scenario_error(path, &text, e))?;
-    match scenario.study.as_deref() {
-        None | Some("fin") => Ok(scenario.fin),
-        Some(other) => bail!(
-            "{}: invalid study = \"{}\": expected \"fin\" (or no study key)",
-            path.display(),
-            manta_output::shorten(other)
-        ),
-    }
+    crate::dome::read_study_table(path, "fin", |s: FinScenario| (s.study, s.fin))
 }
 
 fn print_table(s: &FinSummary) {

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use manta_studies::protocols::RiseControl;
 use manta_studies::row::{self, write_row, RowDesign, RowOptions, RowSummary};
 use manta_studies::StudyError;
@@ -156,18 +156,7 @@ struct RowScenario {
 }
 
 fn read_scenario(path: &Path) -> Result<RowDesign> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario file {}", path.display()))?;
-    let scenario = toml::from_str::<RowScenario>(&text)
-        .map_err(|e| crate::dome::scenario_error(path, &text, e))?;
-    match scenario.study.as_deref() {
-        None | Some("row") => Ok(scenario.row),
-        Some(other) => bail!(
-            "{}: invalid study = \"{}\": expected \"row\" (or no study key)",
-            path.display(),
-            manta_output::shorten(other)
-        ),
-    }
+    crate::dome::read_study_table(path, "row", |s: RowScenario| (s.study, s.row))
 }
 
 fn print_table(s: &RowSummary) {

@@ -29,6 +29,10 @@ pub struct SheetSetup {
     /// Element size on the domes, chambers and sheet (mm); finer at the base and chamber
     /// circles.
     pub mesh_size: f64,
+    /// Element size on the flat sheet far from the domes as a multiple of `mesh_size` (1 for
+    /// rows; larger on wide sheets such as fins, whose dome-free areas then cost less: the
+    /// size grades from the rims at 0.3 mm per mm).
+    pub sheet_size_factor: f64,
     /// Outline segments `i` (from `outline[i]` to `outline[i + 1]`) that are clamped; every
     /// other edge is free.
     pub clamped_segments: Vec<usize>,
@@ -136,8 +140,16 @@ impl Sheet {
         }
         let default = Sizing::default_for(design);
         let f = setup.mesh_size / default.dome;
+        if !(setup.sheet_size_factor.is_finite() && (1.0..=10.0).contains(&setup.sheet_size_factor))
+        {
+            return Err(StudyError::invalid(
+                "sheet size factor",
+                setup.sheet_size_factor,
+                "1 <= factor <= 10",
+            ));
+        }
         let sizing = Sizing {
-            base: setup.mesh_size,
+            base: setup.mesh_size * setup.sheet_size_factor,
             dome: setup.mesh_size,
             rim: default.rim * f,
             ..default

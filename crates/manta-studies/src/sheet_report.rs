@@ -68,3 +68,18 @@ pub fn write_states_pvd(
     }
     Ok(pvd.finish()?)
 }
+
+/// Writes `plot` as `dir/name.png` and `dir/name.svg` and adds both to `files`.
+pub fn write_plot_pair(
+    dir: &Path,
+    name: &str,
+    plot: &manta_output::LinePlot,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), StudyError> {
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    manta_output::write_plot(plot, &png, Some(&svg))?;
+    files.push(png);
+    files.push(svg);
+    Ok(())
+}

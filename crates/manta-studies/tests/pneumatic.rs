@@ -2,6 +2,7 @@
 //! inversion pressure, the volume grows along the volume-controlled path, and the vented final
 //! state comes with consistent certificates.
 
+use manta_solvers::CriticalKind;
 use manta_studies::dome::pneumatic::{run, PneumaticOptions, VentedState};
 use manta_studies::dome::DomeCell;
 
@@ -62,8 +63,8 @@ fn paper_dome_inverts_under_pressure() {
     );
     // A limit point is the pressure maximum of the symmetric branch; an asymmetric
     // bifurcation must come before that maximum.
-    match r.first_critical_kind.as_deref() {
-        Some("limit-point") => assert!(
+    match r.first_critical_kind {
+        Some(CriticalKind::LimitPoint) => assert!(
             (pmax - p_inv).abs() <= 0.01 * p_inv,
             "p-V maximum {pmax} vs inversion pressure {p_inv}"
         ),

@@ -6,6 +6,7 @@ use manta_geometry::{mesh_design, ChamberSpec, DesignMesh, DomeSpec, SheetDesign
 use manta_model::{Cavity, CavityControl, EdgeCondition, Material, ShellModel, ShellSpec};
 use serde::{Deserialize, Serialize};
 
+use crate::checks::positive;
 use crate::StudyError;
 
 /// Support of the cell's outer edges.
@@ -72,18 +73,6 @@ impl Default for DomeCell {
             mesh_size: 0.8,
             density: 1.22e-9,
         }
-    }
-}
-
-fn positive(field: &str, v: f64, unit: &str) -> Result<(), StudyError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(StudyError::invalid(
-            field,
-            v,
-            &format!("a finite value > 0 {unit}"),
-        ))
     }
 }
 

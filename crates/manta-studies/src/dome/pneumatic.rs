@@ -206,9 +206,10 @@ pub struct PneumaticResult {
     /// bifurcation (kind in `first_critical_kind`); None: no snap up to `max_pressure_kpa` (or
     /// the stage failed before, see `stages`).
     pub inversion_pressure_kpa: Option<f64>,
-    /// Kind of the first critical point of the pressure stage ("limit-point", "bifurcation",
-    /// "unknown"), if any.
-    pub first_critical_kind: Option<String>,
+    /// Kind of the first critical point of the pressure stage, if any (written as
+    /// "limit-point", "bifurcation" or "unknown").
+    #[serde(serialize_with = "serialize_kind")]
+    pub first_critical_kind: Option<CriticalKind>,
     /// Pressure of the first critical point of any kind (kPa).
     pub first_critical_pressure_kpa: Option<f64>,
     /// Stage 1: pressure-controlled path.
@@ -330,7 +331,18 @@ fn keep(states: &mut Vec<(String, f64, Vec<f64>)>, stage: &str, pts: &PathResult
     }
 }
 
-fn kind_name(k: CriticalKind) -> &'static str {
+fn serialize_kind<S: serde::Serializer>(
+    kind: &Option<CriticalKind>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    match kind {
+        Some(k) => s.serialize_some(kind_name(*k)),
+        None => s.serialize_none(),
+    }
+}
+
+/// How a critical point's kind is written in files and summaries.
+pub(crate) fn kind_name(k: CriticalKind) -> &'static str {
     match k {
         CriticalKind::LimitPoint => "limit-point",
         CriticalKind::Bifurcation => "bifurcation",
@@ -440,7 +452,7 @@ pub fn run(cell: &DomeCell, opts: &PneumaticOptions) -> Result<PneumaticResult, 
                     ),
                 ));
             } else if let Some(cp) = res.critical_points.first() {
-                first_kind = Some(kind_name(cp.kind).to_string());
+                first_kind = Some(cp.kind);
                 first_p = Some(cp.lambda_estimate);
                 inversion = Some(cp.lambda_estimate);
                 snapped = snap_at_pressure(&mut model, cp, cell.thickness, &mut iterations)

@@ -58,7 +58,9 @@ impl PneumaticSummary {
                     .ok()
                     .and_then(|v| v.as_str().map(str::to_string))
             }),
-            inversion_kind: result.first_critical_kind.clone(),
+            inversion_kind: result
+                .first_critical_kind
+                .map(|k| super::pneumatic::kind_name(k).to_string()),
             pv_max_pressure_kpa: result.max_pressure_on_pv_kpa.and_then(finite),
             pneumatic_stages: result.stages.clone(),
         }

@@ -5,6 +5,7 @@ use manta_model::Material;
 use serde::{Deserialize, Serialize};
 
 use super::planform::{chord_at, default_outline, leading_edge_over, signed_area, square_inside};
+use crate::checks::positive;
 use crate::sheet::SheetSetup;
 use crate::StudyError;
 
@@ -48,8 +49,10 @@ pub struct FinDesign {
     pub youngs: f64,
     pub poisson: f64,
     pub density: f64,
-    /// Element size on the domes and the sheet (mm).
+    /// Element size on the domes and at the rims (mm).
     pub mesh_size: f64,
+    /// Element size on the sheet far from the domes, as a multiple of `mesh_size`.
+    pub sheet_size_factor: f64,
     /// Gravity along -z (the fin horizontal).
     pub gravity: bool,
     /// Width of the robot's body between the two fins (mm): `RS = 2 span + body_width`.
@@ -81,6 +84,7 @@ impl Default for FinDesign {
             poisson: 0.45,
             density: 1.2e-9,
             mesh_size: 2.4,
+            sheet_size_factor: 1.0,
             gravity: false,
             body_width: 80.0,
             p1_span_fraction: 0.5,
@@ -101,18 +105,6 @@ pub struct FinDome {
     pub height: f64,
     /// 1 or 2 for the bistable zones, 0 for the metastable rows.
     pub zone: usize,
-}
-
-fn positive(field: &str, v: f64, unit: &str) -> Result<(), StudyError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(StudyError::invalid(
-            field,
-            v,
-            &format!("a finite value > 0 {unit}"),
-        ))
-    }
 }
 
 fn fraction(field: &str, v: f64) -> Result<(), StudyError> {
@@ -215,28 +207,13 @@ impl FinDesign {
                 ),
             ));
         }
-        Material::StVenantKirchhoff {
-            youngs: self.youngs,
-            poisson: self.poisson,
-        }
-        .validate()?;
-        if !(self.density.is_finite() && (0.0..=1e-7).contains(&self.density)) {
-            return Err(StudyError::invalid(
-                "density",
-                self.density,
-                "0 <= density <= 1e-7 tonne/mm^3",
-            ));
-        }
-        if !(self.mesh_size.is_finite()
-            && self.mesh_size > 0.0
-            && self.mesh_size <= self.radius / 3.0)
-        {
-            return Err(StudyError::invalid(
-                "mesh-size",
-                self.mesh_size,
-                &format!("0 < size <= R/3 = {:.3} mm", self.radius / 3.0),
-            ));
-        }
+        crate::checks::sheet_fields(
+            self.youngs,
+            self.poisson,
+            self.density,
+            self.mesh_size,
+            self.radius,
+        )?;
         self.validate_outline()?;
         let domes = self.domes();
         for row in 0..self.bistable_rows {
@@ -372,6 +349,7 @@ impl FinDesign {
             },
             density: self.density,
             mesh_size: self.mesh_size,
+            sheet_size_factor: self.sheet_size_factor,
             clamped_segments: self.root_segment().into_iter().collect(),
             gravity: self.gravity.then_some([0.0, 0.0, -GRAVITY]),
         }

@@ -5,13 +5,13 @@
 
 use std::path::{Path, PathBuf};
 
-use manta_output::{write_json_pretty, write_plot, LinePlot, Series, SeriesStyle, Table};
+use manta_output::{write_json_pretty, LinePlot, Series, SeriesStyle, Table};
 use serde::Serialize;
 
 use super::design::FinDome;
 use super::planform::chord_at;
 use super::study::{FinResult, FinState};
-use crate::sheet_report::{write_states_pvd, StateFrame};
+use crate::sheet_report::{write_plot_pair as plot, write_states_pvd, StateFrame};
 use crate::StudyError;
 
 /// The design part of the summary.
@@ -127,20 +127,6 @@ fn domes_table(domes: &[FinDome]) -> Result<Table, StudyError> {
         ])?;
     }
     Ok(table)
-}
-
-fn plot(
-    dir: &Path,
-    name: &str,
-    plot: &LinePlot,
-    files: &mut Vec<PathBuf>,
-) -> Result<(), StudyError> {
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    write_plot(plot, &png, Some(&svg))?;
-    files.push(png);
-    files.push(svg);
-    Ok(())
 }
 
 /// Circles of radius `r` around the centres, one polyline each, broken by a non-finite point.

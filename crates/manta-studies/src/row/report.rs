@@ -5,12 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
-use manta_output::{write_json_pretty, write_plot, LinePlot, Series, SeriesStyle, Table};
+use manta_output::{write_json_pretty, LinePlot, Series, SeriesStyle, Table};
 use serde::Serialize;
 
 use super::study::{RowClass, RowResult, RowState};
 use crate::protocols::inflation::PressurePoint;
-use crate::sheet_report::{write_states_pvd, StateFrame};
+use crate::sheet_report::{write_plot_pair as plot, write_states_pvd, StateFrame};
 use crate::StudyError;
 
 /// The JSON summary.
@@ -123,20 +123,6 @@ fn states_table(r: &RowResult) -> Result<Table, StudyError> {
         table.push(row)?;
     }
     Ok(table)
-}
-
-fn plot(
-    dir: &Path,
-    name: &str,
-    plot: &LinePlot,
-    files: &mut Vec<PathBuf>,
-) -> Result<(), StudyError> {
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    write_plot(plot, &png, Some(&svg))?;
-    files.push(png);
-    files.push(svg);
-    Ok(())
 }
 
 /// Writes every file of the row study into `dir` and returns their paths.

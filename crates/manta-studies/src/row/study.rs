@@ -89,28 +89,13 @@ impl RowDesign {
                 return Err(StudyError::invalid(field, v, "a finite value > 0 mm"));
             }
         }
-        Material::StVenantKirchhoff {
-            youngs: self.youngs,
-            poisson: self.poisson,
-        }
-        .validate()?;
-        if !(self.density.is_finite() && (0.0..=1e-7).contains(&self.density)) {
-            return Err(StudyError::invalid(
-                "density",
-                self.density,
-                "0 <= density <= 1e-7 tonne/mm^3",
-            ));
-        }
-        if !(self.mesh_size.is_finite()
-            && self.mesh_size > 0.0
-            && self.mesh_size <= self.radius / 3.0)
-        {
-            return Err(StudyError::invalid(
-                "mesh-size",
-                self.mesh_size,
-                &format!("0 < size <= R/3 = {:.3} mm", self.radius / 3.0),
-            ));
-        }
+        crate::checks::sheet_fields(
+            self.youngs,
+            self.poisson,
+            self.density,
+            self.mesh_size,
+            self.radius,
+        )?;
         self.design().validate()?;
         Ok(())
     }
@@ -146,6 +131,7 @@ impl RowDesign {
             },
             density: self.density,
             mesh_size: self.mesh_size,
+            sheet_size_factor: 1.0,
             clamped_segments: vec![3],
             gravity: self.gravity.then_some([0.0, 0.0, -GRAVITY]),
         }
