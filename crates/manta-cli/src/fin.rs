@@ -63,6 +63,10 @@ pub struct FinArgs {
     /// Highest pressure (kPa) if not every dome has inverted before.
     #[arg(long, allow_hyphen_values = true)]
     max_pressure: Option<f64>,
+    /// Write the design as a printable solid (binary STL, mm; one closed shell of thickness
+    /// t per part: the sheet with its domes, each chamber) at --mesh-size and exit.
+    #[arg(long, value_name = "FILE.stl")]
+    stl: Option<PathBuf>,
     /// Write the design only (planform, domes) without solving.
     #[arg(long)]
     dry_run: bool,
@@ -221,6 +225,9 @@ fn print_design(d: &FinDesign) {
 /// Runs `manta fin`.
 pub fn run(args: &FinArgs) -> Result<i32> {
     let (design, opts) = args.apply()?;
+    if let Some(path) = &args.stl {
+        return crate::stl::export(&design.setup(), path, args.json);
+    }
     if args.dry_run {
         if args.json {
             println!("{}", serde_json::to_string_pretty(&design.domes())?);

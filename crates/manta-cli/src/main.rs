@@ -18,6 +18,7 @@ mod outdir;
 mod progress;
 mod row;
 mod solve;
+mod stl;
 mod verify;
 
 use clap::{Parser, Subcommand};

@@ -60,6 +60,10 @@ pub struct RowArgs {
     /// regulator: snapping domes jump).
     #[arg(long, value_enum)]
     control: Option<ControlArg>,
+    /// Write the design as a printable solid (binary STL, mm; one closed shell of thickness
+    /// t per part: the sheet with its domes, each chamber) at --mesh-size and exit.
+    #[arg(long, value_name = "FILE.stl")]
+    stl: Option<PathBuf>,
     /// Output directory.
     #[arg(long, default_value = "out/row")]
     out: PathBuf,
@@ -204,6 +208,9 @@ fn print_table(s: &RowSummary) {
 /// Runs `manta row`.
 pub fn run(args: &RowArgs) -> Result<i32> {
     let (design, opts) = args.apply()?;
+    if let Some(path) = &args.stl {
+        return crate::stl::export(&design.setup(), path, args.json);
+    }
     let dir = outdir::open(&args.out)?;
     let bar = spinner(args.quiet || args.json);
     bar.set_message(format!(

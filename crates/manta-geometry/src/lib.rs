@@ -37,6 +37,7 @@ mod cap;
 mod design;
 mod error;
 mod meshing;
+mod printable;
 mod sizing;
 mod solid_mesh;
 
@@ -44,5 +45,6 @@ pub use cap::Cap;
 pub use design::{ChamberSpec, DomeSpec, SheetDesign, PAPER_CELL, PAPER_THICKNESS};
 pub use error::DesignError;
 pub use meshing::{mesh_design, nodes_within, CavityMesh, DesignMesh};
+pub use printable::{enclosed_volume, open_edges, part_area, printable_shells, Shell};
 pub use sizing::{Sizing, GRADING};
 pub use solid_mesh::{extrude_shell, extrude_shell_along, tet_quality, SolidMesh, TetQuality};

@@ -76,7 +76,7 @@ fn orientation(x: [[f64; 3]; 4]) -> f64 {
 }
 
 /// Offset directions (unit) and miter factors of the mid-surface vertices.
-fn offset_directions(mesh: &TriMesh) -> Result<Vec<([f64; 3], f64)>, DesignError> {
+pub(crate) fn offset_directions(mesh: &TriMesh) -> Result<Vec<([f64; 3], f64)>, DesignError> {
     let nv = mesh.nodes.len();
     let mut sum = vec![[0.0; 3]; nv];
     let mut faces: Vec<Vec<([f64; 3], f64)>> = vec![Vec::new(); nv];

@@ -28,6 +28,7 @@ mod output_dir;
 mod plot;
 mod resume_dir;
 mod shorten;
+mod stl;
 mod table;
 mod vtk;
 
@@ -37,6 +38,7 @@ pub use lock::{lock_path, DirLock};
 pub use output_dir::{OutputDir, MARKER};
 pub use resume_dir::ResumableDir;
 pub use shorten::{shorten, shorten_quoted, ECHO_CHARS};
+pub use stl::write_stl;
 
 pub use plot::{
     write_map, write_plot, IsoLine, LinePlot, MapCell, MapPlot, Series, SeriesStyle, PALETTE,

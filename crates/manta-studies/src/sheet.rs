@@ -118,11 +118,40 @@ fn on_segment(p: [f64; 3], a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
     p[2].abs() <= tol && (-1e-9..=1.0 + 1e-9).contains(&s) && (p[0] - qx).hypot(p[1] - qy) <= tol
 }
 
+/// The conforming mesh of a setup's design: `mesh_size` on the domes, chambers and (times
+/// `sheet_size_factor`) the sheet, the rims refined in proportion.
+pub fn design_mesh(setup: &SheetSetup) -> Result<DesignMesh, StudyError> {
+    let design = &setup.design;
+    design.validate()?;
+    if !(setup.mesh_size.is_finite() && setup.mesh_size > 0.0) {
+        return Err(StudyError::invalid(
+            "mesh-size",
+            setup.mesh_size,
+            "a finite value > 0 mm",
+        ));
+    }
+    if !(setup.sheet_size_factor.is_finite() && (1.0..=10.0).contains(&setup.sheet_size_factor)) {
+        return Err(StudyError::invalid(
+            "sheet size factor",
+            setup.sheet_size_factor,
+            "1 <= factor <= 10",
+        ));
+    }
+    let default = Sizing::default_for(design);
+    let f = setup.mesh_size / default.dome;
+    let sizing = Sizing {
+        base: setup.mesh_size * setup.sheet_size_factor,
+        dome: setup.mesh_size,
+        rim: default.rim * f,
+        ..default
+    };
+    Ok(mesh_design(design, &sizing)?)
+}
+
 impl Sheet {
     /// Meshes the design and builds the model (all cavities vented).
     pub fn build(setup: SheetSetup) -> Result<Sheet, StudyError> {
         let design = &setup.design;
-        design.validate()?;
         let nseg = design.outline.len();
         if let Some(&bad) = setup.clamped_segments.iter().find(|&&s| s >= nseg) {
             return Err(StudyError::invalid(
@@ -131,30 +160,7 @@ impl Sheet {
                 &format!("an outline segment index below {nseg}"),
             ));
         }
-        if !(setup.mesh_size.is_finite() && setup.mesh_size > 0.0) {
-            return Err(StudyError::invalid(
-                "mesh-size",
-                setup.mesh_size,
-                "a finite value > 0 mm",
-            ));
-        }
-        let default = Sizing::default_for(design);
-        let f = setup.mesh_size / default.dome;
-        if !(setup.sheet_size_factor.is_finite() && (1.0..=10.0).contains(&setup.sheet_size_factor))
-        {
-            return Err(StudyError::invalid(
-                "sheet size factor",
-                setup.sheet_size_factor,
-                "1 <= factor <= 10",
-            ));
-        }
-        let sizing = Sizing {
-            base: setup.mesh_size * setup.sheet_size_factor,
-            dome: setup.mesh_size,
-            rim: default.rim * f,
-            ..default
-        };
-        let mesh = mesh_design(design, &sizing)?;
+        let mesh = design_mesh(&setup)?;
         let mut spec = ShellSpec::new(mesh.mesh.clone(), design.thickness, setup.material);
         spec.density = setup.density;
         spec.parts = Some(mesh.part.clone());
@@ -282,4 +288,14 @@ impl Sheet {
         }
         u
     }
+}
+
+/// The setup's design as a printable solid (see [`manta_geometry::printable_shells`]): one
+/// closed shell per part of its mesh.
+pub fn printable(setup: &SheetSetup) -> Result<Vec<manta_geometry::Shell>, StudyError> {
+    let mesh = design_mesh(setup)?;
+    Ok(manta_geometry::printable_shells(
+        &mesh,
+        setup.design.thickness,
+    )?)
 }
