@@ -8,7 +8,10 @@
 //! potential, `Π(u + s δ) ≤ Π(u) + c s r · δ` with `s` halved from 1; a full step lets the
 //! next iteration start from `μ / 4` (Newton's quadratic convergence returns near a minimum,
 //! where `K` is positive definite and `μ = 0`), a failed search multiplies `μ` by 4.
-//! Converged when `‖r_free‖ ≤ rtol · force_scale` and the unshifted `K` has no negative pivot.
+//! Converged when `‖r_free‖ ≤ rtol · force_scale` and the unshifted `K` has no negative pivot,
+//! or when the unshifted `K` has no negative pivot and its Newton step is shorter than
+//! `1e-10 ‖u‖` (the residual then sits at the floor set by cancelling internal forces, which a
+//! load as small as a soft sheet's self-weight puts above `rtol · force_scale`).
 //!
 //! Negative curvature: where the unshifted tangent factorises with negative pivots, the
 //! shifted step barely moves along the unstable modes (its component along one is
@@ -35,6 +38,10 @@ use manta_linalg::{inertia_low_rank_updated, solve_low_rank_updated, LdltSolver,
 use crate::error::SolveError;
 use crate::negative_curvature::{search_negative_curvature, IndefiniteTangent, ENERGY_ROUND_OFF};
 use crate::problem::{dot, free_norm, Problem};
+
+/// A Newton step at a positive definite tangent shorter than this times `‖u‖` is below the
+/// round-off of the state: the minimum is reached (see the module docs).
+const ROUND_OFF_STEP: f64 = 1e-10;
 
 /// Settings of [`minimize_energy`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -388,6 +395,29 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             solver.solve_in_place(&mut delta)?;
         } else {
             solve_low_rank_updated(&solver, &low_rank, &mut delta)?;
+        }
+        if shift == 0.0 && dot(&delta, &delta).sqrt() <= ROUND_OFF_STEP * dot(u, u).sqrt() {
+            // A minimum (positive definite unshifted tangent) whose Newton step is below the
+            // round-off of the state: the residual sits at its floor (a load far smaller than
+            // the internal forces, e.g. self-weight alone, puts that floor above rtol times
+            // the force scale).
+            let trial: Vec<f64> = u.iter().zip(&delta).map(|(a, b)| a + b).collect();
+            let mut rnorm = rnorm;
+            if let Some(e) = evaluate(problem, &trial, &mut trial_r) {
+                let trial_norm = free_norm(&trial_r, fixed.as_deref());
+                if trial_norm < rnorm {
+                    u.copy_from_slice(&trial);
+                    (energy, rnorm) = (e, trial_norm);
+                }
+            }
+            return Ok(MinimizeReport {
+                iterations: it,
+                factorizations,
+                energy,
+                residual_norm: rnorm,
+                max_relative_shift: max_mu,
+                negative_curvature_steps,
+            });
         }
         let step = armijo_step(u, &delta, &r, energy, opts, &mut trial_r, &mut |x, rx| {
             evaluate(problem, x, rx)

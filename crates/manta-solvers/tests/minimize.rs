@@ -295,3 +295,37 @@ fn from_far_away_it_descends_to_the_nearest_well() {
         );
     }
 }
+
+/// Two stiff springs pulling against each other, `Π = k/2 (x - 0.1)² + 3k/2 (x - 1.3)²`
+/// (`k = 1e10`): at the minimum `x = 1` their forces of `9e9` cancel, and no double near it
+/// gives a computed residual below `1.9e-6` (their round-off), above `rtol · force_scale =
+/// 1e-8`. The minimisation ends there, at the minimum, instead of spending its budget (before
+/// the round-off test it ran out of its 200 iterations).
+struct OpposedSprings;
+
+impl Toy for OpposedSprings {
+    fn n(&self) -> usize {
+        1
+    }
+    fn eval(&self, u: &[f64], _lambda: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
+        let (k, x) = (1e10, u[0]);
+        let e = 0.5 * k * (x - 0.1).powi(2) + 1.5 * k * (x - 1.3).powi(2);
+        Ok((vec![k * (x - 0.1) + 3.0 * k * (x - 1.3)], vec![0.0], e))
+    }
+    fn hessian(&self, _u: &[f64], _lambda: f64) -> Vec<Vec<f64>> {
+        vec![vec![4e10]]
+    }
+}
+
+#[test]
+fn a_minimum_at_the_round_off_floor_of_its_residual_is_reached() {
+    let mut p = Dense::new(OpposedSprings);
+    let mut u = vec![0.0];
+    let rep = minimize_energy(&mut p, &mut u, 0.0, &MinimizeOptions::default()).unwrap();
+    println!(
+        "x = {:.17}, residual {:.3e}, {} iterations",
+        u[0], rep.residual_norm, rep.iterations
+    );
+    assert!((u[0] - 1.0).abs() < 1e-12, "{}", u[0]);
+    assert!(rep.iterations <= 5, "{} iterations", rep.iterations);
+}

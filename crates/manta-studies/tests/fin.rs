@@ -105,3 +105,33 @@ fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Gravity (the fin horizontal, g along -z): the as-made fin is not its rest state; the empty
+/// subset is the sagged equilibrium, below the plane at P2 and lower at P2 than at P1 (the
+/// root is clamped), and stable.
+#[test]
+fn under_gravity_the_as_made_fin_sags() {
+    let d = FinDesign {
+        gravity: true,
+        ..narrow_fin()
+    };
+    let opts = FinOptions {
+        subsets: vec![vec![]],
+        ..FinOptions::default()
+    };
+    let r = run(&d, &opts, &mut |_, _| {}).unwrap();
+    let s = &r.states[0];
+    println!(
+        "gravity: P1 {:.4} P2 {:.4} tip {:.4} mm, {:.4e} mJ, stable {}, failures {:?}",
+        s.p1_mm, s.p2_mm, s.tip_mm, s.strain_energy_mj, s.stable, s.failures
+    );
+    assert!(s.stable && s.failures.is_empty());
+    assert!(
+        s.p2_mm < 0.0 && s.p2_mm < s.p1_mm,
+        "P1 {} P2 {}",
+        s.p1_mm,
+        s.p2_mm
+    );
+    assert!(s.strain_energy_mj > 0.0);
+    assert_eq!(s.inverted, vec![false, false]);
+}

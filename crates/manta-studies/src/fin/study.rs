@@ -4,11 +4,10 @@
 
 use std::time::Instant;
 
-use manta_solvers::{stability_certificate, StabilityOptions};
 use serde::Serialize;
 
 use super::design::{FinDesign, FinDome};
-use crate::protocols::{inflate_and_vent, InflationOptions};
+use crate::protocols::{inflate_and_vent, relax_to_stable, InflationOptions};
 use crate::sheet::Sheet;
 use crate::StudyError;
 
@@ -120,20 +119,13 @@ fn nearest_outline_node(sheet: &Sheet, p: [f64; 2]) -> usize {
         .expect("an outline")
 }
 
-/// The as-made fin, certified (the empty subset).
+/// The as-made fin at rest (the empty subset): the stable state at zero pressure nearest the
+/// as-made shape, by energy minimisation from it (under gravity the sheet sags; without, the
+/// as-made shape itself), certified.
 fn as_made(sheet: &mut Sheet) -> Result<(Vec<f64>, usize, bool), StudyError> {
     let u = vec![0.0; sheet.model.num_nodes() * 3];
-    let cert = stability_certificate(
-        &mut sheet.model,
-        &u,
-        0.0,
-        &StabilityOptions {
-            eigen_count: 0,
-            ..StabilityOptions::default()
-        },
-    )
-    .map_err(|e| StudyError::solve("as-made certificate", e.to_string()))?;
-    Ok((u, cert.negative, cert.stable))
+    let rest = relax_to_stable(sheet, &u, 0.0)?;
+    Ok((rest.u, rest.negative_pivots, rest.stable))
 }
 
 /// Runs one subset from the as-made fin.
