@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Result};
-use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinSummary};
+use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinState, FinSummary};
 use manta_studies::StudyError;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::outdir;
 
@@ -222,6 +222,78 @@ fn print_design(d: &FinDesign) {
     );
 }
 
+/// What a result directory holds a run of: a rerun with other values is refused.
+#[derive(Serialize, Deserialize, PartialEq)]
+struct RunKey {
+    design: FinDesign,
+    step_kpa: f64,
+    max_pressure_kpa: f64,
+}
+
+const RUN_FILE: &str = "fin_run.json";
+const SUBSETS_DIR: &str = "subsets";
+
+/// Refuses a directory holding a run of other parameters; records these otherwise.
+fn claim(dir: &Path, key: &RunKey) -> Result<()> {
+    let path = dir.join(RUN_FILE);
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        let same = serde_json::from_str::<RunKey>(&text).is_ok_and(|k| k == *key);
+        if !same {
+            bail!(
+                "--out {}: holds a fin run of other parameters ({RUN_FILE}); give another \
+                 --out or remove that directory",
+                dir.display()
+            );
+        }
+        return Ok(());
+    }
+    manta_output::write_json_pretty(&path, key)?;
+    Ok(())
+}
+
+fn subset_stem(state: &FinState) -> String {
+    if state.active_rows.is_empty() {
+        return "rows_none".into();
+    }
+    let rows: Vec<String> = state.active_rows.iter().map(|r| r.to_string()).collect();
+    format!("rows_{}", rows.join("_"))
+}
+
+/// Keeps a finished subset: its state (JSON) and displacements (little-endian f64).
+fn keep(dir: &Path, state: &FinState) -> Result<(), StudyError> {
+    let sub = dir.join(SUBSETS_DIR);
+    std::fs::create_dir_all(&sub)?;
+    let stem = subset_stem(state);
+    let bytes: Vec<u8> = state.u.iter().flat_map(|x| x.to_le_bytes()).collect();
+    manta_output::write_file_atomic(&sub.join(format!("{stem}.f64")), &bytes)?;
+    manta_output::write_json_pretty(&sub.join(format!("{stem}.json")), state)?;
+    Ok(())
+}
+
+/// The subsets finished by earlier runs in `dir` (unreadable ones are computed again).
+fn finished(dir: &Path) -> Vec<FinState> {
+    let Ok(entries) = std::fs::read_dir(dir.join(SUBSETS_DIR)) else {
+        return vec![];
+    };
+    let mut out: Vec<FinState> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter_map(|p| {
+            let mut state: FinState =
+                serde_json::from_str(&std::fs::read_to_string(&p).ok()?).ok()?;
+            let bytes = std::fs::read(p.with_extension("f64")).ok()?;
+            state.u = bytes
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                .collect();
+            Some(state)
+        })
+        .collect();
+    out.sort_by(|a, b| a.active_rows.cmp(&b.active_rows));
+    out
+}
+
 /// Runs `manta fin`.
 pub fn run(args: &FinArgs) -> Result<i32> {
     let (design, opts) = args.apply()?;
@@ -236,7 +308,16 @@ pub fn run(args: &FinArgs) -> Result<i32> {
         }
         return Ok(0);
     }
-    let dir = outdir::open(&args.out)?;
+    let dir = outdir::open_resumable(&args.out)?;
+    claim(
+        dir.path(),
+        &RunKey {
+            design: design.clone(),
+            step_kpa: opts.inflation.step_kpa,
+            max_pressure_kpa: opts.inflation.max_pressure_kpa,
+        },
+    )?;
+    let before = finished(dir.path());
     let total = if opts.subsets.is_empty() {
         1u64 << design.bistable_rows
     } else {
@@ -247,19 +328,26 @@ pub fn run(args: &FinArgs) -> Result<i32> {
         total,
         "{bar:30} {pos}/{len} activation subsets [{elapsed} elapsed, {eta} left]",
     );
-    let result = fin::run(&design, &opts, &mut |k, _| bar.set_position(k as u64));
+    let path = dir.path().to_path_buf();
+    let result = fin::run(&design, &opts, &before, &mut |state, done, _| {
+        bar.set_position(done as u64);
+        keep(&path, state)
+    });
     bar.finish_and_clear();
     let result = match result {
         Ok(r) => r,
-        Err(e @ StudyError::Invalid(_)) => return Err(outdir::abandon(dir, anyhow!("{e}"))),
+        Err(e @ StudyError::Invalid(_)) => return Err(anyhow!("{e}")),
         Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(outdir::finish(dir, 1));
+            eprintln!(
+                "error: {e} (finished subsets are kept in {}/{SUBSETS_DIR})",
+                path.display()
+            );
+            return Ok(1);
         }
     };
     if let Err(e) = write_fin(&result, dir.path()) {
         eprintln!("error: writing results: {e}");
-        return Ok(outdir::finish(dir, 1));
+        return Ok(1);
     }
     let summary = FinSummary::of(&result);
     if args.json {
@@ -268,7 +356,7 @@ pub fn run(args: &FinArgs) -> Result<i32> {
         print_table(&summary);
     }
     let failed = result.states.iter().any(|s| !s.failures.is_empty());
-    Ok(outdir::finish(dir, i32::from(failed)))
+    Ok(i32::from(failed))
 }
 
 #[cfg(test)]

@@ -30,7 +30,7 @@ fn the_narrow_fin_has_one_row_of_two_zones() {
 #[test]
 fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     let d = narrow_fin();
-    let r = run(&d, &FinOptions::default(), &mut |_, _| {}).unwrap();
+    let r = run(&d, &FinOptions::default(), &[], &mut |_, _, _| Ok(())).unwrap();
     for s in &r.states {
         println!(
             "rows {:?}: inversions {:?}, inverted {:?}, P1 {:.3} P2 {:.3} tip {:.3} mm, \
@@ -67,9 +67,10 @@ fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     assert_eq!(inverted, vec![0, 1]);
     assert!(active.stable, "{} negative pivots", active.negative_pivots);
     // the intended state is exactly the inverted row; the fin study says whether it held
-    // (at mesh 2.4, 2079 DOFs: both domes invert, at 74.9 and 85.3 kPa; after venting the
+    // (at mesh 2.4, 2076 DOFs: both domes invert, at 74.9 and 85.3 kPa; after venting the
     // root dome (h1 = 5.5) stays inverted and the outboard one (h2 = 6.5) snaps back, P1
-    // 12.9, P2 33.4, tip 37.3 mm, 46.2 mJ: not fully multistable)
+    // 19.8, P2 41.9, tip 35.0 mm, 44.9 mJ: not fully multistable. A cap mesh differing by
+    // three DOFs gave P1 12.9 and P2 33.4 mm: at 2.4 mm the targeted points are not converged)
     assert_eq!(
         active.as_intended,
         active.inverted == vec![true, true],
@@ -119,7 +120,7 @@ fn under_gravity_the_as_made_fin_sags() {
         subsets: vec![vec![]],
         ..FinOptions::default()
     };
-    let r = run(&d, &opts, &mut |_, _| {}).unwrap();
+    let r = run(&d, &opts, &[], &mut |_, _, _| Ok(())).unwrap();
     let s = &r.states[0];
     println!(
         "gravity: P1 {:.4} P2 {:.4} tip {:.4} mm, {:.4e} mJ, stable {}, failures {:?}",

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::design::{FinDesign, FinDome};
 use crate::protocols::{inflate_and_vent, relax_to_stable, InflationOptions};
@@ -20,7 +20,7 @@ pub struct FinOptions {
 }
 
 /// The stable state of one activation subset.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FinState {
     /// Active bistable rows, 1-based from the leading edge.
     pub active_rows: Vec<usize>,
@@ -178,11 +178,15 @@ fn run_subset(
     Ok(state)
 }
 
-/// Runs the fin study; `progress` hears of each subset as it starts (index, total).
+/// Runs the fin study. `finished` are states of earlier runs of the same design and options
+/// (a resumed run): their subsets are not computed again. `on_state` hears of every state
+/// as it is finished (computed or taken from `finished`) with the count done and the total,
+/// so that a caller can keep it before the next subset starts.
 pub fn run(
     design: &FinDesign,
     opts: &FinOptions,
-    progress: &mut dyn FnMut(usize, usize),
+    finished: &[FinState],
+    on_state: &mut dyn FnMut(&FinState, usize, usize) -> Result<(), StudyError>,
 ) -> Result<FinResult, StudyError> {
     let start = Instant::now();
     let before = manta_linalg::phases::snapshot();
@@ -212,18 +216,26 @@ pub fn run(
         nearest_outline_node(&sheet, design.tip_point()),
     ];
     let mut states = Vec::with_capacity(subsets.len());
+    let dofs = sheet.model.num_nodes() * 3;
     for (k, rows) in subsets.iter().enumerate() {
-        progress(k, subsets.len());
-        // a subset that fails is recorded with its reason; the others go on
-        let state = match run_subset(&mut sheet, &domes, rows, &opts.inflation, nodes) {
-            Ok(s) => s,
-            Err(e @ StudyError::Invalid(_)) => return Err(e),
-            Err(e) => {
-                let mut s = FinState::unsolved(rows, domes.len(), sheet.model.num_nodes() * 3);
-                s.failures.push(e.to_string());
-                s
-            }
+        let active: Vec<usize> = rows.iter().map(|r| r + 1).collect();
+        let kept = finished.iter().find(|s| {
+            s.active_rows == active && s.u.len() == dofs && s.inverted.len() == domes.len()
+        });
+        let state = match kept {
+            Some(s) => s.clone(),
+            // a subset that fails is recorded with its reason; the others go on
+            None => match run_subset(&mut sheet, &domes, rows, &opts.inflation, nodes) {
+                Ok(s) => s,
+                Err(e @ StudyError::Invalid(_)) => return Err(e),
+                Err(e) => {
+                    let mut s = FinState::unsolved(rows, domes.len(), dofs);
+                    s.failures.push(e.to_string());
+                    s
+                }
+            },
         };
+        on_state(&state, k + 1, subsets.len())?;
         states.push(state);
     }
     let all: Vec<usize> = (0..design.bistable_rows).collect();
