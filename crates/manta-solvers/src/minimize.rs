@@ -168,6 +168,25 @@ where
     None
 }
 
+/// Moves `u` by the full step `delta` if that lowers the free residual norm, updating the
+/// energy and the norm (a last Newton step at a minimum, kept only where it helps).
+fn take_if_lower(
+    u: &mut [f64],
+    delta: &[f64],
+    (energy, rnorm): (&mut f64, &mut f64),
+    fixed: Option<&[bool]>,
+    mut evaluate: impl FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
+) {
+    let trial: Vec<f64> = u.iter().zip(delta).map(|(a, b)| a + b).collect();
+    if let Some((e, r)) = evaluate(&trial) {
+        let norm = free_norm(&r, fixed);
+        if norm < *rnorm {
+            u.copy_from_slice(&trial);
+            (*energy, *rnorm) = (e, norm);
+        }
+    }
+}
+
 /// Minimises `Π(·, λ)` from `u` (overwritten with the minimum on success).
 ///
 /// # Errors
@@ -354,15 +373,13 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 };
                 let mut rnorm = rnorm;
                 if solved.is_ok() {
-                    let trial: Vec<f64> = u.iter().zip(&delta).map(|(a, b)| a + b).collect();
-                    if let Some(e) = evaluate(problem, &trial, &mut trial_r) {
-                        let trial_norm = free_norm(&trial_r, fixed.as_deref());
-                        if trial_norm < rnorm {
-                            u.copy_from_slice(&trial);
-                            std::mem::swap(&mut r, &mut trial_r);
-                            (energy, rnorm) = (e, trial_norm);
-                        }
-                    }
+                    take_if_lower(
+                        u,
+                        &delta,
+                        (&mut energy, &mut rnorm),
+                        fixed.as_deref(),
+                        |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
+                    );
                 }
                 return Ok(MinimizeReport {
                     iterations: it,
@@ -401,15 +418,14 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             // round-off of the state: the residual sits at its floor (a load far smaller than
             // the internal forces, e.g. self-weight alone, puts that floor above rtol times
             // the force scale).
-            let trial: Vec<f64> = u.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let mut rnorm = rnorm;
-            if let Some(e) = evaluate(problem, &trial, &mut trial_r) {
-                let trial_norm = free_norm(&trial_r, fixed.as_deref());
-                if trial_norm < rnorm {
-                    u.copy_from_slice(&trial);
-                    (energy, rnorm) = (e, trial_norm);
-                }
-            }
+            take_if_lower(
+                u,
+                &delta,
+                (&mut energy, &mut rnorm),
+                fixed.as_deref(),
+                |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
+            );
             return Ok(MinimizeReport {
                 iterations: it,
                 factorizations,
