@@ -1,4 +1,4 @@
-//! The fin study on a narrow two-dome fin with a slanted trailing edge (coarse mesh): its grid,
+//! The fin study on a narrow two-dome fin with a slanted trailing edge (mesh 1.6): its grid,
 //! the as-made state and the one-row activation through the physical path (inflate, hold,
 //! vent), and the criterion of the all-active state computed from its P1 and P2.
 
@@ -10,7 +10,7 @@ fn narrow_fin() -> FinDesign {
         cell: 22.0,
         rows: 1,
         bistable_rows: 1,
-        mesh_size: 2.4,
+        mesh_size: 1.6,
         ..FinDesign::default()
     }
 }
@@ -66,18 +66,14 @@ fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     inverted.sort_unstable();
     assert_eq!(inverted, vec![0, 1]);
     assert!(active.stable, "{} negative pivots", active.negative_pivots);
-    // the intended state is exactly the inverted row; the fin study says whether it held
-    // (at mesh 2.4, 2076 DOFs: both domes invert, at 74.9 and 85.3 kPa; after venting the
-    // root dome (h1 = 5.5) stays inverted and the outboard one (h2 = 6.5) snaps back, P1
-    // 19.8, P2 41.9, tip 35.0 mm, 44.9 mJ: not fully multistable. A cap mesh differing by
-    // three DOFs gave P1 12.9 and P2 33.4 mm: at 2.4 mm the targeted points are not converged)
-    assert_eq!(
-        active.as_intended,
-        active.inverted == vec![true, true],
-        "{:?}",
-        active.inverted
-    );
-    assert_eq!(r.fully_multistable, active.as_intended);
+    // both domes stay inverted after venting: the intended state, fully multistable (mesh
+    // 1.6, 4314 DOFs: inversions at 70.8 and 85.1 kPa; P1 9.88, P2 26.20, tip 28.58 mm,
+    // 78.6 mJ; at mesh 1.2, 8019 DOFs: 67.2 and 83.3 kPa, P1 10.14, P2 29.08, tip 29.60 mm,
+    // 73.8 mJ. At mesh 2.4 the outboard dome snapped back instead: too coarse for the state)
+    assert_eq!(active.inverted, vec![true, true]);
+    assert!(active.as_intended && r.fully_multistable);
+    assert!((8.0..12.0).contains(&active.p1_mm), "{}", active.p1_mm);
+    assert!((22.0..32.0).contains(&active.p2_mm), "{}", active.p2_mm);
     assert!(active.strain_energy_mj > 0.0);
     // an inverted dome bends its sheet: the tip moves out of the plane
     assert!(active.tip_mm.abs() > 1.0, "{}", active.tip_mm);

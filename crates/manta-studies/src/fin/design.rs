@@ -49,7 +49,8 @@ pub struct FinDesign {
     pub youngs: f64,
     pub poisson: f64,
     pub density: f64,
-    /// Element size on the domes and at the rims (mm).
+    /// Element size on the domes and at the rims (mm). Default 1.6: at 2.4 a two-dome fin
+    /// vented to another state (its outboard dome snapped back) than at 1.6 and 1.2.
     pub mesh_size: f64,
     /// Element size on the sheet far from the domes, as a multiple of `mesh_size`.
     pub sheet_size_factor: f64,
@@ -83,7 +84,7 @@ impl Default for FinDesign {
             youngs: 26.0,
             poisson: 0.45,
             density: 1.2e-9,
-            mesh_size: 2.4,
+            mesh_size: 1.6,
             sheet_size_factor: 1.0,
             gravity: false,
             body_width: 80.0,
