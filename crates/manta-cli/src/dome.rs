@@ -64,6 +64,13 @@ pub(crate) fn with_default(text: &str, default: impl std::fmt::Display) -> Strin
     format!("{text} [default: {default}]")
 }
 
+/// Overrides `slot` with a flag's value when the flag was given.
+pub(crate) fn set<T>(slot: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *slot = v;
+    }
+}
+
 /// The name a value enum's `value` has on the command line.
 pub(crate) fn value_name(value: impl clap::ValueEnum) -> String {
     value
@@ -126,11 +133,6 @@ impl DomeFlags {
 
     /// `base` with every given flag applied.
     pub(crate) fn apply(&self, mut base: DomeCell) -> DomeCell {
-        let set = |dst: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *dst = v;
-            }
-        };
         set(&mut base.height, self.height);
         set(&mut base.thickness, self.thickness);
         set(&mut base.radius, self.radius);

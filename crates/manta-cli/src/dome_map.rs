@@ -15,7 +15,7 @@ use manta_studies::dome::map::{parse_values, run_map, MapResult, MapSpec, DEFAUL
 use manta_studies::dome::DomeCell;
 use manta_studies::StudyError;
 
-use crate::dome::with_default;
+use crate::dome::{set, with_default};
 use serde::Serialize;
 
 /// Default output directory.
@@ -129,11 +129,6 @@ pub fn run(args: &MapArgs) -> Result<i32> {
         spec.cell = c;
         spec.base.cell = c;
     }
-    let set = |dst: &mut f64, v: Option<f64>| {
-        if let Some(v) = v {
-            *dst = v;
-        }
-    };
     set(&mut spec.base.mesh_size, args.mesh_size);
     set(&mut spec.base.poisson, args.poisson);
     set(&mut spec.base.youngs, args.youngs);

@@ -8,6 +8,7 @@ use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinState, FinSu
 use manta_studies::StudyError;
 use serde::{Deserialize, Serialize};
 
+use crate::dome::set;
 use crate::outdir;
 
 /// Flags of `manta fin`.
@@ -110,11 +111,6 @@ impl FinArgs {
             Some(path) => read_scenario(path)?,
             None => FinDesign::default(),
         };
-        let set = |slot: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *slot = v;
-            }
-        };
         set(&mut d.cell, self.uc);
         set(&mut d.h1, self.h1);
         set(&mut d.h2_offset, self.h2_offset);
@@ -123,12 +119,8 @@ impl FinArgs {
         set(&mut d.root_chord, self.root_chord);
         set(&mut d.span, self.span);
         set(&mut d.mesh_size, self.mesh_size);
-        if let Some(r) = self.rows {
-            d.rows = r;
-        }
-        if let Some(r) = self.bistable_rows {
-            d.bistable_rows = r;
-        }
+        set(&mut d.rows, self.rows);
+        set(&mut d.bistable_rows, self.bistable_rows);
         d.gravity |= self.gravity;
         let mut o = FinOptions::default();
         set(&mut o.inflation.step_kpa, self.pressure_step);

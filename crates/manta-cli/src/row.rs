@@ -9,6 +9,7 @@ use manta_studies::row::{self, write_row, RowDesign, RowOptions, RowSummary};
 use manta_studies::StudyError;
 use serde::Deserialize;
 
+use crate::dome::set;
 use crate::outdir;
 use crate::progress::spinner;
 
@@ -116,11 +117,6 @@ impl RowArgs {
         if let Some(i) = &self.inlets {
             d.inlets = i.clone();
         }
-        let set = |slot: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *slot = v;
-            }
-        };
         set(&mut d.cell, self.cell);
         set(&mut d.thickness, self.thickness);
         set(&mut d.radius, self.radius);

@@ -360,36 +360,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             fixed: fixed.as_deref(),
             negative_pivots,
         };
-        if rnorm <= tol {
-            if shift == 0.0 {
-                // The unshifted tangent is factorised here anyway: one Newton step more polishes
-                // a minimum reached by the linearly converging reused steps (kept if it lowers
-                // the residual).
-                let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
-                let solved = if low_rank.is_empty() {
-                    solver.solve_in_place(&mut delta)
-                } else {
-                    solve_low_rank_updated(&solver, &low_rank, &mut delta)
-                };
-                let mut rnorm = rnorm;
-                if solved.is_ok() {
-                    take_if_lower(
-                        u,
-                        &delta,
-                        (&mut energy, &mut rnorm),
-                        fixed.as_deref(),
-                        |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
-                    );
-                }
-                return Ok(MinimizeReport {
-                    iterations: it,
-                    factorizations,
-                    energy,
-                    residual_norm: rnorm,
-                    max_relative_shift: max_mu,
-                    negative_curvature_steps,
-                });
-            }
+        if rnorm <= tol && shift > 0.0 {
             // An equilibrium with negative pivots: a saddle, left along its unstable mode.
             if negative_curvature
                 && escape(&tangent, u, &mut energy, &mut r, 0.0, &mut |x, rx| {
@@ -408,24 +379,30 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             ));
         }
         let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
-        if low_rank.is_empty() {
-            solver.solve_in_place(&mut delta)?;
+        let solved = if low_rank.is_empty() {
+            solver.solve_in_place(&mut delta)
         } else {
-            solve_low_rank_updated(&solver, &low_rank, &mut delta)?;
-        }
-        if shift == 0.0 && dot(&delta, &delta).sqrt() <= ROUND_OFF_STEP * dot(u, u).sqrt() {
-            // A minimum (positive definite unshifted tangent) whose Newton step is below the
-            // round-off of the state: the residual sits at its floor (a load far smaller than
-            // the internal forces, e.g. self-weight alone, puts that floor above rtol times
-            // the force scale).
+            solve_low_rank_updated(&solver, &low_rank, &mut delta)
+        };
+        // A minimum: the unshifted tangent is positive definite and either the residual is
+        // within the tolerance, or the Newton step is below the round-off of the state (the
+        // residual at its floor: a load far smaller than the internal forces, e.g.
+        // self-weight alone, puts that floor above rtol times the force scale). The Newton
+        // step then polishes a minimum reached by the linearly converging reused steps (kept
+        // if it lowers the residual).
+        let below_round_off =
+            solved.is_ok() && dot(&delta, &delta).sqrt() <= ROUND_OFF_STEP * dot(u, u).sqrt();
+        if shift == 0.0 && (rnorm <= tol || below_round_off) {
             let mut rnorm = rnorm;
-            take_if_lower(
-                u,
-                &delta,
-                (&mut energy, &mut rnorm),
-                fixed.as_deref(),
-                |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
-            );
+            if solved.is_ok() {
+                take_if_lower(
+                    u,
+                    &delta,
+                    (&mut energy, &mut rnorm),
+                    fixed.as_deref(),
+                    |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
+                );
+            }
             return Ok(MinimizeReport {
                 iterations: it,
                 factorizations,
@@ -435,6 +412,7 @@ pub fn minimize_energy<P: Problem + ?Sized>(
                 negative_curvature_steps,
             });
         }
+        solved?;
         let step = armijo_step(u, &delta, &r, energy, opts, &mut trial_r, &mut |x, rx| {
             evaluate(problem, x, rx)
         });

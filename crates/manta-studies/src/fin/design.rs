@@ -1,10 +1,11 @@
 //! The fin design: outline, dome rows and zones, targeted points, material and mesh.
 
 use manta_geometry::{ChamberSpec, DomeSpec, SheetDesign};
+use manta_mesh::polygon::signed_area;
 use manta_model::Material;
 use serde::{Deserialize, Serialize};
 
-use super::planform::{chord_at, default_outline, leading_edge_over, signed_area, square_inside};
+use super::planform::{chord_at, default_outline, leading_edge_over, square_inside};
 use crate::checks::positive;
 use crate::sheet::SheetSetup;
 use crate::StudyError;

@@ -8,6 +8,8 @@
 //! edge): `(0, 0)`, `(c, 0)`, `(0.90c, 0.35s)`, `(0.80c, 0.70s)`, `(0.72c, 0.95s)`,
 //! `(0.62c, s)` (the tip), `(0.30c, 0.97s)`, `(0.18c, 0.80s)`, `(0.06c, 0.45s)`.
 
+use manta_mesh::polygon::point_in_polygon;
+
 /// The default half-manta outline for root chord `c` and span `s` (mm).
 pub fn default_outline(c: f64, s: f64) -> Vec<[f64; 2]> {
     vec![
@@ -21,21 +23,6 @@ pub fn default_outline(c: f64, s: f64) -> Vec<[f64; 2]> {
         [0.18 * c, 0.80 * s],
         [0.06 * c, 0.45 * s],
     ]
-}
-
-/// Even-odd test of a point against a polygon.
-pub fn inside(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
-    let mut c = false;
-    for (i, &a) in poly.iter().enumerate() {
-        let b = poly[(i + 1) % poly.len()];
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if x > p[0] {
-                c = !c;
-            }
-        }
-    }
-    c
 }
 
 /// Chordwise extent `(leading edge, trailing edge)` of the outline at span `y`: the smallest
@@ -67,7 +54,7 @@ pub fn square_inside(x0: f64, y0: f64, a: f64, poly: &[[f64; 2]]) -> bool {
     let edges_in = samples.iter().all(|&s| {
         samples
             .iter()
-            .all(|&t| inside([x0 + s * a, y0 + t * a], poly))
+            .all(|&t| point_in_polygon([x0 + s * a, y0 + t * a], poly))
     });
     let vertex_in = poly
         .iter()
@@ -85,21 +72,10 @@ pub fn leading_edge_over(y0: f64, y1: f64, poly: &[[f64; 2]]) -> Option<f64> {
         .reduce(f64::max)
 }
 
-/// Area of the polygon (shoelace; positive when counter-clockwise).
-pub fn signed_area(poly: &[[f64; 2]]) -> f64 {
-    0.5 * poly
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            let b = poly[(i + 1) % poly.len()];
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use manta_mesh::polygon::signed_area;
 
     #[test]
     fn the_default_outline_is_counter_clockwise_with_the_tip_at_the_span() {
