@@ -9,7 +9,7 @@ use manta_linalg::{eigenvalues_near_zero, eigenvalues_near_zero_of, EigenEstimat
 
 use crate::problem::{dot, Tangent};
 
-fn apply_full(t: &Tangent, x: &[f64], y: &mut [f64]) {
+pub(crate) fn apply_full(t: &Tangent, x: &[f64], y: &mut [f64]) {
     t.matrix.mul_vec(x, y);
     for term in &t.low_rank {
         let s = term.coefficient * dot(&term.vector, x);

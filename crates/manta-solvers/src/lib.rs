@@ -18,6 +18,8 @@ pub mod constraint;
 pub mod critical;
 mod eigen;
 pub mod error;
+pub mod fold;
+mod lbfgs;
 pub mod line_search;
 pub mod linear;
 pub mod minimize;
@@ -34,6 +36,7 @@ pub use constraint::{
 };
 pub use critical::{CriticalKind, CriticalPoint, Detection};
 pub use error::{ProblemError, SolveError};
+pub use fold::FoldAnticipation;
 pub use line_search::LineSearchOptions;
 pub use linear::linear_response;
 pub use minimize::{minimize_energy, MinimizeOptions, MinimizeReport};

@@ -23,11 +23,17 @@
 //! first, and the error is reported only if it finds no fall. Where the tangent is positive
 //! definite the iterates are those of the plain iteration.
 //!
-//! Reuse: after an iteration that took a full step, the next ones take `δ = −(K + μD)⁻¹ r`
-//! with that same factorisation (of an earlier iterate; still positive definite, so still a
+//! Reuse: after an iteration that took a full step, the next ones take `δ = −M⁻¹ r` with that
+//! same factorisation `M = K + μD` (of an earlier iterate; still positive definite, so still a
 //! descent direction) while each of them takes a full step and shrinks `‖r_free‖` by
-//! `reuse_rate`; otherwise the next iteration assembles and shifts afresh. Convergence is
-//! only ever declared after a fresh factorisation of the unshifted tangent.
+//! `reuse_rate`; otherwise the next iteration assembles and shifts afresh. Where `M` is the
+//! unshifted tangent (`μ = 0`: the basin of the minimum) `M⁻¹` is corrected by limited-memory
+//! BFGS with the steps since it was factorised ([`crate::lbfgs`]; still positive definite),
+//! and the reuse goes on while each step is a full one, at most `max_reuse` in a row: a reused
+//! step costs a residual and a solve where a fresh one costs a tangent and a factorisation.
+//! A shifted `M` keeps the plain reuse: its damped steps, corrected, crawl along snap-through
+//! valleys (the h = 6.5 dome at mesh 0.4: 464 instead of 154 iterations for one jump).
+//! Convergence is only ever declared after a fresh factorisation of the unshifted tangent.
 //!
 //! This is the jump of a displacement-controlled test (or a quasi-static release) to the next
 //! stable state: Newton at fixed `λ` from a state past a limit point either diverges or lands
@@ -36,6 +42,7 @@
 use manta_linalg::{inertia_low_rank_updated, solve_low_rank_updated, LdltSolver, SymmetricMatrix};
 
 use crate::error::SolveError;
+use crate::lbfgs::Lbfgs;
 use crate::negative_curvature::{search_negative_curvature, IndefiniteTangent, ENERGY_ROUND_OFF};
 use crate::problem::{dot, free_norm, Problem};
 
@@ -64,6 +71,15 @@ pub struct MinimizeOptions {
     /// a full step and shrinks the residual by this factor (default 0.5; 0: a fresh tangent
     /// and shift ladder at every iteration).
     pub reuse_rate: f64,
+    /// Pairs of the limited-memory BFGS correction of reused factorisations (default 8; see
+    /// [`crate::lbfgs`]). With pairs a reused factorisation is kept while its corrected steps
+    /// are full steps, at most `max_reuse` in a row, whether or not the residual contracts
+    /// (along a snap-through valley the potential falls while the residual grows); 0 keeps
+    /// the plain reuse above.
+    pub memory: usize,
+    /// Most reused (corrected) steps in a row before a fresh tangent (default 8; with
+    /// `memory` > 0 only).
+    pub max_reuse: usize,
 }
 
 impl Default for MinimizeOptions {
@@ -76,6 +92,8 @@ impl Default for MinimizeOptions {
             max_backtracks: 8,
             negative_curvature: true,
             reuse_rate: 0.5,
+            memory: 8,
+            max_reuse: 8,
         }
     }
 }
@@ -187,6 +205,22 @@ fn take_if_lower(
     }
 }
 
+/// Moves `u` by `s δ` to the trial state whose residual is `trial_r` (swapped into `r`);
+/// returns the step and the change of the residual over it (an L-BFGS pair).
+fn advance(
+    u: &mut [f64],
+    delta: &[f64],
+    s: f64,
+    r: &mut Vec<f64>,
+    trial_r: &mut Vec<f64>,
+) -> (Vec<f64>, Vec<f64>) {
+    let step: Vec<f64> = delta.iter().map(|d| s * d).collect();
+    u.iter_mut().zip(&step).for_each(|(a, b)| *a += b);
+    let change: Vec<f64> = trial_r.iter().zip(r.iter()).map(|(a, b)| a - b).collect();
+    std::mem::swap(r, trial_r);
+    (step, change)
+}
+
 /// Minimises `Π(·, λ)` from `u` (overwritten with the minimum on success).
 ///
 /// # Errors
@@ -251,6 +285,11 @@ pub fn minimize_energy<P: Problem + ?Sized>(
     // `solver` holds the positive definite shifted tangent of an earlier iterate that took a
     // full step: its steps are descent directions, reused while they keep contracting.
     let mut held = false;
+    let mut pairs = Lbfgs::new(opts.memory);
+    let mut reused_in_a_row = 0;
+    // Whether the held factorisation is of the unshifted tangent (then its steps are corrected
+    // by the pairs; a shifted one damps them and keeps the plain reuse).
+    let mut held_unshifted = false;
     for it in 0..opts.max_iter {
         let rnorm = free_norm(&r, fixed.as_deref());
         log::trace!(
@@ -258,27 +297,36 @@ pub fn minimize_energy<P: Problem + ?Sized>(
              shift {mu:.3e}, factorisations {factorizations}"
         );
         if held && rnorm > tol {
-            let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
-            if low_rank.is_empty() {
-                solver.solve_in_place(&mut delta)?;
-            } else {
-                solve_low_rank_updated(&solver, &low_rank, &mut delta)?;
-            }
+            let delta = pairs.direction(&r, |x| {
+                if low_rank.is_empty() {
+                    solver.solve_in_place(x)
+                } else {
+                    solve_low_rank_updated(&solver, &low_rank, x)
+                }
+            })?;
             let step = armijo_step(u, &delta, &r, energy, opts, &mut trial_r, &mut |x, rx| {
                 evaluate(problem, x, rx)
             });
             held = false;
             if let Some((s, e)) = step {
                 let contracted = free_norm(&trial_r, fixed.as_deref()) <= opts.reuse_rate * rnorm;
-                for (a, b) in u.iter_mut().zip(&delta) {
-                    *a += s * b;
-                }
-                std::mem::swap(&mut r, &mut trial_r);
+                // at the round-off floor of the potential only a fresh tangent can end
+                let fell = energy - e > ENERGY_ROUND_OFF * energy.abs().max(1e-300);
+                let taken = advance(u, &delta, s, &mut r, &mut trial_r);
                 energy = e;
-                held = s == 1.0 && contracted;
+                reused_in_a_row += 1;
+                held = s == 1.0
+                    && if opts.memory > 0 && held_unshifted {
+                        pairs.push(taken.0, taken.1);
+                        fell && reused_in_a_row < opts.max_reuse
+                    } else {
+                        contracted
+                    };
             }
             continue;
         }
+        pairs.clear();
+        reused_in_a_row = 0;
         k.values.iter_mut().for_each(|v| *v = 0.0);
         low_rank.clear();
         problem
@@ -419,16 +467,17 @@ pub fn minimize_energy<P: Problem + ?Sized>(
         let accepted = step.is_some();
         let s = match step {
             Some((s, e)) => {
-                for (a, b) in u.iter_mut().zip(&delta) {
-                    *a += s * b;
+                let taken = advance(u, &delta, s, &mut r, &mut trial_r);
+                if shift == 0.0 {
+                    pairs.push(taken.0, taken.1);
                 }
-                std::mem::swap(&mut r, &mut trial_r);
                 energy = e;
                 s
             }
             None => 0.5f64.powi(opts.max_backtracks as i32 + 1),
         };
         held = accepted && s == 1.0 && opts.reuse_rate > 0.0;
+        held_unshifted = shift == 0.0;
         let step_length = s * dot(&delta, &delta).sqrt();
         if negative_curvature
             && escape(

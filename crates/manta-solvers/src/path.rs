@@ -20,6 +20,11 @@
 //!   load, displacement and custom control it is a multiple in `[2^-max_cuts, g]` of the
 //!   nominal step, `g = max_step_growth` (default 1: the nominal step is never exceeded). Load and displacement steps are signed
 //!   as given; `initial_direction` only orients the first arc-length step.
+//! * **Folds** (option `anticipate_folds`, load control): at every converged point the
+//!   smallest tangent eigenvalue and its rate along the path predict where the branch ends
+//!   ([`crate::fold`]); a step that would pass that fold is shortened towards it, and within
+//!   the resolution one step just past it, with a small Newton budget, decides: if it fails
+//!   the trace ends there without cuts.
 //! * **Stability**: the negative pivot count of the full tangent (with low-rank terms) is
 //!   recorded at every converged point; a change between consecutive points of the same branch
 //!   is a critical point, located and classified by [`crate::critical`].
@@ -53,6 +58,7 @@ use crate::constraint::{DofControl, HyperplaneConstraint, LoadControl, StepConst
 use crate::critical::{analyze_critical, CriticalKind, CriticalPoint, Detection};
 use crate::eigen::full_tangent_eigen;
 use crate::error::{linalg_text, SolveError};
+use crate::fold::{plan, FoldAnticipation, FoldPlan, FoldWatch};
 use crate::newton::{newton_core, NewtonOptions, NewtonOutcome};
 use crate::problem::{dot, norm, Problem, Tangent};
 
@@ -152,6 +158,9 @@ pub struct PathOptions {
     /// Largest step of load, displacement and custom control as a multiple of the nominal
     /// step (default 1: the nominal step is never exceeded).
     pub max_step_growth: f64,
+    /// Under load control, predict where the branch ends from the smallest tangent eigenvalue
+    /// and approach it instead of cutting failed steps (see [`crate::fold`]; default off).
+    pub anticipate_folds: Option<FoldAnticipation>,
 }
 
 impl Default for PathOptions {
@@ -178,6 +187,7 @@ impl Default for PathOptions {
             compute_min_eigen: false,
             check_jumps: true,
             max_step_growth: 1.0,
+            anticipate_folds: None,
         }
     }
 }
@@ -451,6 +461,27 @@ pub(crate) fn constrained_step<P: Problem + ?Sized>(
     Ok((o, up))
 }
 
+/// The fold plan of the next step (load control with fold anticipation only).
+fn planned_step<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &Tangent,
+    control: &PathControl<'_, P>,
+    opts: &PathOptions,
+    folds: &FoldWatch,
+    last: &State,
+    h: f64,
+) -> FoldPlan {
+    match (control, &opts.anticipate_folds) {
+        (PathControl::Load { step: dl }, Some(settings)) => {
+            let target = (last.lambda + h * dl).clamp(opts.lambda_min, opts.lambda_max);
+            let point = (last.u.as_slice(), last.lambda, last.q.as_slice());
+            let fold = folds.fold_ahead(problem, tangent, point, target);
+            plan(settings, last.lambda, target, *dl, fold)
+        }
+        _ => FoldPlan::Regular,
+    }
+}
+
 fn increment(a: &State, b: &State) -> (Vec<f64>, f64) {
     (
         b.u.iter().zip(&a.u).map(|(x, y)| x - y).collect(),
@@ -552,6 +583,14 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         branch,
     };
     res.points.push(p0);
+    let mut folds = FoldWatch::default();
+    let watch_folds = |folds: &mut FoldWatch, tangent: &Tangent, state: &State| {
+        if let Some(settings) = &opts.anticipate_folds {
+            let definite = state.negative == Some(0);
+            folds.observe(tangent, definite, fixed.as_deref(), settings.iterations);
+        }
+    };
+    watch_folds(&mut folds, &tangent, &last);
     if observer(&res.points[0]) == StepDecision::Stop {
         res.termination = Termination::ObserverStopped;
         return res;
@@ -582,6 +621,22 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         // ---- one step with cuts
         let mut cuts = 0usize;
         let mut size_used;
+        let regular_h = h;
+        let fold_plan = planned_step(problem, &tangent, &control, opts, &folds, &last, h);
+        let mut step_newton = newton;
+        match fold_plan {
+            FoldPlan::Regular => {}
+            FoldPlan::Approach(target) | FoldPlan::Decide(target) => {
+                if let PathControl::Load { step: dl } = &control {
+                    h = (target - last.lambda) / *dl;
+                }
+                if let (FoldPlan::Decide(_), Some(s)) = (fold_plan, &opts.anticipate_folds) {
+                    step_newton.max_factorizations =
+                        newton.max_factorizations.min(s.decide_factorizations);
+                }
+            }
+        }
+        let newton = step_newton;
         let outcome = loop {
             size_used = h;
             let attempt = match &mut control {
@@ -656,7 +711,14 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
                     if let SolveError::NotConverged { iteration, .. } = &e {
                         res.total_iterations += iteration;
                     }
-                    if cuts >= opts.max_cuts || h <= h_min * (1.0 + 1e-12) {
+                    let decided = matches!(fold_plan, FoldPlan::Decide(_));
+                    if decided || cuts >= opts.max_cuts || h <= h_min * (1.0 + 1e-12) {
+                        if decided {
+                            log::debug!(
+                                "path: the branch ends at the fold predicted near λ = {:.6e}",
+                                last.lambda
+                            );
+                        }
                         break Err(e);
                     }
                     cuts += 1;
@@ -700,7 +762,11 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
             branch,
         };
         res.points.push(point);
+        watch_folds(&mut folds, &tangent, &new);
         let idx = res.points.len() - 1;
+        if fold_plan != FoldPlan::Regular {
+            h = regular_h;
+        }
         // adapt the step size
         if opts.adaptive {
             let f = (opts.desired_iterations.max(1) as f64 / new.effort.max(1) as f64)

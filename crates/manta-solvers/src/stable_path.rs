@@ -5,7 +5,9 @@
 //! Composition of the path strategies of this crate:
 //!
 //! * **Load steps** ([`crate::trace_path`] with load control, nominal step `step`, cut on
-//!   failure) follow the branch while it is stable.
+//!   failure) follow the branch while it is stable; where the smallest tangent eigenvalue
+//!   says the branch ends within a step, they approach that fold instead
+//!   ([`crate::fold`]).
 //! * **Leaving an unstable state**: a step that lands on an equilibrium with negative pivots
 //!   (the symmetric branch past a bifurcation) is left as a test machine leaves it: the state
 //!   is pushed along the unit eigenvector of its most negative tangent eigenvalue (sign fixed
@@ -24,6 +26,7 @@
 //! found and says where and why it stopped ([`StablePathEnd::Stuck`]).
 
 use crate::error::SolveError;
+use crate::fold::FoldAnticipation;
 use crate::linear::linear_response;
 use crate::minimize::{minimize_energy, MinimizeOptions};
 use crate::newton::NewtonOptions;
@@ -63,6 +66,9 @@ pub struct StablePathOptions {
     pub newton: NewtonOptions,
     /// Halvings of a failing load step before the branch counts as ended.
     pub max_cuts: usize,
+    /// Predict the end of a branch from the smallest tangent eigenvalue and approach it,
+    /// instead of finding it by failed, halved load steps (see [`crate::fold`]).
+    pub folds: Option<FoldAnticipation>,
     /// Snap-back tracing; `None` jumps at once where the branch ends.
     pub snap_back: Option<SnapBackTracing>,
     /// Energy minimisation of the jumps.
@@ -73,9 +79,12 @@ pub struct StablePathOptions {
 
 impl StablePathOptions {
     /// Load steps of `step` from the start to `end`, the other settings at their defaults:
-    /// a load step with more than 12 corrections or 4 fresh tangents counts as failed and is
-    /// cut at most 3 times (each failed attempt costs its whole budget, and such a step is near
-    /// a limit of the load; converged steps of the dome cells need at most 3), corrections
+    /// the end of a branch is anticipated from the smallest tangent eigenvalue
+    /// ([`FoldAnticipation::default`]: steps shortened towards the predicted fold, one
+    /// deciding step past it with 2 fresh tangents); a load step with more than 12
+    /// corrections or 4 fresh tangents counts as failed and is cut at most 3 times (each failed
+    /// attempt costs its whole budget, and such a step is near a limit of the load; converged
+    /// steps of the dome cells need at most 3), corrections
     /// reuse the held factorisation while it contracts by 0.25, the inertia of a
     /// point is that of the last tangent factorised in its corrector, snap-backs are traced
     /// within [`SnapBackTracing::default`], jumps get 600 iterations (on fine meshes the energy
@@ -93,6 +102,7 @@ impl StablePathOptions {
                 ..NewtonOptions::default()
             },
             max_cuts: 3,
+            folds: Some(FoldAnticipation::default()),
             snap_back: Some(SnapBackTracing::default()),
             jump: MinimizeOptions {
                 max_iter: 600,
@@ -399,6 +409,7 @@ impl Walker<'_> {
             newton: opts.newton,
             locate_critical: false,
             probe_limit_points: false,
+            anticipate_folds: opts.folds,
             ..PathOptions::default()
         };
         let start = self.last().clone();

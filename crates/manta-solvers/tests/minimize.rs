@@ -329,3 +329,79 @@ fn a_minimum_at_the_round_off_floor_of_its_residual_is_reached() {
     assert!((u[0] - 1.0).abs() < 1e-12, "{}", u[0]);
     assert!(rep.iterations <= 5, "{} iterations", rep.iterations);
 }
+
+/// A chain of unit springs from a wall, each node on a hardening (quartic) spring to ground,
+/// the free end pulled by `f`: `Π = Σ ½ (xᵢ − xᵢ₋₁)² + ¼ c Σ xᵢ⁴ − f xₙ₋₁` (`x₋₁ = 0`), convex
+/// with one minimum, whose tangent changes a lot on the way to it from rest.
+struct HardeningChain {
+    n: usize,
+    c: f64,
+    f: f64,
+}
+
+impl Toy for HardeningChain {
+    fn n(&self) -> usize {
+        self.n
+    }
+    fn eval(&self, u: &[f64], _lambda: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
+        let mut r = vec![0.0; self.n];
+        let mut e = 0.0;
+        for i in 0..self.n {
+            let left = if i == 0 { 0.0 } else { u[i - 1] };
+            let d = u[i] - left;
+            e += 0.5 * d * d + 0.25 * self.c * u[i].powi(4);
+            r[i] += d + self.c * u[i].powi(3);
+            if i > 0 {
+                r[i - 1] -= d;
+            }
+        }
+        e -= self.f * u[self.n - 1];
+        r[self.n - 1] -= self.f;
+        Ok((r, vec![0.0; self.n], e))
+    }
+    fn hessian(&self, u: &[f64], _lambda: f64) -> Vec<Vec<f64>> {
+        let mut h = vec![vec![0.0; self.n]; self.n];
+        for i in 0..self.n {
+            h[i][i] += 1.0 + 3.0 * self.c * u[i] * u[i];
+            if i > 0 {
+                h[i - 1][i - 1] += 1.0;
+                h[i][i - 1] -= 1.0;
+                h[i - 1][i] -= 1.0;
+            }
+        }
+        h
+    }
+}
+
+#[test]
+fn limited_memory_corrections_of_a_held_tangent_save_factorisations() {
+    let run = |memory: usize| {
+        let mut p = Dense::new(HardeningChain {
+            n: 30,
+            c: 0.2,
+            f: 30.0,
+        });
+        let mut u = vec![0.0; 30];
+        let opts = MinimizeOptions {
+            memory,
+            ..MinimizeOptions::default()
+        };
+        let report = minimize_energy(&mut p, &mut u, 0.0, &opts).unwrap();
+        (u, report)
+    };
+    let (u_plain, plain) = run(0);
+    let (u_lbfgs, lbfgs) = run(8);
+    println!("plain {plain:?}\nl-bfgs {lbfgs:?}");
+    let gap = u_plain
+        .iter()
+        .zip(&u_lbfgs)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap < 1e-7, "the minima differ by {gap}");
+    assert!(
+        lbfgs.factorizations < plain.factorizations,
+        "l-bfgs {} vs plain {} factorisations",
+        lbfgs.factorizations,
+        plain.factorizations
+    );
+}

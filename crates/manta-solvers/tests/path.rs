@@ -2,8 +2,9 @@ mod common;
 
 use common::{Dense, Pitchfork, Springs, Tanh, Toy, Truss};
 use manta_solvers::{
-    trace_path, ArcLengthKind, CriticalKind, CustomStep, Detection, HyperplaneConstraint,
-    PathControl, PathOptions, PathPoint, StepConstraint, StepDecision, Termination,
+    trace_path, ArcLengthKind, CriticalKind, CustomStep, Detection, FoldAnticipation,
+    HyperplaneConstraint, PathControl, PathOptions, PathPoint, StepConstraint, StepDecision,
+    Termination,
 };
 
 fn truss() -> Truss {
@@ -671,4 +672,73 @@ fn limit_point_load_from_a_wide_bracket_is_the_vertex_of_the_parabola() {
         );
         assert!(c.lambda_estimate > l_lo.max(l_hi));
     }
+}
+
+/// Load control into the truss's limit point, from a fixed start, with or without fold
+/// anticipation.
+fn into_the_limit(folds: Option<FoldAnticipation>) -> manta_solvers::PathResult {
+    let t = truss();
+    let (_, lam_lim) = t.first_limit();
+    let mut p = Dense::new(t);
+    let opts = PathOptions {
+        probe_limit_points: false,
+        max_cuts: 3,
+        anticipate_folds: folds,
+        ..Default::default()
+    };
+    trace_path(
+        &mut p,
+        &[0.0],
+        0.0,
+        PathControl::Load {
+            step: lam_lim / 4.3,
+        },
+        &opts,
+        &mut go,
+    )
+}
+
+#[test]
+fn anticipated_folds_end_the_branch_closer_to_the_limit_with_fewer_failed_steps() {
+    let t = truss();
+    let (_, lam_lim) = t.first_limit();
+    let step = lam_lim / 4.3;
+    let plain = into_the_limit(None);
+    let anticipated = into_the_limit(Some(FoldAnticipation::default()));
+    for res in [&plain, &anticipated] {
+        assert!(
+            matches!(res.termination, Termination::NotConverged { .. }),
+            "{:?}",
+            res.termination
+        );
+        for pt in &res.points {
+            assert!((pt.lambda - t.lambda_of_w(pt.u[0])).abs() < 1e-6 * lam_lim);
+            assert_eq!(pt.negative_pivots, Some(0));
+        }
+    }
+    let gap = |res: &manta_solvers::PathResult| lam_lim - res.points.last().unwrap().lambda;
+    println!(
+        "plain: gap {:.3e}, {} cuts, {} iterations; anticipated: gap {:.3e}, {} cuts, {} iterations",
+        gap(&plain),
+        plain.step_cuts,
+        plain.total_iterations,
+        gap(&anticipated),
+        anticipated.step_cuts,
+        anticipated.total_iterations
+    );
+    // halving finds the limit to within 2^-3 of a step; the anticipation to within its
+    // resolution (1/16 of a step), and it fails only the one deciding step
+    assert!(
+        gap(&plain) > 0.0 && gap(&plain) < step / 8.0,
+        "{}",
+        gap(&plain)
+    );
+    assert!(
+        gap(&anticipated) > 0.0 && gap(&anticipated) < step / 16.0,
+        "gap {} (step {step})",
+        gap(&anticipated)
+    );
+    assert!(plain.step_cuts >= 3, "plain cuts {}", plain.step_cuts);
+    assert_eq!(anticipated.step_cuts, 0, "anticipated cuts");
+    assert!(anticipated.total_iterations < plain.total_iterations);
 }
