@@ -1,6 +1,7 @@
 //! Newton–Raphson solver, plain (fixed `λ`) or bordered by a [`StepConstraint`].
 //!
-//! Each iteration solves `K a = -r` (and `K b = q` when bordered), forms
+//! Each iteration solves `K a = -r` (and `K b = q` when bordered, unless the constraint is on
+//! `λ` alone and already holds: then `δλ = 0`), forms
 //! `δu = a + δλ b` with `δλ` from the constraint (see [`crate::constraint`]), optionally
 //! scales the step by the line search of [`crate::line_search`] and updates `(u, λ)`.
 //! With low-rank tangent terms the solves use the Sherman–Morrison–Woodbury update
@@ -385,7 +386,12 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
             .solve(&mut a)
             .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
         let mut dl = 0.0;
-        if let (Some(c), Some(cv)) = (constraint.as_deref_mut(), &cval) {
+        // A constraint on λ alone (load control) fixes δλ = -g / (∂g/∂λ) without `K⁻¹q`,
+        // which is then only needed where δλ ≠ 0 (mostly the first correction of a step).
+        let lambda_only = cval
+            .as_ref()
+            .is_some_and(|cv| cv.d_du.is_empty() && cv.d_dlambda != 0.0 && cv.value == 0.0);
+        if let (false, Some(c), Some(cv)) = (lambda_only, constraint.as_deref_mut(), &cval) {
             b.copy_from_slice(&q);
             tangent
                 .solve(&mut b)

@@ -715,7 +715,8 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
                     if decided || cuts >= opts.max_cuts || h <= h_min * (1.0 + 1e-12) {
                         if decided {
                             log::debug!(
-                                "path: the branch ends at the fold predicted near λ = {:.6e}",
+                                "path: the branch ends after λ = {:.6e} (the step past its \
+                                 predicted fold failed)",
                                 last.lambda
                             );
                         }
