@@ -262,6 +262,14 @@ fn read_scenario(path: &Path) -> Result<Scenario> {
 
 /// Reads a study's scenario file `S` (a `study` key and the study's table) and returns the
 /// table, refusing a `study` other than `name`.
+/// One mark per dome: `I` inverted, `-` as made (the state column of the row and fin tables).
+pub(crate) fn inverted_marks(inverted: &[bool]) -> String {
+    inverted
+        .iter()
+        .map(|&i| if i { 'I' } else { '-' })
+        .collect()
+}
+
 pub(crate) fn read_study_table<S, T>(
     path: &Path,
     name: &str,

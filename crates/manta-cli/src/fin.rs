@@ -165,11 +165,7 @@ fn print_table(s: &FinSummary) {
         "active rows", "P1(mm)", "P2(mm)", "tip(mm)", "energy(mJ)", "stable", "intended"
     );
     for st in s.states {
-        let inv: String = st
-            .inverted
-            .iter()
-            .map(|&i| if i { 'I' } else { '-' })
-            .collect();
+        let inv = crate::dome::inverted_marks(&st.inverted);
         println!(
             "{:>12} {:>9.2} {:>9.2} {:>9.2} {:>11.3} {:>7} {:>9}  {inv}",
             format!("{:?}", st.active_rows),

@@ -174,11 +174,7 @@ fn print_table(s: &RowSummary) {
         "state", "from(kPa)", "tip(mm)", "curv(1/mm)", "energy(mJ)", "stable"
     );
     for (k, st) in s.states.iter().enumerate() {
-        let inv: String = st
-            .inverted
-            .iter()
-            .map(|&i| if i { 'I' } else { '-' })
-            .collect();
+        let inv = crate::dome::inverted_marks(&st.inverted);
         println!(
             "{:>6} {:>12.2} {:>10.3} {:>12.5} {:>11.3} {:>7}  {inv}",
             k + 1,

@@ -78,6 +78,16 @@ pub(crate) enum FoldPlan {
     Decide(f64),
 }
 
+impl FoldPlan {
+    /// The load the step goes to, where the plan is not the regular step.
+    pub(crate) fn target(self) -> Option<f64> {
+        match self {
+            FoldPlan::Regular => None,
+            FoldPlan::Approach(t) | FoldPlan::Decide(t) => Some(t),
+        }
+    }
+}
+
 /// The smallest eigenpair of the tangent at the last point of a load-controlled branch.
 #[derive(Debug, Default)]
 pub(crate) struct FoldWatch {
@@ -129,9 +139,9 @@ impl FoldWatch {
         let direction = (target - lambda).signum();
         let mut b = q.to_vec();
         tangent.solve(&mut b).ok()?;
-        let scale = DIFFERENCE_STEP * u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let h = scale;
-        let eps = scale / b.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+        // the same displacement step along φ and along the path tangent
+        let h = DIFFERENCE_STEP * u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let eps = h / b.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
         // the rate along the direction of travel
         let rate = direction * self.mixed_difference(problem, (u, lambda), &b, eps, h)?;
         if rate.is_nan() || rate >= 0.0 {

@@ -623,20 +623,16 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
         let mut size_used;
         let regular_h = h;
         let fold_plan = planned_step(problem, &tangent, &control, opts, &folds, &last, h);
-        let mut step_newton = newton;
-        match fold_plan {
-            FoldPlan::Regular => {}
-            FoldPlan::Approach(target) | FoldPlan::Decide(target) => {
-                if let PathControl::Load { step: dl } = &control {
-                    h = (target - last.lambda) / *dl;
-                }
-                if let (FoldPlan::Decide(_), Some(s)) = (fold_plan, &opts.anticipate_folds) {
-                    step_newton.max_factorizations =
-                        newton.max_factorizations.min(s.decide_factorizations);
-                }
-            }
+        if let (Some(target), PathControl::Load { step: dl }) = (fold_plan.target(), &control) {
+            h = (target - last.lambda) / *dl;
         }
-        let newton = step_newton;
+        let newton = match (fold_plan, &opts.anticipate_folds) {
+            (FoldPlan::Decide(_), Some(s)) => NewtonOptions {
+                max_factorizations: newton.max_factorizations.min(s.decide_factorizations),
+                ..newton
+            },
+            _ => newton,
+        };
         let outcome = loop {
             size_used = h;
             let attempt = match &mut control {
