@@ -205,6 +205,8 @@ struct Scenario {
     row: Option<toml::Table>,
     /// Read only to point a fin scenario to `manta fin --scenario`.
     fin: Option<toml::Table>,
+    /// Read only to point an actuator scenario to `manta actuator --scenario`.
+    actuator: Option<toml::Table>,
 }
 
 /// `manta dome`.
@@ -224,6 +226,14 @@ pub fn run_file(run: &RunArgs) -> Result<i32> {
         bail!(
             "{}: a row scenario (study = \"row\", a [row] table) runs with `manta row \
              --scenario {}` (its flags override the table)",
+            run.file.display(),
+            run.file.display()
+        );
+    }
+    if scenario.study == "actuator" || scenario.actuator.is_some() {
+        bail!(
+            "{}: an actuator scenario (study = \"actuator\", an [actuator] table) runs with \
+             `manta actuator --scenario {}` (its flags override the table)",
             run.file.display(),
             run.file.display()
         );

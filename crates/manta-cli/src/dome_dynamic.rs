@@ -33,6 +33,27 @@ impl From<Scheme> for SchemeArg {
     }
 }
 
+/// The scheme `--scheme` and `--rho-inf` select over `default` (`--rho-inf` alone selects
+/// generalized-alpha).
+pub(crate) fn scheme_of(
+    scheme: Option<SchemeArg>,
+    rho_inf: Option<f64>,
+    default: Scheme,
+) -> Scheme {
+    match (scheme, rho_inf) {
+        (Some(SchemeArg::EnergyConsistent), _) => Scheme::EnergyConsistent,
+        (Some(SchemeArg::Alpha), r) => Scheme::GeneralizedAlpha {
+            rho_inf: r.unwrap_or(DEFAULT_RHO_INF),
+        },
+        (Some(SchemeArg::Newmark), _) => Scheme::Newmark {
+            beta: 0.25,
+            gamma: 0.5,
+        },
+        (None, Some(r)) => Scheme::GeneralizedAlpha { rho_inf: r },
+        (None, None) => default,
+    }
+}
+
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum MassArg {
     Lumped,
@@ -167,20 +188,7 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
     if let Some(v) = args.viscous_tau {
         o.viscous_tau_s = v;
     }
-    if let Some(s) = args.scheme {
-        o.scheme = match s {
-            SchemeArg::EnergyConsistent => Scheme::EnergyConsistent,
-            SchemeArg::Alpha => Scheme::GeneralizedAlpha {
-                rho_inf: args.rho_inf.unwrap_or(DEFAULT_RHO_INF),
-            },
-            SchemeArg::Newmark => Scheme::Newmark {
-                beta: 0.25,
-                gamma: 0.5,
-            },
-        };
-    } else if let Some(r) = args.rho_inf {
-        o.scheme = Scheme::GeneralizedAlpha { rho_inf: r };
-    }
+    o.scheme = scheme_of(args.scheme, args.rho_inf, o.scheme);
     if let Some(m) = args.mass {
         o.mass = m.kind();
     }

@@ -1,5 +1,6 @@
 //! `manta`: design, simulate and verify multistable soft robots made of pneumatic domes.
 
+mod actuator;
 mod bench;
 mod bench_dome;
 mod bench_dynamics;
@@ -63,6 +64,9 @@ enum Command {
     /// Row actuator: N dome cells in a line (root clamped), inflated through their
     /// inversions, held and vented; the stable states (tip, curvature, energy) and the class.
     Row(Box<row::RowArgs>),
+    /// Combined actuator: a bistable and a metastable row side by side (root clamped); the
+    /// set points (flat, curved) and the burst of the metastable row about each, with inertia.
+    Actuator(Box<actuator::ActuatorArgs>),
     /// Manta fin: domes in rows from the leading edge (bistable zones h1, h2 and metastable
     /// rows); the stable state of every subset of active bistable rows, P1, P2, criterion F.
     Fin(Box<fin::FinArgs>),
@@ -151,6 +155,7 @@ fn main() {
         }) => dome_convergence::run(&c),
         Command::Modes(args) => modes::run(&args),
         Command::Row(args) => row::run(&args),
+        Command::Actuator(args) => actuator::run(&args),
         Command::Fin(args) => fin::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),

@@ -83,7 +83,7 @@ enum ControlArg {
 }
 
 /// `6.5,6.5,3.2` or `6.5x3,3.2x2`.
-fn parse_heights(items: &[String]) -> Result<Vec<f64>> {
+pub(crate) fn parse_heights(items: &[String]) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for item in items {
         let (value, count) = match item.split_once('x') {

@@ -150,3 +150,66 @@ fn row_scenarios_name_their_key_and_flags_override_them() {
     let o = run_text("run-row", b"study = \"row\"\n[row]\nheights = [6.5]\n");
     assert_user_error(&o, &["manta row --scenario"]);
 }
+
+fn actuator_text(tag: &str, text: &str, flags: &[&str]) -> std::process::Output {
+    let dir = temp_dir(tag);
+    let f = dir.join("actuator.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = dir.join("out");
+    let mut args = vec![
+        "actuator",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(flags);
+    manta_within(&args, Duration::from_secs(20))
+        .unwrap_or_else(|| panic!("{text} {flags:?} computed"))
+}
+
+#[test]
+fn actuator_scenarios_and_flags_name_their_field() {
+    for (tag, text, flags, needles) in [
+        (
+            "actuator-key",
+            "[actuator]\nheights = [6.5]\n",
+            vec![],
+            vec!["key `actuator`", "unknown field `heights`", ":2"],
+        ),
+        (
+            "actuator-count",
+            "[actuator]\nbistable_heights = [6.5, 6.5]\nmetastable_heights = [3.15]\n",
+            vec![],
+            vec!["metastable heights", "1 cells", "(2)"],
+        ),
+        // the flag's heights replace the table's; the metastable row then has one cell too few
+        (
+            "actuator-override",
+            "[actuator]\nbistable_heights = [6.5]\nmetastable_heights = [3.15]\n",
+            vec!["--bistable-heights", "6.5x2"],
+            vec!["metastable heights", "1 cells"],
+        ),
+        (
+            "actuator-pulse",
+            "",
+            vec!["--pulse-factor", "-1"],
+            vec!["pulse factor", "-1"],
+        ),
+        (
+            "actuator-damping",
+            "",
+            vec!["--damping-ratio", "2"],
+            vec!["damping ratio", "2"],
+        ),
+    ] {
+        let o = actuator_text(tag, text, &flags);
+        assert_user_error(&o, &needles);
+    }
+    let o = run_text(
+        "run-actuator",
+        b"study = \"actuator\"\n[actuator]\nmesh_size = 2.4\n",
+    );
+    assert_user_error(&o, &["manta actuator --scenario"]);
+}

@@ -2,6 +2,7 @@
 //! ([`protocols`]), and the studies that build designs and pick protocols: the dome unit cell
 //! (indentation, pneumatic inversion, classification maps).
 
+pub mod actuator;
 mod checks;
 pub mod dome;
 pub mod error;

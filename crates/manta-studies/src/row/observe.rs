@@ -2,7 +2,7 @@
 
 use manta_geometry::DesignMesh;
 
-/// Nodes a row's observables are measured on.
+/// Nodes a row's (or a strip of rows') observables are measured on.
 #[derive(Clone, Debug)]
 pub struct RowFrame {
     nodes: Vec<[f64; 3]>,
@@ -10,20 +10,29 @@ pub struct RowFrame {
     tip: usize,
     /// Outline nodes of the two long edges.
     edges: Vec<usize>,
+    /// `y` of the strip's midline.
+    mid_y: f64,
 }
 
 impl RowFrame {
     /// The frame of a row of `cells` cells of size `cell` (outline `[-cell/2, (cells - 1/2)
     /// cell] x [-cell/2, cell/2]`).
     pub fn new(mesh: &DesignMesh, cells: usize, cell: f64) -> Self {
+        Self::strip(mesh, cells, 1, cell)
+    }
+
+    /// The frame of `rows` such rows side by side along `y` (outline `[-cell/2, (cells - 1/2)
+    /// cell] x [-cell/2, (rows - 1/2) cell]`).
+    pub fn strip(mesh: &DesignMesh, cells: usize, rows: usize, cell: f64) -> Self {
         let nodes = mesh.mesh.nodes.clone();
         let half = 0.5 * cell;
         let x_end = (cells as f64 - 0.5) * cell;
+        let mid_y = 0.5 * (rows as f64 - 1.0) * cell;
         let tip = *mesh
             .outline_nodes
             .iter()
             .min_by(|&&a, &&b| {
-                let d = |k: usize| (nodes[k][0] - x_end).hypot(nodes[k][1]);
+                let d = |k: usize| (nodes[k][0] - x_end).hypot(nodes[k][1] - mid_y);
                 d(a).total_cmp(&d(b))
             })
             .expect("an outline");
@@ -32,14 +41,25 @@ impl RowFrame {
             .outline_nodes
             .iter()
             .copied()
-            .filter(|&k| (nodes[k][1].abs() - half).abs() <= tol)
+            .filter(|&k| ((nodes[k][1] - mid_y).abs() - (mid_y + half)).abs() <= tol)
             .collect();
-        RowFrame { nodes, tip, edges }
+        RowFrame {
+            nodes,
+            tip,
+            edges,
+            mid_y,
+        }
     }
 
     /// Vertical displacement of the free-end midpoint (mm).
     pub fn tip_displacement(&self, u: &[f64]) -> f64 {
         u[3 * self.tip + 2]
+    }
+
+    /// Deformed `(x, z)` of the free-end midpoint (mm).
+    pub fn tip_position(&self, u: &[f64]) -> (f64, f64) {
+        let (p, k) = (self.nodes[self.tip], self.tip);
+        (p[0] + u[3 * k], p[2] + u[3 * k + 2])
     }
 
     /// Deformed `(x, z)` of the long edge `y = -UC/2`, by reference `x` (a side view).
@@ -48,7 +68,7 @@ impl RowFrame {
             .edges
             .iter()
             .copied()
-            .filter(|&k| self.nodes[k][1] < 0.0)
+            .filter(|&k| self.nodes[k][1] < self.mid_y)
             .collect();
         edge.sort_by(|&a, &b| self.nodes[a][0].total_cmp(&self.nodes[b][0]));
         edge.iter()

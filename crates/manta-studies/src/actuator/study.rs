@@ -1,0 +1,390 @@
+//! The actuator study: lock each set point, then burst the metastable row about it with
+//! inertia and see where the strip comes to rest.
+
+use std::time::Instant;
+
+use manta_dynamics::Scheme;
+use serde::Serialize;
+
+use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
+use crate::protocols::{
+    first_critical_pressure, inflate_and_vent, lowest_frequency, relax_to_stable, run_schedule,
+    InflationOptions, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
+};
+use crate::row::RowFrame;
+use crate::sheet::Sheet;
+use crate::StudyError;
+
+/// Which set point the strip is locked at before the burst.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SetPoint {
+    /// The bistable row not actuated (the as-made strip, relaxed under its own loads).
+    Flat,
+    /// The bistable row inflated through its inversions, held and vented.
+    Curved,
+}
+
+impl SetPoint {
+    pub fn name(self) -> &'static str {
+        match self {
+            SetPoint::Flat => "flat",
+            SetPoint::Curved => "curved",
+        }
+    }
+}
+
+/// Options of the actuator study. Times of the pulse are in periods `T1 = 1/f1` of the
+/// strip's lowest mode about the set point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorOptions {
+    pub set_points: Vec<SetPoint>,
+    /// How the bistable row is inflated and vented to lock the curved set point.
+    pub inflation: InflationOptions,
+    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the metastable row's first
+    /// critical pressure about the set point.
+    pub pulse_pressure_kpa: Option<f64>,
+    pub pulse_factor: f64,
+    pub rise_periods: f64,
+    pub hold_periods: f64,
+    pub vent_periods: f64,
+    /// Free motion after the vent, before the rest state is found by minimisation.
+    pub ring_periods: f64,
+    pub schedule: ScheduleOptions,
+    /// Tip displacement within which the rest state counts as the set point (mm), besides
+    /// every dome in its set-point state.
+    pub return_tolerance_mm: f64,
+}
+
+impl Default for ActuatorOptions {
+    fn default() -> Self {
+        ActuatorOptions {
+            set_points: vec![SetPoint::Flat, SetPoint::Curved],
+            inflation: InflationOptions::default(),
+            pulse_pressure_kpa: None,
+            pulse_factor: 1.5,
+            rise_periods: 0.1,
+            hold_periods: 0.5,
+            vent_periods: 0.1,
+            ring_periods: 0.5,
+            // generalized-alpha damps the kHz ringing of snapped domes that the energy-consistent
+            // scheme carries on, and takes 1.75x fewer steps for the same burst (2 x 1 strip,
+            // mesh 2.4: 512 against 894 steps, amplitude within 0.05 %)
+            schedule: ScheduleOptions {
+                scheme: Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+                ..ScheduleOptions::default()
+            },
+            return_tolerance_mm: 0.1,
+        }
+    }
+}
+
+impl ActuatorOptions {
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if self.set_points.is_empty() {
+            return Err(StudyError::invalid(
+                "set points",
+                "an empty list",
+                "flat, curved or both",
+            ));
+        }
+        if let Some(p) = self.pulse_pressure_kpa {
+            crate::checks::positive("pulse pressure", p, "kPa")?;
+        }
+        for (field, v) in [
+            ("pulse factor", self.pulse_factor),
+            ("rise periods", self.rise_periods),
+            ("hold periods", self.hold_periods),
+            ("vent periods", self.vent_periods),
+            ("ring periods", self.ring_periods),
+            ("return tolerance", self.return_tolerance_mm),
+        ] {
+            crate::checks::positive(field, v, "")?;
+        }
+        self.inflation.validate()?;
+        self.schedule.validate()
+    }
+}
+
+/// A state of rest of the strip.
+#[derive(Clone, Debug, Serialize)]
+pub struct RestState {
+    pub inverted: Vec<bool>,
+    pub tip_displacement_mm: f64,
+    pub curvature_per_mm: f64,
+    #[serde(rename = "strain_energy_mJ")]
+    pub strain_energy_mj: f64,
+    pub stable: bool,
+    pub negative_pivots: usize,
+    #[serde(skip)]
+    pub u: Vec<f64>,
+}
+
+/// One set point and the burst about it.
+#[derive(Debug, Serialize)]
+pub struct SetPointRun {
+    pub name: &'static str,
+    pub set_point: RestState,
+    pub tip_displacement_mm: f64,
+    /// The metastable row's first critical pressure about the set point (kPa), when computed.
+    #[serde(rename = "metastable_critical_pressure_kPa")]
+    pub metastable_critical_pressure_kpa: Option<f64>,
+    #[serde(rename = "pulse_pressure_kPa")]
+    pub pulse_pressure_kpa: f64,
+    /// Rise, hold, vent and end of the run (s).
+    pub pulse_times_s: [f64; 4],
+    /// Most metastable domes inverted at once during the pulse.
+    pub most_inverted: usize,
+    /// Peak-to-peak vertical tip motion over the run (mm).
+    pub burst_amplitude_mm: f64,
+    /// Largest departure of the tip from its set-point height (mm).
+    pub burst_departure_mm: f64,
+    /// The state the strip rests in after the burst (`None` when the run failed).
+    pub rest: Option<RestState>,
+    pub returns_to_set_point: bool,
+    /// Rest tip displacement minus the set point's (mm).
+    pub return_error_mm: Option<f64>,
+    pub final_inverted: Option<Vec<bool>>,
+    pub first_frequency_hz: f64,
+    pub energy_balance_error: f64,
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub step_cuts: usize,
+    pub newton_iterations: usize,
+    pub failure: Option<String>,
+    #[serde(skip)]
+    pub run: ScheduleRun,
+}
+
+/// Everything the actuator study computed.
+pub struct ActuatorResult {
+    pub design: ActuatorDesign,
+    pub sheet: Sheet,
+    pub frame: RowFrame,
+    pub runs: Vec<SetPointRun>,
+    /// Notes of the curved set point's inflation.
+    pub notes: Vec<String>,
+    pub dofs: usize,
+    pub factorizations: u64,
+    pub wall_s: f64,
+}
+
+fn rest_state(frame: &RowFrame, r: &crate::protocols::Relaxed) -> RestState {
+    RestState {
+        inverted: r.inverted.clone(),
+        tip_displacement_mm: frame.tip_displacement(&r.u),
+        curvature_per_mm: frame.curvature(&r.u),
+        strain_energy_mj: r.strain_energy_mj,
+        stable: r.stable,
+        negative_pivots: r.negative_pivots,
+        u: r.u.clone(),
+    }
+}
+
+/// Locks a set point: the relaxed as-made strip, or the bistable row inflated, held and
+/// vented from it.
+fn lock(
+    sheet: &mut Sheet,
+    frame: &RowFrame,
+    which: SetPoint,
+    opts: &ActuatorOptions,
+    notes: &mut Vec<String>,
+) -> Result<RestState, StudyError> {
+    let n = sheet.model.num_nodes() * 3;
+    sheet.pressurise(&[])?;
+    let flat = relax_to_stable(sheet, &vec![0.0; n], 0.0)?;
+    if which == SetPoint::Flat {
+        return Ok(rest_state(frame, &flat));
+    }
+    let inflation = inflate_and_vent(sheet, &[BISTABLE_INLET], &flat.u, &opts.inflation)?;
+    notes.extend(
+        inflation
+            .notes
+            .iter()
+            .map(|n| format!("curved set point: {n}")),
+    );
+    let Some(v) = inflation.vented.filter(|v| v.stable) else {
+        return Err(StudyError::solve(
+            "curved set point",
+            format!(
+                "the bistable row did not vent to a certified stable state ({}; {})",
+                inflation.rise_end,
+                inflation.failures.join("; ")
+            ),
+        ));
+    };
+    sheet.pressurise(&[])?;
+    let relaxed = relax_to_stable(sheet, &v.u, 0.0)?;
+    let bistable = sheet.domes_on(&[BISTABLE_INLET]);
+    if !bistable.iter().any(|&d| relaxed.inverted[d]) {
+        notes.push(
+            "curved set point: no dome of the bistable row stayed inverted after venting \
+             (the row did not lock; the burst runs about the flat state it returned to)"
+                .into(),
+        );
+    }
+    Ok(rest_state(frame, &relaxed))
+}
+
+/// The burst about a locked set point.
+fn burst(
+    sheet: &mut Sheet,
+    frame: &RowFrame,
+    which: SetPoint,
+    set_point: RestState,
+    opts: &ActuatorOptions,
+    progress: &dyn Fn(&str),
+) -> Result<SetPointRun, StudyError> {
+    let critical = match opts.pulse_pressure_kpa {
+        Some(_) => None,
+        None => first_critical_pressure(sheet, &[METASTABLE_INLET], &set_point.u, 2000.0, 2.0)?
+            .map(|c| c.pressure_kpa),
+    };
+    let peak = match (opts.pulse_pressure_kpa, critical) {
+        (Some(p), _) => p,
+        (None, Some(p)) => opts.pulse_factor * p,
+        (None, None) => {
+            return Err(StudyError::solve(
+                "burst",
+                "no critical point on the metastable row's pressure path up to 2000 kPa: \
+                 give the pulse pressure",
+            ))
+        }
+    };
+    let f1 = lowest_frequency(sheet, &set_point.u)?;
+    let t1 = 1.0 / f1;
+    let (rise, hold, vent) = (
+        opts.rise_periods * t1,
+        opts.hold_periods * t1,
+        opts.vent_periods * t1,
+    );
+    let end = rise + hold + vent + opts.ring_periods * t1;
+    let schedule = InletSchedule::pulse(METASTABLE_INLET, 0.0, peak, rise, hold, vent);
+    let probes = |u: &[f64]| {
+        let (x, z) = frame.tip_position(u);
+        vec![frame.tip_displacement(u), x, z]
+    };
+    let told = |t: f64| {
+        progress(&format!(
+            "{}: burst, t = {t:.4} of {end:.4} s",
+            which.name()
+        ))
+    };
+    let watch = Watch {
+        probes: &probes,
+        progress: &told,
+    };
+    let run = run_schedule(
+        sheet,
+        &set_point.u,
+        (f1, end),
+        &[schedule],
+        &opts.schedule,
+        &watch,
+    )?;
+    Ok(summarise(
+        frame,
+        which,
+        set_point,
+        critical,
+        peak,
+        [rise, hold, vent, end],
+        run,
+        opts,
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    frame: &RowFrame,
+    which: SetPoint,
+    set_point: RestState,
+    critical: Option<f64>,
+    peak: f64,
+    times: [f64; 4],
+    run: ScheduleRun,
+    opts: &ActuatorOptions,
+) -> SetPointRun {
+    let tips: Vec<f64> = run.samples.iter().map(|s| s.probes[0]).collect();
+    let (lo, hi) = tips
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    let tip0 = set_point.tip_displacement_mm;
+    let departure = tips.iter().fold(0.0_f64, |m, &t| m.max((t - tip0).abs()));
+    let rest = run.rest.as_ref().map(|r| rest_state(frame, r));
+    let return_error = rest.as_ref().map(|r| r.tip_displacement_mm - tip0);
+    let returns = rest.as_ref().is_some_and(|r| {
+        r.stable
+            && r.inverted == set_point.inverted
+            && (r.tip_displacement_mm - tip0).abs() <= opts.return_tolerance_mm
+    });
+    let most = run
+        .samples
+        .iter()
+        .map(|s| s.inverted_domes)
+        .max()
+        .unwrap_or(0);
+    let set_inverted = set_point.inverted.iter().filter(|&&i| i).count();
+    SetPointRun {
+        name: which.name(),
+        tip_displacement_mm: tip0,
+        metastable_critical_pressure_kpa: critical,
+        pulse_pressure_kpa: peak,
+        pulse_times_s: times,
+        most_inverted: most.saturating_sub(set_inverted),
+        burst_amplitude_mm: if hi >= lo { hi - lo } else { 0.0 },
+        burst_departure_mm: departure,
+        final_inverted: rest.as_ref().map(|r| r.inverted.clone()),
+        rest,
+        returns_to_set_point: returns,
+        return_error_mm: return_error,
+        first_frequency_hz: run.first_frequency_hz,
+        energy_balance_error: run.energy_balance_error,
+        steps: run.steps,
+        rejected_steps: run.rejected_steps,
+        step_cuts: run.step_cuts,
+        newton_iterations: run.newton_iterations,
+        failure: run.failure.clone(),
+        set_point,
+        run,
+    }
+}
+
+/// Runs the actuator study; `progress` is told what is being done.
+pub fn run(
+    design: &ActuatorDesign,
+    opts: &ActuatorOptions,
+    progress: &dyn Fn(&str),
+) -> Result<ActuatorResult, StudyError> {
+    let start = Instant::now();
+    let before = manta_linalg::phases::snapshot();
+    design.validate()?;
+    opts.validate()?;
+    let mut sheet = Sheet::build(design.setup())?;
+    let frame = RowFrame::strip(&sheet.mesh, design.cells(), 2, design.cell);
+    let mut notes = Vec::new();
+    let mut runs = Vec::new();
+    for &which in &opts.set_points {
+        progress(&format!("{}: locking the set point", which.name()));
+        let set_point = lock(&mut sheet, &frame, which, opts, &mut notes)?;
+        progress(&format!(
+            "{}: the metastable row's critical pressure",
+            which.name()
+        ));
+        runs.push(burst(&mut sheet, &frame, which, set_point, opts, progress)?);
+    }
+    Ok(ActuatorResult {
+        design: design.clone(),
+        dofs: sheet.model.num_nodes() * 3,
+        sheet,
+        frame,
+        runs,
+        notes,
+        factorizations: manta_linalg::phases::snapshot()
+            .since(&before)
+            .factorizations,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,116 @@
+//! The combined actuator on a coarse 2 x 1 strip (one bistable and one metastable cell).
+
+use manta_dynamics::Scheme;
+use manta_studies::actuator::{run, ActuatorDesign, ActuatorOptions, SetPoint};
+
+fn strip() -> ActuatorDesign {
+    ActuatorDesign {
+        bistable_heights: vec![6.5],
+        metastable_heights: vec![3.15],
+        mesh_size: 2.4,
+        ..ActuatorDesign::default()
+    }
+}
+
+#[test]
+fn a_burst_about_the_flat_set_point_inverts_the_metastable_dome_and_returns() {
+    let opts = ActuatorOptions {
+        set_points: vec![SetPoint::Flat],
+        ..ActuatorOptions::default()
+    };
+    let r = run(&strip(), &opts, &|_| ()).unwrap();
+    let b = &r.runs[0];
+    assert_eq!(b.set_point.inverted, vec![false, false]);
+    assert!(b.set_point.stable && b.set_point.tip_displacement_mm.abs() < 1e-9);
+    // measured at mesh 2.4: critical 29.16 kPa, 1 dome inverted, amplitude 7.46 mm
+    let critical = b.metastable_critical_pressure_kpa.unwrap();
+    assert!((20.0..40.0).contains(&critical), "critical {critical} kPa");
+    assert!((b.pulse_pressure_kpa / critical - 1.5).abs() < 1e-12);
+    assert_eq!(b.most_inverted, 1, "the metastable dome snaps through");
+    assert!(
+        b.burst_amplitude_mm > 3.0,
+        "amplitude {}",
+        b.burst_amplitude_mm
+    );
+    assert!(b.failure.is_none(), "{:?}", b.failure);
+    let rest = b.rest.as_ref().unwrap();
+    assert!(
+        rest.stable && b.returns_to_set_point,
+        "rest {:?}",
+        rest.inverted
+    );
+    // generalized-alpha's numerical dissipation of high frequencies is part of the balance
+    assert!(b.energy_balance_error < 5e-3, "{}", b.energy_balance_error);
+    // the history samples every step and ends after the ring-down
+    let last = b.run.samples.last().unwrap();
+    assert!((last.time_s - b.pulse_times_s[3]).abs() < 1e-12);
+    assert_eq!(last.pressures_kpa[0], 0.0);
+}
+
+#[test]
+fn the_energy_consistent_scheme_closes_the_audit_and_agrees_on_the_burst() {
+    let mut opts = ActuatorOptions {
+        set_points: vec![SetPoint::Flat],
+        ..ActuatorOptions::default()
+    };
+    let alpha = run(&strip(), &opts, &|_| ()).unwrap();
+    opts.schedule.scheme = Scheme::EnergyConsistent;
+    let exact = run(&strip(), &opts, &|_| ()).unwrap();
+    let (a, e) = (&alpha.runs[0], &exact.runs[0]);
+    // the work of the chamber pressures, the strain and kinetic energy and the Rayleigh
+    // dissipation balance to the Newton tolerance (measured 2.8e-10)
+    assert!(e.energy_balance_error < 1e-6, "{}", e.energy_balance_error);
+    // measured: 7.4605 and 7.4643 mm
+    let rel = (a.burst_amplitude_mm / e.burst_amplitude_mm - 1.0).abs();
+    assert!(
+        rel < 5e-3,
+        "{} {}",
+        a.burst_amplitude_mm,
+        e.burst_amplitude_mm
+    );
+    assert_eq!(a.final_inverted, e.final_inverted);
+}
+
+#[test]
+fn a_pulse_below_the_critical_pressure_inverts_nothing() {
+    let opts = ActuatorOptions {
+        set_points: vec![SetPoint::Flat],
+        pulse_pressure_kpa: Some(10.0),
+        ..ActuatorOptions::default()
+    };
+    let r = run(&strip(), &opts, &|_| ()).unwrap();
+    let b = &r.runs[0];
+    assert_eq!(b.most_inverted, 0);
+    assert!(b.returns_to_set_point);
+    assert!(
+        b.burst_amplitude_mm < 3.0,
+        "amplitude {}",
+        b.burst_amplitude_mm
+    );
+}
+
+#[test]
+fn bad_actuator_input_names_the_field() {
+    let mut d = strip();
+    d.metastable_heights = vec![3.15, 3.15];
+    let e = run(&d, &ActuatorOptions::default(), &|_| ())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("metastable heights") && e.contains("2 cells"),
+        "{e}"
+    );
+    let opts = ActuatorOptions {
+        set_points: Vec::new(),
+        ..ActuatorOptions::default()
+    };
+    let e = run(&strip(), &opts, &|_| ()).err().unwrap().to_string();
+    assert!(e.contains("set points"), "{e}");
+    let opts = ActuatorOptions {
+        pulse_factor: f64::NAN,
+        ..ActuatorOptions::default()
+    };
+    let e = run(&strip(), &opts, &|_| ()).err().unwrap().to_string();
+    assert!(e.contains("pulse factor"), "{e}");
+}
