@@ -199,6 +199,9 @@ fn print_table(s: &ActuatorSummary) {
     for n in s.notes {
         println!("note: {n}");
     }
+    for f in s.failures {
+        println!("failed: {f}");
+    }
     println!(
         "energy balance error {:.2e}; {} DOFs, {} factorisations, {:.1} s",
         s.energy_balance_error, s.dofs, s.factorizations, s.wall_s
@@ -235,6 +238,6 @@ pub fn run(args: &ActuatorArgs) -> Result<i32> {
     } else {
         print_table(&summary);
     }
-    let failed = result.runs.iter().any(|r| r.failure.is_some());
+    let failed = !result.failures.is_empty() || result.runs.iter().any(|r| r.failure.is_some());
     Ok(outdir::finish(dir, if failed { 1 } else { 0 }))
 }

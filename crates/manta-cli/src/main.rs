@@ -17,6 +17,7 @@ mod logger;
 mod modes;
 mod outdir;
 mod progress;
+mod reproduce;
 mod row;
 mod solve;
 mod stl;
@@ -67,6 +68,9 @@ enum Command {
     /// Combined actuator: a bistable and a metastable row side by side (root clamped); the
     /// set points (flat, curved) and the burst of the metastable row about each, with inertia.
     Actuator(Box<actuator::ActuatorArgs>),
+    /// The paper's numerical figures in one report (report/index.html, report.md): the unit
+    /// cells, the rows, the combined actuator, each beside the paper's statements.
+    Reproduce(reproduce::ReproduceArgs),
     /// Manta fin: domes in rows from the leading edge (bistable zones h1, h2 and metastable
     /// rows); the stable state of every subset of active bistable rows, P1, P2, criterion F.
     Fin(Box<fin::FinArgs>),
@@ -156,6 +160,7 @@ fn main() {
         Command::Modes(args) => modes::run(&args),
         Command::Row(args) => row::run(&args),
         Command::Actuator(args) => actuator::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Fin(args) => fin::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),

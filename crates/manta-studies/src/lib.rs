@@ -8,6 +8,7 @@ pub mod dome;
 pub mod error;
 pub mod fin;
 pub mod protocols;
+pub mod reproduce;
 pub mod row;
 pub mod sheet;
 pub mod sheet_report;

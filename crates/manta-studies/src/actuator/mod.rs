@@ -10,9 +10,11 @@
 //!    vented state certified stable.
 //! 2. Burst, with inertia ([`crate::protocols::run_schedule`]): the metastable row's chambers
 //!    get a pulse (rise, hold, vent; peak `pulse_factor` x the row's first critical pressure
-//!    about the set point), the motion integrated by generalized-alpha (`ρ∞ = 0.8`, a little
-//!    numerical damping of the kHz ringing of snapped domes) with lumped mass and Rayleigh
-//!    damping (ratio `ζ = 0.02` at the strip's lowest frequency `f1` about the set point and at
+//!    about the set point, or where its arc-length path finds none, the pressure of its first
+//!    inversion under the quasi-static inflation), the motion integrated by generalized-alpha
+//!    (`ρ∞ = 0.8`, a little numerical damping of the kHz ringing of snapped domes) with lumped
+//!    mass, mass-proportional damping and an objective Kelvin–Voigt viscosity (together the
+//!    ratio `ζ = 0.02` at the strip's lowest frequency `f1` about the set point and at
 //!    `10 f1`), then free motion for `ring_periods`; pulse times are in periods `1/f1`.
 //! 3. Rest: the stable state the strip settles in, by energy minimisation from the end of the
 //!    motion, certified. It returns to the set point when every dome is in its set-point

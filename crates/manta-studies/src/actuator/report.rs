@@ -21,6 +21,7 @@ pub struct ActuatorSummary<'a> {
     /// Largest energy balance error of the bursts.
     pub energy_balance_error: f64,
     pub notes: &'a [String],
+    pub failures: &'a [String],
     pub damping_ratio: f64,
     pub nodes: usize,
     pub dofs: usize,
@@ -41,6 +42,7 @@ impl<'a> ActuatorSummary<'a> {
                 .map(|s| s.energy_balance_error)
                 .fold(0.0, f64::max),
             notes: &r.notes,
+            failures: &r.failures,
             damping_ratio,
             nodes: r.sheet.model.num_nodes(),
             dofs: r.dofs,
@@ -51,14 +53,20 @@ impl<'a> ActuatorSummary<'a> {
     }
 }
 
-fn history_table(run: &SetPointRun) -> Result<Table, StudyError> {
+fn inverted_in(domes: &[bool]) -> usize {
+    domes.iter().filter(|&&i| i).count()
+}
+
+/// The time history of a burst (domes `0..cells` are the bistable row's).
+fn history_table(run: &SetPointRun, cells: usize) -> Result<Table, StudyError> {
     let mut table = Table::new(&[
         "time_s",
         "pressure_kPa",
         "tip_displacement_mm",
         "tip_x_mm",
         "tip_z_mm",
-        "inverted_domes",
+        "inverted_bistable",
+        "inverted_metastable",
         "kinetic_mJ",
         "strain_mJ",
         "external_work_mJ",
@@ -73,7 +81,8 @@ fn history_table(run: &SetPointRun) -> Result<Table, StudyError> {
             s.probes[0],
             s.probes[1],
             s.probes[2],
-            s.inverted_domes as f64,
+            inverted_in(&s.inverted[..cells]) as f64,
+            inverted_in(&s.inverted[cells..]) as f64,
             e.kinetic,
             e.strain,
             e.external_work,
@@ -211,7 +220,7 @@ pub fn write_actuator(
     let mut files = Vec::new();
     for run in &r.runs {
         let csv = dir.join(format!("burst_{}.csv", run.name));
-        history_table(run)?.write_csv(&csv)?;
+        history_table(run, r.design.cells())?.write_csv(&csv)?;
         files.push(csv);
         let frames: Vec<StateFrame> = run
             .run
@@ -225,8 +234,10 @@ pub fn write_actuator(
     let csv = dir.join("set_points.csv");
     set_points_table(r)?.write_csv(&csv)?;
     files.push(csv);
-    time_plots(r, dir, &mut files)?;
-    side_plot(r, dir, &mut files)?;
+    if !r.runs.is_empty() {
+        time_plots(r, dir, &mut files)?;
+        side_plot(r, dir, &mut files)?;
+    }
     let states: Vec<StateFrame> = r
         .runs
         .iter()
@@ -237,13 +248,15 @@ pub fn write_actuator(
             u: &s.u,
         })
         .collect();
-    files.push(write_states_pvd(
-        &r.sheet,
-        dir,
-        "states",
-        &states,
-        usize::MAX,
-    )?);
+    if !states.is_empty() {
+        files.push(write_states_pvd(
+            &r.sheet,
+            dir,
+            "states",
+            &states,
+            usize::MAX,
+        )?);
+    }
     let summary = dir.join("summary.json");
     write_json_pretty(&summary, &ActuatorSummary::of(r, damping_ratio))?;
     files.push(summary);

@@ -66,7 +66,7 @@ impl Default for ActuatorOptions {
             rise_periods: 0.1,
             hold_periods: 0.5,
             vent_periods: 0.1,
-            ring_periods: 0.5,
+            ring_periods: 1.5,
             // generalized-alpha damps the kHz ringing of snapped domes that the energy-consistent
             // scheme carries on, and takes 1.75x fewer steps for the same burst (2 x 1 strip,
             // mesh 2.4: 512 against 894 steps, amplitude within 0.05 %)
@@ -133,12 +133,15 @@ pub struct SetPointRun {
     pub pulse_pressure_kpa: f64,
     /// Rise, hold, vent and end of the run (s).
     pub pulse_times_s: [f64; 4],
-    /// Most metastable domes inverted at once during the pulse.
+    /// Most domes of the metastable row inverted at once during the run.
     pub most_inverted: usize,
     /// Peak-to-peak vertical tip motion over the run (mm).
     pub burst_amplitude_mm: f64,
     /// Largest departure of the tip from its set-point height (mm).
     pub burst_departure_mm: f64,
+    /// Tip displacement at the end of the motion minus the set point's (mm): how far the
+    /// ring-down has come back before the rest state is found by minimisation.
+    pub end_departure_mm: f64,
     /// The state the strip rests in after the burst (`None` when the run failed).
     pub rest: Option<RestState>,
     pub returns_to_set_point: bool,
@@ -164,6 +167,8 @@ pub struct ActuatorResult {
     pub runs: Vec<SetPointRun>,
     /// Notes of the curved set point's inflation.
     pub notes: Vec<String>,
+    /// Set points that could not be locked or burst, and why.
+    pub failures: Vec<String>,
     pub dofs: usize,
     pub factorizations: u64,
     pub wall_s: f64,
@@ -226,6 +231,28 @@ fn lock(
     Ok(rest_state(frame, &relaxed))
 }
 
+/// The pressure at which the metastable row's first domes snap through about the set point
+/// `u` (kPa): the first critical point of its pressure path (arc-length), or, where that
+/// path finds none (on coarse meshes it can turn back or end first), the first inversion of
+/// the quasi-static inflation that `manta row` does.
+fn metastable_inversion_pressure(
+    sheet: &mut Sheet,
+    u: &[f64],
+    opts: &ActuatorOptions,
+) -> Result<Option<f64>, StudyError> {
+    let inlet = [METASTABLE_INLET];
+    if let Some(c) = first_critical_pressure(sheet, &inlet, u, 2000.0, 2.0)? {
+        return Ok(Some(c.pressure_kpa));
+    }
+    let rise = InflationOptions {
+        vent_plateaus: false,
+        ..opts.inflation.clone()
+    };
+    let inflation = inflate_and_vent(sheet, &inlet, u, &rise)?;
+    sheet.pressurise(&[])?;
+    Ok(inflation.events.first().map(|e| e.pressure_kpa))
+}
+
 /// The burst about a locked set point.
 fn burst(
     sheet: &mut Sheet,
@@ -237,8 +264,7 @@ fn burst(
 ) -> Result<SetPointRun, StudyError> {
     let critical = match opts.pulse_pressure_kpa {
         Some(_) => None,
-        None => first_critical_pressure(sheet, &[METASTABLE_INLET], &set_point.u, 2000.0, 2.0)?
-            .map(|c| c.pressure_kpa),
+        None => metastable_inversion_pressure(sheet, &set_point.u, opts)?,
     };
     let peak = match (opts.pulse_pressure_kpa, critical) {
         (Some(p), _) => p,
@@ -246,8 +272,8 @@ fn burst(
         (None, None) => {
             return Err(StudyError::solve(
                 "burst",
-                "no critical point on the metastable row's pressure path up to 2000 kPa: \
-                 give the pulse pressure",
+                "the metastable row does not invert (no critical point up to 2000 kPa, no \
+                 inversion under inflation): give the pulse pressure",
             ))
         }
     };
@@ -320,22 +346,24 @@ fn summarise(
             && r.inverted == set_point.inverted
             && (r.tip_displacement_mm - tip0).abs() <= opts.return_tolerance_mm
     });
+    // the metastable row's domes come after the bistable row's
+    let cells = set_point.inverted.len() / 2;
     let most = run
         .samples
         .iter()
-        .map(|s| s.inverted_domes)
+        .map(|s| s.inverted[cells..].iter().filter(|&&i| i).count())
         .max()
         .unwrap_or(0);
-    let set_inverted = set_point.inverted.iter().filter(|&&i| i).count();
     SetPointRun {
         name: which.name(),
         tip_displacement_mm: tip0,
         metastable_critical_pressure_kpa: critical,
         pulse_pressure_kpa: peak,
         pulse_times_s: times,
-        most_inverted: most.saturating_sub(set_inverted),
+        most_inverted: most,
         burst_amplitude_mm: if hi >= lo { hi - lo } else { 0.0 },
         burst_departure_mm: departure,
+        end_departure_mm: tips.last().map_or(0.0, |t| t - tip0),
         final_inverted: rest.as_ref().map(|r| r.inverted.clone()),
         rest,
         returns_to_set_point: returns,
@@ -366,14 +394,24 @@ pub fn run(
     let frame = RowFrame::strip(&sheet.mesh, design.cells(), 2, design.cell);
     let mut notes = Vec::new();
     let mut runs = Vec::new();
+    let mut failures = Vec::new();
     for &which in &opts.set_points {
         progress(&format!("{}: locking the set point", which.name()));
-        let set_point = lock(&mut sheet, &frame, which, opts, &mut notes)?;
-        progress(&format!(
-            "{}: the metastable row's critical pressure",
-            which.name()
-        ));
-        runs.push(burst(&mut sheet, &frame, which, set_point, opts, progress)?);
+        let done = lock(&mut sheet, &frame, which, opts, &mut notes).and_then(|set_point| {
+            progress(&format!(
+                "{}: the metastable row's critical pressure",
+                which.name()
+            ));
+            burst(&mut sheet, &frame, which, set_point, opts, progress)
+        });
+        match done {
+            Ok(r) => runs.push(r),
+            // a set point that cannot be reached or burst is reported; the others go on
+            Err(StudyError::Solve { stage, message }) => {
+                failures.push(format!("{} set point: {stage}: {message}", which.name()))
+            }
+            Err(e) => return Err(e),
+        }
     }
     Ok(ActuatorResult {
         design: design.clone(),
@@ -382,6 +420,7 @@ pub fn run(
         frame,
         runs,
         notes,
+        failures,
         factorizations: manta_linalg::phases::snapshot()
             .since(&before)
             .factorizations,

@@ -1,11 +1,13 @@
 //! Pressure schedules with inertia: from a state of rest, some inlets of a sheet follow given
 //! gauge-pressure histories while the equation of motion `M a + C v + r(u, t) = 0` is
-//! integrated (`manta_dynamics`, lumped mass, Rayleigh damping `C = α M + β K₀`); the state
+//! integrated (`manta_dynamics`, lumped mass, mass-proportional damping `α M` and an objective
+//! Kelvin–Voigt viscosity of relaxation time `τ`); the state
 //! the sheet settles in at the end is the stable equilibrium at the final pressures, found by
 //! energy minimisation from the last state and certified ([`relax_to_stable`]).
 //!
 //! Time scales come from the sheet: `f1` is the lowest natural frequency about the starting
-//! state, the damping ratio `ζ` is matched at `f1` and `10 f1`, the first step is
+//! state, the damping ratio `ζ` is matched at `f1` and `10 f1` (modal ratio
+//! `α/2ω + τω/2`, Rayleigh's fit with `τ` in place of `β`), the first step is
 //! `step_fraction / f1` and the adaptive step is kept below `max_step_periods / f1`.
 
 use manta_dynamics::{
@@ -49,7 +51,7 @@ impl InletSchedule {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ScheduleOptions {
     pub scheme: Scheme,
-    /// Rayleigh damping ratio at `f1` and `10 f1`.
+    /// Damping ratio at `f1` and `10 f1` (mass-proportional and Kelvin–Voigt parts).
     pub damping_ratio: f64,
     /// Allowed local displacement error per step (mm).
     pub adaptive_tolerance_mm: f64,
@@ -58,6 +60,9 @@ pub struct ScheduleOptions {
     /// Largest step as a fraction of the lowest period.
     pub max_step_periods: f64,
     pub max_steps: usize,
+    /// Relative residual at which a step's Newton iteration has converged (2 x 1 strip,
+    /// mesh 2.4: 1e-7 takes 20 % fewer iterations than 1e-9 for the same burst to 5 digits).
+    pub newton_tolerance: f64,
     /// States kept for the animation, at most.
     pub frames: usize,
 }
@@ -71,6 +76,7 @@ impl Default for ScheduleOptions {
             step_fraction: 1.0 / 50.0,
             max_step_periods: 1.0 / 20.0,
             max_steps: 50_000,
+            newton_tolerance: 1e-7,
             frames: 100,
         }
     }
@@ -94,6 +100,13 @@ impl ScheduleOptions {
                 "0 <= ratio <= 1",
             ));
         }
+        if !(self.newton_tolerance > 0.0 && self.newton_tolerance < 1e-2) {
+            return Err(StudyError::invalid(
+                "newton tolerance",
+                self.newton_tolerance,
+                "0 < tolerance < 1e-2",
+            ));
+        }
         if self.max_steps == 0 {
             return Err(StudyError::invalid("max steps", 0, ">= 1"));
         }
@@ -111,8 +124,8 @@ pub struct ScheduleSample {
     pub pressures_kpa: Vec<f64>,
     /// The caller's probes at this state (e.g. tip displacement, mm).
     pub probes: Vec<f64>,
-    /// Number of inverted domes.
-    pub inverted_domes: usize,
+    /// Which domes are inverted.
+    pub inverted: Vec<bool>,
     pub energy: EnergyRecord,
 }
 
@@ -128,7 +141,9 @@ pub struct ScheduleRun {
     pub u_end: Vec<f64>,
     pub end_time_s: f64,
     pub first_frequency_hz: f64,
+    /// Mass-proportional damping (its `beta` is 0) and the Kelvin–Voigt relaxation time (s).
     pub rayleigh: Rayleigh,
+    pub viscous_tau_s: f64,
     /// `max_t |B| / max(|W|, T + U)`.
     pub energy_balance_error: f64,
     pub steps: usize,
@@ -195,11 +210,19 @@ pub fn run_schedule(
     let n = sheet.model.num_dofs();
     let mass = Mass::Lumped(sheet.model.lumped_mass());
     let period = 1.0 / f1;
-    let rayleigh = Rayleigh::from_ratio(opts.damping_ratio, f1, 10.0 * f1)
+    let fit = Rayleigh::from_ratio(opts.damping_ratio, f1, 10.0 * f1)
         .map_err(|e| StudyError::Invalid(e.to_string()))?;
+    // β K₀ with the initial stiffness damps the large rotations of a long strip as if they
+    // strained it (it crept back over seconds after a burst); a Kelvin–Voigt viscosity of the
+    // same modal ratio τω/2 = βω/2 is objective, so β goes into τ
+    let rayleigh = Rayleigh {
+        alpha: fit.alpha,
+        beta: 0.0,
+    };
     let dyn_opts = DynamicOptions {
         scheme: opts.scheme,
         rayleigh,
+        viscous_tau: fit.beta,
         step: opts.step_fraction * period,
         adaptive: Some(AdaptiveOptions {
             tolerance: opts.adaptive_tolerance_mm,
@@ -210,6 +233,7 @@ pub fn run_schedule(
         min_step: 1e-8 * period,
         max_steps: opts.max_steps,
         end_time: end_s,
+        newton_tolerance: opts.newton_tolerance,
         ..DynamicOptions::default()
     };
     let frame_dt = end_s / opts.frames.max(1) as f64;
@@ -236,7 +260,7 @@ pub fn run_schedule(
                     .map(|c| c.pressure_kpa.value(s.time))
                     .collect(),
                 probes: (watch.probes)(s.u),
-                inverted_domes: sheet.frames.inverted(s.u).iter().filter(|&&i| i).count(),
+                inverted: sheet.frames.inverted(s.u),
                 energy: s.energy,
             });
             if frames_of(s.time, &frames) {
@@ -271,6 +295,7 @@ pub fn run_schedule(
         end_time_s: res.time,
         first_frequency_hz: f1,
         rayleigh,
+        viscous_tau_s: fit.beta,
         steps: res.steps,
         rejected_steps: res.rejected,
         step_cuts: res.cuts,
