@@ -81,10 +81,14 @@ fn class_line(height: f64, paper: &str, s: &DomeSummary) -> Comparison {
     } else if paper == "metastable" && s.classification == "bistable" {
         "manta's cell has its four edges clamped (the paper does not state its cell's \
          supports); the 3.2 mm row of Fig. 2b(ii), whose long edges are free, is below"
-    } else if paper == "monostable" && s.classification == "metastable" {
-        "manta's curve reaches zero force (a snap-through, cells_force.png) where the paper's \
-         stays positive; the inverted state is not stable. The cell's clamped edges are the \
-         first suspect (not measured yet)"
+    } else if paper == "monostable"
+        && s.classification == "metastable"
+        && s.zero_crossings_mm.is_empty()
+    {
+        "a definition: manta's curve has a force maximum and falls without reaching zero \
+         (a snap under force control, no second zero-force state); manta calls a force \
+         maximum without a stable inverted state metastable, a curve that stays positive \
+         may be what the paper calls monostable"
     } else {
         "see the cell's curve: the class follows the zero crossings and the inverted state's \
          certificate"
