@@ -91,13 +91,14 @@ fn unreadable_files_are_errors() {
     assert_user_error(&o, &[dir.file_name().unwrap().to_str().unwrap()]);
 }
 
-fn row_text(tag: &str, text: &str, flags: &[&str]) -> std::process::Output {
+/// Runs `manta STUDY --scenario FILE` (the file holding `text`) with `flags`.
+fn study_text(study: &str, tag: &str, text: &str, flags: &[&str]) -> std::process::Output {
     let dir = temp_dir(tag);
-    let f = dir.join("row.toml");
+    let f = dir.join(format!("{study}.toml"));
     std::fs::write(&f, text).unwrap();
     let out = dir.join("out");
     let mut args = vec![
-        "row",
+        study,
         "--scenario",
         f.to_str().unwrap(),
         "--quiet",
@@ -144,29 +145,11 @@ fn row_scenarios_name_their_key_and_flags_override_them() {
             vec!["inlets", "2 cells"],
         ),
     ] {
-        let o = row_text(tag, text, &flags);
+        let o = study_text("row", tag, text, &flags);
         assert_user_error(&o, &needles);
     }
     let o = run_text("run-row", b"study = \"row\"\n[row]\nheights = [6.5]\n");
     assert_user_error(&o, &["manta row --scenario"]);
-}
-
-fn actuator_text(tag: &str, text: &str, flags: &[&str]) -> std::process::Output {
-    let dir = temp_dir(tag);
-    let f = dir.join("actuator.toml");
-    std::fs::write(&f, text).unwrap();
-    let out = dir.join("out");
-    let mut args = vec![
-        "actuator",
-        "--scenario",
-        f.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(flags);
-    manta_within(&args, Duration::from_secs(20))
-        .unwrap_or_else(|| panic!("{text} {flags:?} computed"))
 }
 
 #[test]
@@ -204,7 +187,7 @@ fn actuator_scenarios_and_flags_name_their_field() {
             vec!["damping ratio", "2"],
         ),
     ] {
-        let o = actuator_text(tag, text, &flags);
+        let o = study_text("actuator", tag, text, &flags);
         assert_user_error(&o, &needles);
     }
     let o = run_text(

@@ -26,10 +26,7 @@ use manta_dynamics::{
 };
 use manta_geometry::DesignMesh;
 use manta_model::ShellModel;
-use manta_solvers::{
-    linear_response, newton_solve, trace_path, ArcLengthKind, CriticalKind, NewtonOptions,
-    PathControl, PathOptions, Problem, StepDecision,
-};
+use manta_solvers::{linear_response, newton_solve, CriticalKind, NewtonOptions, Problem};
 use serde::{Deserialize, Serialize};
 
 use super::cell::DomeCell;
@@ -233,25 +230,13 @@ pub fn static_inversion_pressure(
     let a1 = u_lin[3 * apex + 2].abs().max(1e-300);
     let norm = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
     let ds = norm * (cell.height / 20.0) / a1;
-    let control = PathControl::ArcLength {
-        initial_step: ds,
-        min_step: 1e-4 * ds,
-        max_step: 2.0 * ds,
-        kind: ArcLengthKind::Cylindrical,
-    };
-    let mut opts = PathOptions {
-        max_steps: 400,
-        stop_on_critical: true,
-        lambda_max: max_kpa,
-        ..PathOptions::default()
-    };
-    opts.newton.max_iter = 20;
-    let res = trace_path(model, &vec![0.0; n], 0.0, control, &opts, &mut |_| {
-        StepDecision::Continue
-    });
-    Ok(res
-        .critical_points
-        .first()
+    let first = crate::protocols::limit::first_critical_point(
+        model,
+        &vec![0.0; n],
+        (ds, 2.0 * ds),
+        max_kpa,
+    );
+    Ok(first
         .filter(|c| c.kind == CriticalKind::LimitPoint && c.lambda_estimate > 0.0)
         .map(|c| c.lambda_estimate))
 }

@@ -2,9 +2,10 @@
 //! inlets' chambers from a vented equilibrium, traced by arc-length up to its first critical
 //! point (a limit point where the first domes snap through, or a bifurcation).
 
+use manta_model::ShellModel;
 use manta_solvers::{
-    linear_response, trace_path, ArcLengthKind, CriticalKind, PathControl, PathOptions,
-    StepDecision,
+    linear_response, trace_path, ArcLengthKind, CriticalKind, CriticalPoint, PathControl,
+    PathOptions, StepDecision,
 };
 
 use crate::sheet::Sheet;
@@ -36,10 +37,29 @@ pub fn first_critical_pressure(
         .map_err(|e| StudyError::solve("first critical pressure", e.to_string()))?;
     let norm = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt();
     let ds = norm * step_kpa;
+    let first = first_critical_point(&mut sheet.model, start, (ds, 4.0 * ds), max_kpa);
+    sheet.pressurise(&[])?;
+    Ok(first
+        .filter(|c| c.lambda_estimate > 0.0)
+        .map(|c| FirstCritical {
+            pressure_kpa: c.lambda_estimate,
+            kind: c.kind,
+        }))
+}
+
+/// The first critical point of the path of `model` from `(start, λ = 0)` below `max_kpa`:
+/// cylindrical arc-length with steps `initial` growing to at most `max` (and down to
+/// `initial / 1e4`), at most 400 steps of 20 Newton iterations.
+pub(crate) fn first_critical_point(
+    model: &mut ShellModel,
+    start: &[f64],
+    (initial, max): (f64, f64),
+    max_kpa: f64,
+) -> Option<CriticalPoint> {
     let control = PathControl::ArcLength {
-        initial_step: ds,
-        min_step: 1e-4 * ds,
-        max_step: 4.0 * ds,
+        initial_step: initial,
+        min_step: 1e-4 * initial,
+        max_step: max,
         kind: ArcLengthKind::Cylindrical,
     };
     let mut opts = PathOptions {
@@ -49,16 +69,8 @@ pub fn first_critical_pressure(
         ..PathOptions::default()
     };
     opts.newton.max_iter = 20;
-    let res = trace_path(&mut sheet.model, start, 0.0, control, &opts, &mut |_| {
+    let res = trace_path(model, start, 0.0, control, &opts, &mut |_| {
         StepDecision::Continue
     });
-    sheet.pressurise(&[])?;
-    Ok(res
-        .critical_points
-        .first()
-        .filter(|c| c.lambda_estimate > 0.0)
-        .map(|c| FirstCritical {
-            pressure_kpa: c.lambda_estimate,
-            kind: c.kind,
-        }))
+    res.critical_points.into_iter().next()
 }

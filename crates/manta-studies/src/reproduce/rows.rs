@@ -11,15 +11,6 @@ use crate::StudyError;
 /// The paper's rows: dome height and the class its caption gives.
 const ROWS: [(f64, RowClass); 2] = [(6.5, RowClass::Bistable), (3.2, RowClass::Metastable)];
 
-fn class_name(c: RowClass) -> &'static str {
-    match c {
-        RowClass::Monostable => "monostable",
-        RowClass::Metastable => "metastable",
-        RowClass::Bistable => "bistable",
-        RowClass::Inconclusive => "inconclusive",
-    }
-}
-
 /// Runs both rows at `mesh_size` into `dir` (one directory per row).
 pub fn run(dir: &Path, mesh_size: f64) -> Result<Section, StudyError> {
     let start = Instant::now();
@@ -58,10 +49,10 @@ fn lines(height: f64, paper: RowClass, r: &RowResult) -> Vec<Comparison> {
     let inverted = top.map_or(0, |s| s.inverted.iter().filter(|&&i| i).count());
     let class = Comparison::new(
         &format!("class of the {height} mm row"),
-        class_name(paper),
+        paper.as_str(),
         format!(
             "{}; {inverted} of 5 domes inverted after venting",
-            class_name(r.classification)
+            r.classification.as_str()
         ),
         Verdict::of(r.classification == paper),
         if r.classification == paper {

@@ -201,6 +201,18 @@ pub enum RowClass {
     Inconclusive,
 }
 
+impl RowClass {
+    /// The class as written in the JSON summary.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RowClass::Monostable => "monostable",
+            RowClass::Metastable => "metastable",
+            RowClass::Bistable => "bistable",
+            RowClass::Inconclusive => "inconclusive",
+        }
+    }
+}
+
 /// Everything the row study computed.
 pub struct RowResult {
     pub design: RowDesign,
