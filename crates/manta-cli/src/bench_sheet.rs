@@ -127,7 +127,14 @@ fn run_case(rows: usize, cols: usize, stage: &str, mesh_size: f64) -> Result<She
                     if v.stable { "stable" } else { "unstable" }
                 )
             });
-            format!("events [{}]; {vented}", events.join("; "))
+            format!(
+                "events [{}]; {vented}; rise {} points ({}), vent {} points; {}",
+                events.join("; "),
+                r.rise.len(),
+                r.rise_end,
+                r.vented.as_ref().map_or(0, |v| v.path.len()),
+                r.notes.join("; ")
+            )
         }
         other => bail!("invalid stage `{other}`: expected stable or inflate"),
     };

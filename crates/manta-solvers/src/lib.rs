@@ -27,6 +27,7 @@ mod negative_curvature;
 pub mod newton;
 pub mod path;
 pub mod problem;
+mod secant;
 pub mod stability;
 pub mod stable_path;
 

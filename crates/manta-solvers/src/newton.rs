@@ -28,6 +28,13 @@
 //! does not (near limit points, after large steps). The converged point's inertia is always
 //! that of a fresh factorisation there.
 //!
+//! **Secant correction** of the held factorisation (option `secant_memory`, with tangent
+//! reuse): every accepted correction `s` made with the factorisation held, and its residual
+//! change at fixed load `y = Δr + q Δλ`, update a limited-memory Broyden inverse
+//! ([`crate::secant`]) that the next corrections use instead of `M⁻¹` alone, so that the soft
+//! modes on which `M` is stale stop holding the residual up. The pairs are dropped whenever a
+//! fresh tangent is factorised.
+//!
 //! **Failure** (returned as [`SolveError::NotConverged`], never a panic): residual growing by
 //! more than `divergence_factor` over `max(‖r_0‖, force reference)`, non-finite values, factorisation
 //! failure, a problem evaluation error that the line search cannot avoid, or `max_iter`
@@ -39,6 +46,7 @@ use crate::constraint::{ConstraintValue, StepConstraint};
 use crate::error::SolveError;
 use crate::line_search::{line_search, LineSearchOptions};
 use crate::problem::{dot, free_norm, norm, Problem, Tangent};
+use crate::secant::BroydenInverse;
 
 /// Newton settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +95,12 @@ pub struct NewtonOptions {
     /// 0 switches it off). A stiff membrane (E t = 6.3e5 N/mm on a slit annular plate) has a
     /// floor of about 5e-8 N, above `rtol` times its 1 N load.
     pub floor_tol: f64,
+    /// Pairs of the Broyden correction of a held factorisation (see the module docs; default
+    /// 0: corrections with the held factorisation alone). Used only with `tangent_reuse`.
+    /// It pays where a held factorisation is stale on a few soft modes (a sheet of domes
+    /// inflated step by step: 2.1x fewer path points and 1.7x fewer factorisations on a row
+    /// of five domes); on the indentation of one dome it cost 4 % more factorisations.
+    pub secant_memory: usize,
 }
 
 impl Default for NewtonOptions {
@@ -105,6 +119,7 @@ impl Default for NewtonOptions {
             inertia_from_last_factorization: false,
             max_factorizations: usize::MAX,
             floor_tol: 1e-6,
+            secant_memory: 0,
         }
     }
 }
@@ -271,6 +286,12 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
     let mut factorizations = 0usize;
     // The held factorisation did not contract the last correction enough: refresh it.
     let mut refresh = false;
+    let secant_memory = if opts.tangent_reuse.is_some() {
+        opts.secant_memory
+    } else {
+        0
+    };
+    let mut secant = BroydenInverse::new(secant_memory);
 
     for iter in 0..=opts.max_iter {
         let lq = lambda.abs() * norm(&q);
@@ -376,14 +397,16 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
             ));
         }
         if !reused {
+            secant.clear();
             if let Err(e) = tangent.assemble(problem, &u, lambda) {
                 return Err(fail(iter, lambda, rnorm, e.to_string()));
             }
             factorizations += 1;
         }
+        let mut held_solve = |v: &mut [f64]| tangent.solve(v);
         a.iter_mut().zip(&r).for_each(|(x, y)| *x = -y);
-        tangent
-            .solve(&mut a)
+        secant
+            .apply(&mut held_solve, &mut a)
             .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
         let mut dl = 0.0;
         // A constraint on λ alone (load control) fixes δλ = -g / (∂g/∂λ) without `K⁻¹q`,
@@ -393,8 +416,8 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
             .is_some_and(|cv| cv.d_du.is_empty() && cv.d_dlambda != 0.0 && cv.value == 0.0);
         if let (false, Some(c), Some(cv)) = (lambda_only, constraint.as_deref_mut(), &cval) {
             b.copy_from_slice(&q);
-            tangent
-                .solve(&mut b)
+            secant
+                .apply(&mut held_solve, &mut b)
                 .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
             dl = match c.solve_increment(&u, lambda, u0, lambda0, &a, &b) {
                 Some(d) => d,
@@ -495,6 +518,18 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
         roundoff_floor = iter > 0
             && step <= opts.increment_tol * norm(&u).max(1e-300)
             && (ls.s * dl).abs() <= opts.increment_tol * lambda.abs().max(1e-300);
+        if secant_memory > 0 && !secant.is_full() {
+            // y = K s: the residual change with the load change's share `-q Δλ` taken out
+            // (q at the midpoint, as q varies with u under follower loads)
+            let s_taken: Vec<f64> = du.iter().map(|d| ls.s * d).collect();
+            let y: Vec<f64> = (0..n)
+                .map(|i| ls.payload.r[i] - r[i] + 0.5 * (q[i] + ls.payload.q[i]) * ls.s * dl)
+                .collect();
+            let mut held_solve = |v: &mut [f64]| tangent.solve(v);
+            secant
+                .update(&mut held_solve, &s_taken, &y)
+                .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
+        }
         r = ls.payload.r;
         q = ls.payload.q;
         energy = ls.payload.energy;

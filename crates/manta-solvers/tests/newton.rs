@@ -368,3 +368,57 @@ fn a_correction_with_a_stale_tangent_that_does_not_contract_is_redone() {
     // Discarded corrections are iterations without a history entry.
     assert!(rep.iterations > h.len() - 1, "{rep:?}");
 }
+
+/// The secant (Broyden) correction of a held factorisation: on a two-unknown system whose
+/// tangent leaves out the coupling term (as a stale factorisation misses a change of
+/// stiffness), modified Newton contracts only by the spectral radius of `I - M⁻¹K` (about
+/// 0.6) per correction, and the corrected one converges within a few corrections on one
+/// factorisation, to the same root.
+#[test]
+fn the_secant_correction_repairs_a_tangent_that_misses_a_coupling() {
+    struct Uncoupled;
+    impl Toy for Uncoupled {
+        fn n(&self) -> usize {
+            2
+        }
+        fn eval(&self, u: &[f64], l: f64) -> Result<(Vec<f64>, Vec<f64>, f64), ProblemError> {
+            let (x, y) = (u[0], u[1]);
+            Ok((
+                vec![
+                    3.0 * x + 1.5 * y + x.powi(3) - l,
+                    1.5 * x + 2.0 * y - 0.5 * l,
+                ],
+                vec![1.0, 0.5],
+                1.5 * x * x + 1.5 * x * y + y * y + 0.25 * x.powi(4) - l * (x + 0.5 * y),
+            ))
+        }
+        fn hessian(&self, u: &[f64], _l: f64) -> Vec<Vec<f64>> {
+            vec![vec![3.0 + 3.0 * u[0] * u[0], 0.0], vec![0.0, 2.0]]
+        }
+    }
+    let solve = |pairs: usize| {
+        let mut p = Dense::new(Uncoupled);
+        let (mut u, mut lambda) = (vec![0.0, 0.0], 2.0);
+        let mut opts = NewtonOptions {
+            max_iter: 30,
+            tangent_reuse: Some(0.9),
+            secant_memory: pairs,
+            ..NewtonOptions::default()
+        };
+        opts.line_search.enabled = false;
+        newton_solve(&mut p, &mut u, &mut lambda, None, &opts).map(|rep| (u, rep))
+    };
+    // 30 corrections at a rate of about 0.6 to 0.8 leave the residual above 1e-8
+    let plain = solve(0);
+    assert!(plain.is_err(), "{plain:?}");
+    let (u, secant) = solve(8).expect("converges");
+    println!("secant: {secant:?}");
+    let r = Uncoupled.eval(&u, 2.0).unwrap().0;
+    assert!(r.iter().all(|v| v.abs() < 1e-7), "{r:?}");
+    assert!(
+        secant.iterations <= 10,
+        "secant: {} corrections",
+        secant.iterations
+    );
+    assert_eq!(secant.factorizations, 1);
+}

@@ -83,12 +83,17 @@ fn a_pulse_below_the_critical_pressure_inverts_nothing() {
 
 #[test]
 fn a_bistable_row_that_does_not_lock_is_said_so() {
-    // measured: one 6.5 mm cell beside a 3.15 mm one, mesh 2.4, vents back to flat
+    // measured: one 5.0 mm cell beside a 3.15 mm one, mesh 2.4, inverts under pressure and
+    // snaps back at 3.8 kPa while venting (a 6.5 mm cell there stays inverted, at -3.46 mm)
     let opts = ActuatorOptions {
         set_points: vec![SetPoint::Curved],
         ..ActuatorOptions::default()
     };
-    let r = run(&strip(), &opts, &|_| ()).unwrap();
+    let design = ActuatorDesign {
+        bistable_heights: vec![5.0],
+        ..strip()
+    };
+    let r = run(&design, &opts, &|_| ()).unwrap();
     assert!(r.failures.is_empty(), "{:?}", r.failures);
     let b = &r.runs[0];
     assert_eq!(b.set_point.inverted, vec![false, false]);

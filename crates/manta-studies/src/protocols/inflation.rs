@@ -169,6 +169,16 @@ pub struct Inflation {
     pub failures: Vec<String>,
 }
 
+/// Pairs of the Broyden correction of held factorisations ([`NewtonOptions::secant_memory`]):
+/// a sheet's soft modes stiffen as it is inflated, and the held factorisation of the last
+/// step is stale on them.
+const SECANT_PAIRS: usize = 8;
+
+fn with_secant(mut opts: StablePathOptions) -> StablePathOptions {
+    opts.newton.secant_memory = SECANT_PAIRS;
+    opts
+}
+
 fn total_volume(model: &ShellModel, cavities: &[usize], u: &[f64], lambda: f64) -> f64 {
     let states = model.cavity_states(u, lambda);
     cavities.iter().map(|&c| states[c].volume).sum()
@@ -212,7 +222,7 @@ fn vent(
     let mut last_u = u.to_vec();
     let mut end = String::from("already at zero pressure");
     if p > 0.0 {
-        let opts = StablePathOptions::new(0.0, -step);
+        let opts = with_secant(StablePathOptions::new(0.0, -step));
         let res = follow_stable_path(&mut sheet.model, u, p, &opts, &mut |_| {
             StepDecision::Continue
         });
@@ -396,6 +406,7 @@ fn rise(
             max_iter: 20,
             tangent_reuse: Some(0.25),
             inertia_from_last_factorization: true,
+            secant_memory: SECANT_PAIRS,
             ..NewtonOptions::default()
         },
         ..PathOptions::default()
@@ -442,7 +453,7 @@ fn rise(
     };
     let path_opts = StablePathOptions {
         snap_back: None,
-        ..StablePathOptions::new(opts.max_pressure_kpa, opts.step_kpa)
+        ..with_secant(StablePathOptions::new(opts.max_pressure_kpa, opts.step_kpa))
     };
     let res = follow_stable_path(
         &mut sheet.model,
