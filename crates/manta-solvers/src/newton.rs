@@ -98,8 +98,8 @@ pub struct NewtonOptions {
     /// Pairs of the Broyden correction of a held factorisation (see the module docs; default
     /// 0: corrections with the held factorisation alone). Used only with `tangent_reuse`.
     /// It pays where a held factorisation is stale on a few soft modes (a sheet of domes
-    /// inflated step by step: on a row of five domes at mesh 1.6, 3x fewer rise points, 1.7x
-    /// fewer factorisations, 2.1x less wall time); on the indentation of one dome it cost 4 %
+    /// inflated step by step: on a row of five domes at mesh 1.6, 3x fewer rise points, 1.8x
+    /// fewer factorisations, 1.5x less wall time); on the indentation of one dome it cost 4 %
     /// more factorisations.
     pub secant_memory: usize,
 }
