@@ -519,7 +519,7 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
         roundoff_floor = iter > 0
             && step <= opts.increment_tol * norm(&u).max(1e-300)
             && (ls.s * dl).abs() <= opts.increment_tol * lambda.abs().max(1e-300);
-        if secant_memory > 0 && !secant.is_full() {
+        if !secant.is_full() {
             // y = K s: the residual change with the load change's share `-q Δλ` taken out
             // (q at the midpoint, as q varies with u under follower loads)
             let s_taken: Vec<f64> = du.iter().map(|d| ls.s * d).collect();

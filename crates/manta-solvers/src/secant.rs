@@ -48,7 +48,7 @@ impl BroydenInverse {
         self.p.len()
     }
 
-    /// Whether no more pairs can be stored.
+    /// Whether no more pairs can be stored (always, at capacity 0).
     pub(crate) fn is_full(&self) -> bool {
         self.p.len() >= self.capacity
     }
