@@ -88,6 +88,10 @@ pub struct ActuatorArgs {
     /// Free motion after the vent, in periods 1/f1.
     #[arg(long, allow_hyphen_values = true)]
     ring_periods: Option<f64>,
+    /// Set points locked and burst at the same time, each on its own thread (0: one per
+    /// core); the results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
     /// Output directory.
     #[arg(long, default_value = "out/actuator")]
     out: PathBuf,
@@ -125,7 +129,10 @@ impl ActuatorArgs {
         set(&mut d.poisson, self.poisson);
         set(&mut d.mesh_size, self.mesh_size);
         d.gravity |= self.gravity;
-        let mut o = ActuatorOptions::default();
+        let mut o = ActuatorOptions {
+            jobs: self.jobs,
+            ..ActuatorOptions::default()
+        };
         if let Some(s) = &self.set_points {
             o.set_points = s
                 .iter()

@@ -58,6 +58,10 @@ pub struct FinArgs {
     /// `1;1,2;1,2,3`; `none` for the as-made fin); default: every subset.
     #[arg(long)]
     subsets: Option<String>,
+    /// Activation subsets computed at the same time, each on its own thread (0: one per
+    /// core); the results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
     /// Nominal pressure step (kPa).
     #[arg(long, allow_hyphen_values = true)]
     pressure_step: Option<f64>,
@@ -125,6 +129,7 @@ impl FinArgs {
         let mut o = FinOptions::default();
         set(&mut o.inflation.step_kpa, self.pressure_step);
         set(&mut o.inflation.max_pressure_kpa, self.max_pressure);
+        o.jobs = self.jobs;
         if let Some(s) = &self.subsets {
             o.subsets = parse_subsets(s)?;
         }

@@ -7,6 +7,7 @@ mod checks;
 pub mod dome;
 pub mod error;
 pub mod fin;
+pub mod parallel;
 pub mod protocols;
 pub mod reproduce;
 pub mod row;

@@ -129,3 +129,33 @@ fn bad_actuator_input_names_the_field() {
     let e = run(&strip(), &opts, &|_| ()).err().unwrap().to_string();
     assert!(e.contains("pulse factor"), "{e}");
 }
+
+/// The two set points locked and burst at the same time, each on its own thread and sheet,
+/// give what they give one after the other on one thread, to the last bit, in set-point order.
+#[test]
+fn set_points_on_two_threads_give_the_runs_of_one_thread() {
+    let solve = |jobs: usize| {
+        let opts = ActuatorOptions {
+            set_points: vec![SetPoint::Curved, SetPoint::Flat],
+            pulse_pressure_kpa: Some(10.0),
+            jobs,
+            ..ActuatorOptions::default()
+        };
+        run(&strip(), &opts, &|_| ()).unwrap()
+    };
+    let (one, two) = (solve(1), solve(2));
+    assert!(one.failures.is_empty(), "{:?}", one.failures);
+    assert_eq!((one.runs.len(), two.runs.len()), (2, 2));
+    assert_eq!(one.notes, two.notes);
+    for (a, b) in one.runs.iter().zip(&two.runs) {
+        assert_eq!(a.set_point.inverted, b.set_point.inverted);
+        assert_eq!(a.set_point.u, b.set_point.u);
+        assert_eq!(a.burst_amplitude_mm, b.burst_amplitude_mm);
+        assert_eq!(a.final_inverted, b.final_inverted);
+        assert_eq!(a.energy_balance_error, b.energy_balance_error);
+        assert_eq!(a.run.samples.len(), b.run.samples.len());
+    }
+    // the curved set point first, as asked: its bistable dome is inverted
+    assert_eq!(one.runs[0].set_point.inverted, vec![true, false]);
+    assert_eq!(one.runs[1].set_point.inverted, vec![false, false]);
+}

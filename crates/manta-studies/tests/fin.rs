@@ -103,6 +103,53 @@ fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The subsets computed at the same time on two threads (each on its own sheet) give the same
+/// states, to the last bit, as one after the other on one thread, and every state is handed
+/// to the caller once.
+#[test]
+fn subsets_on_two_threads_give_the_states_of_one_thread() {
+    // one dome: the states need not be those of a real fin to be the same
+    let d = FinDesign {
+        outline: vec![[0.0, 0.0], [30.0, 0.0], [30.0, 30.0], [0.0, 30.0]],
+        ..narrow_fin()
+    };
+    assert_eq!(d.domes().len(), 1);
+    let solve = |jobs: usize| {
+        let mut heard = Vec::new();
+        let opts = FinOptions {
+            jobs,
+            ..FinOptions::default()
+        };
+        let r = run(&d, &opts, &[], &mut |s, done, total| {
+            heard.push((s.active_rows.clone(), done, total));
+            Ok(())
+        })
+        .unwrap();
+        heard.sort();
+        (r, heard)
+    };
+    let ((one, heard_one), (two, heard_two)) = (solve(1), solve(2));
+    assert_eq!(heard_one, vec![(vec![], 1, 2), (vec![1], 2, 2)]);
+    let mut rows: Vec<_> = heard_two.iter().map(|h| h.0.clone()).collect();
+    rows.sort();
+    assert_eq!(rows, vec![vec![], vec![1]]);
+    for (a, b) in one.states.iter().zip(&two.states) {
+        assert_eq!(a.active_rows, b.active_rows);
+        assert_eq!(a.inversions, b.inversions);
+        assert_eq!(a.inverted, b.inverted);
+        assert_eq!(a.u, b.u, "rows {:?}", a.active_rows);
+        assert_eq!(
+            (a.p1_mm, a.p2_mm, a.tip_mm, a.strain_energy_mj),
+            (b.p1_mm, b.p2_mm, b.tip_mm, b.strain_energy_mj)
+        );
+    }
+    assert_eq!(one.states.len(), 2);
+    assert_eq!(
+        (one.f_literal, one.f_distance),
+        (two.f_literal, two.f_distance)
+    );
+}
+
 /// Gravity (the fin horizontal, g along -z): the as-made fin is not its rest state; the empty
 /// subset is the sagged equilibrium, below the plane at P2 and lower at P2 than at P1 (the
 /// root is clamped), and stable.

@@ -7,6 +7,7 @@ use manta_dynamics::Scheme;
 use serde::Serialize;
 
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
+use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
     first_critical_pressure, inflate_and_vent, lowest_frequency, relax_to_stable, run_schedule,
     InflationOptions, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
@@ -54,6 +55,9 @@ pub struct ActuatorOptions {
     /// Tip displacement within which the rest state counts as the set point (mm), besides
     /// every dome in its set-point state.
     pub return_tolerance_mm: f64,
+    /// Set points locked and burst at the same time, each on its own thread and sheet (0: one
+    /// per core); the results do not depend on it.
+    pub jobs: usize,
 }
 
 impl Default for ActuatorOptions {
@@ -75,6 +79,7 @@ impl Default for ActuatorOptions {
                 ..ScheduleOptions::default()
             },
             return_tolerance_mm: 0.1,
+            jobs: 0,
         }
     }
 }
@@ -260,7 +265,7 @@ fn burst(
     which: SetPoint,
     set_point: RestState,
     opts: &ActuatorOptions,
-    progress: &dyn Fn(&str),
+    progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SetPointRun, StudyError> {
     let critical = match opts.pulse_pressure_kpa {
         Some(_) => None,
@@ -380,31 +385,53 @@ fn summarise(
     }
 }
 
-/// Runs the actuator study; `progress` is told what is being done.
+/// Locks set point `which` and bursts about it; its notes are added to `notes`.
+fn lock_and_burst(
+    sheet: &mut Sheet,
+    frame: &RowFrame,
+    which: SetPoint,
+    opts: &ActuatorOptions,
+    progress: &(dyn Fn(&str) + Sync),
+    notes: &mut Vec<String>,
+) -> Result<SetPointRun, StudyError> {
+    progress(&format!("{}: locking the set point", which.name()));
+    let set_point = lock(sheet, frame, which, opts, notes)?;
+    progress(&format!(
+        "{}: the metastable row's critical pressure",
+        which.name()
+    ));
+    burst(sheet, frame, which, set_point, opts, progress)
+}
+
+/// Runs the actuator study; `progress` is told what is being done (from the threads of the
+/// set points, see [`ActuatorOptions::jobs`]).
 pub fn run(
     design: &ActuatorDesign,
     opts: &ActuatorOptions,
-    progress: &dyn Fn(&str),
+    progress: &(dyn Fn(&str) + Sync),
 ) -> Result<ActuatorResult, StudyError> {
     let start = Instant::now();
     let before = manta_linalg::phases::snapshot();
     design.validate()?;
     opts.validate()?;
-    let mut sheet = Sheet::build(design.setup())?;
+    let sheet = Sheet::build(design.setup())?;
     let frame = RowFrame::strip(&sheet.mesh, design.cells(), 2, design.cell);
-    let mut notes = Vec::new();
-    let mut runs = Vec::new();
-    let mut failures = Vec::new();
-    for &which in &opts.set_points {
-        progress(&format!("{}: locking the set point", which.name()));
-        let done = lock(&mut sheet, &frame, which, opts, &mut notes).and_then(|set_point| {
-            progress(&format!(
-                "{}: the metastable row's critical pressure",
-                which.name()
-            ));
-            burst(&mut sheet, &frame, which, set_point, opts, progress)
-        });
-        match done {
+    let set_points = &opts.set_points;
+    let done = run_jobs(
+        set_points.len(),
+        thread_count(opts.jobs, set_points.len()),
+        || Sheet::build(design.setup()),
+        |sheet, k| {
+            let mut notes = Vec::new();
+            let run = lock_and_burst(sheet, &frame, set_points[k], opts, progress, &mut notes);
+            (run, notes)
+        },
+        &mut |_, _| Ok(()),
+    )?;
+    let (mut runs, mut notes, mut failures) = (Vec::new(), Vec::new(), Vec::new());
+    for ((run, run_notes), which) in done.into_iter().zip(set_points) {
+        notes.extend(run_notes);
+        match run {
             Ok(r) => runs.push(r),
             // a set point that cannot be reached or burst is reported; the others go on
             Err(StudyError::Solve { stage, message }) => {

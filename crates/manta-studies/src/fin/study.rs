@@ -7,6 +7,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::design::{FinDesign, FinDome};
+use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{inflate_and_vent, relax_to_stable, InflationOptions};
 use crate::sheet::Sheet;
 use crate::StudyError;
@@ -17,6 +18,9 @@ pub struct FinOptions {
     pub inflation: InflationOptions,
     /// Subsets to compute, each a list of bistable rows (0-based); empty: all `2^n`.
     pub subsets: Vec<Vec<usize>>,
+    /// Subsets computed at the same time, each on its own thread and sheet (0: one per core);
+    /// the states do not depend on it.
+    pub jobs: usize,
 }
 
 /// The stable state of one activation subset.
@@ -178,10 +182,51 @@ fn run_subset(
     Ok(state)
 }
 
+/// The states of `subsets` that an earlier run finished (same DOFs and domes), `None` for
+/// those still to compute.
+fn kept_states(
+    subsets: &[Vec<usize>],
+    finished: &[FinState],
+    dofs: usize,
+    domes: usize,
+) -> Vec<Option<FinState>> {
+    subsets
+        .iter()
+        .map(|rows| {
+            let active: Vec<usize> = rows.iter().map(|r| r + 1).collect();
+            finished
+                .iter()
+                .find(|s| s.active_rows == active && s.u.len() == dofs && s.inverted.len() == domes)
+                .cloned()
+        })
+        .collect()
+}
+
+/// Runs one subset; a subset whose solve fails is recorded with its reason (the others go
+/// on), an invalid input is the error.
+fn run_or_record(
+    sheet: &mut Sheet,
+    domes: &[FinDome],
+    rows: &[usize],
+    opts: &InflationOptions,
+    nodes: [usize; 3],
+) -> Result<FinState, StudyError> {
+    match run_subset(sheet, domes, rows, opts, nodes) {
+        Err(e) if !matches!(e, StudyError::Invalid(_)) => {
+            let dofs = sheet.model.num_nodes() * 3;
+            let mut s = FinState::unsolved(rows, domes.len(), dofs);
+            s.failures.push(e.to_string());
+            Ok(s)
+        }
+        other => other,
+    }
+}
+
 /// Runs the fin study. `finished` are states of earlier runs of the same design and options
 /// (a resumed run): their subsets are not computed again. `on_state` hears of every state
-/// as it is finished (computed or taken from `finished`) with the count done and the total,
-/// so that a caller can keep it before the next subset starts.
+/// as it is finished (taken from `finished` first, then computed ones in the order they
+/// finish: several at a time with [`FinOptions::jobs`]) with the count done and the total,
+/// so that a caller can keep it at once.
 pub fn run(
     design: &FinDesign,
     opts: &FinOptions,
@@ -209,35 +254,40 @@ pub fn run(
         ));
     }
     let domes = design.domes();
-    let mut sheet = Sheet::build(design.setup())?;
+    let sheet = Sheet::build(design.setup())?;
     let nodes = [
         nearest_outline_node(&sheet, design.target_point(design.p1_span_fraction)),
         nearest_outline_node(&sheet, design.target_point(design.p2_span_fraction)),
         nearest_outline_node(&sheet, design.tip_point()),
     ];
-    let mut states = Vec::with_capacity(subsets.len());
     let dofs = sheet.model.num_nodes() * 3;
-    for (k, rows) in subsets.iter().enumerate() {
-        let active: Vec<usize> = rows.iter().map(|r| r + 1).collect();
-        let kept = finished.iter().find(|s| {
-            s.active_rows == active && s.u.len() == dofs && s.inverted.len() == domes.len()
-        });
-        let state = match kept {
-            Some(s) => s.clone(),
-            // a subset that fails is recorded with its reason; the others go on
-            None => match run_subset(&mut sheet, &domes, rows, &opts.inflation, nodes) {
-                Ok(s) => s,
-                Err(e @ StudyError::Invalid(_)) => return Err(e),
-                Err(e) => {
-                    let mut s = FinState::unsolved(rows, domes.len(), dofs);
-                    s.failures.push(e.to_string());
-                    s
-                }
-            },
-        };
-        on_state(&state, k + 1, subsets.len())?;
-        states.push(state);
+    let mut states = kept_states(&subsets, finished, dofs, domes.len());
+    let mut done = 0;
+    for s in states.iter().flatten() {
+        done += 1;
+        on_state(s, done, subsets.len())?;
     }
+    let todo: Vec<usize> = (0..subsets.len())
+        .filter(|&k| states[k].is_none())
+        .collect();
+    let computed = run_jobs(
+        todo.len(),
+        thread_count(opts.jobs, todo.len()),
+        || Sheet::build(design.setup()),
+        |sheet, j| run_or_record(sheet, &domes, &subsets[todo[j]], &opts.inflation, nodes),
+        &mut |_, state: &Result<FinState, StudyError>| match state {
+            Ok(s) => {
+                done += 1;
+                on_state(s, done, subsets.len())
+            }
+            // an invalid input ends the study (its message is all there is to keep)
+            Err(e) => Err(StudyError::Invalid(e.to_string())),
+        },
+    )?;
+    for (j, state) in computed.into_iter().enumerate() {
+        states[todo[j]] = Some(state?);
+    }
+    let states: Vec<FinState> = states.into_iter().flatten().collect();
     let all: Vec<usize> = (0..design.bistable_rows).collect();
     let top = states
         .iter()

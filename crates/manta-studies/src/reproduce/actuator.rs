@@ -9,7 +9,11 @@ use crate::actuator::{self, write_actuator, ActuatorDesign, ActuatorOptions, Set
 use crate::StudyError;
 
 /// Runs the paper's actuator at `mesh_size` into `dir`.
-pub fn run(dir: &Path, mesh_size: f64, progress: &dyn Fn(&str)) -> Result<Section, StudyError> {
+pub fn run(
+    dir: &Path,
+    mesh_size: f64,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Section, StudyError> {
     let start = Instant::now();
     let design = ActuatorDesign {
         mesh_size,

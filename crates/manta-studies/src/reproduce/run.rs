@@ -86,7 +86,7 @@ type Runner<'a> = Box<dyn Fn(&Path) -> Result<Section, StudyError> + 'a>;
 pub fn run(
     dir: &Path,
     opts: &ReproduceOptions,
-    progress: &dyn Fn(&str),
+    progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Reproduction, StudyError> {
     let start = Instant::now();
     let m = opts.meshes();
@@ -126,7 +126,7 @@ fn run_sections(
     dir: &Path,
     sections: &[(&str, f64, Runner)],
     out: &mut Reproduction,
-    progress: &dyn Fn(&str),
+    progress: &(dyn Fn(&str) + Sync),
 ) -> Result<(), StudyError> {
     for (k, (name, mesh, runner)) in sections.iter().enumerate() {
         let key = serde_json::json!({ "section": name, "mesh_mm": mesh, "format": 1 });
