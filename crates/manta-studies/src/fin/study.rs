@@ -202,19 +202,17 @@ fn kept_states(
         .collect()
 }
 
-/// Runs one subset; a subset whose solve fails is recorded with its reason (the others go
-/// on), an invalid input is the error.
-fn run_or_record(
-    sheet: &mut Sheet,
-    domes: &[FinDome],
+/// A subset's outcome for the study: a failed solve is recorded in the state with its reason
+/// (the other subsets go on), an invalid input stays the error.
+fn recorded(
+    outcome: Result<FinState, StudyError>,
     rows: &[usize],
-    opts: &InflationOptions,
-    nodes: [usize; 3],
+    domes: usize,
+    dofs: usize,
 ) -> Result<FinState, StudyError> {
-    match run_subset(sheet, domes, rows, opts, nodes) {
+    match outcome {
         Err(e) if !matches!(e, StudyError::Invalid(_)) => {
-            let dofs = sheet.model.num_nodes() * 3;
-            let mut s = FinState::unsolved(rows, domes.len(), dofs);
+            let mut s = FinState::unsolved(rows, domes, dofs);
             s.failures.push(e.to_string());
             Ok(s)
         }
@@ -274,7 +272,11 @@ pub fn run(
         todo.len(),
         thread_count(opts.jobs, todo.len()),
         || Sheet::build(design.setup()),
-        |sheet, j| run_or_record(sheet, &domes, &subsets[todo[j]], &opts.inflation, nodes),
+        |sheet, j| {
+            let rows = &subsets[todo[j]];
+            let outcome = run_subset(sheet, &domes, rows, &opts.inflation, nodes);
+            recorded(outcome, rows, domes.len(), dofs)
+        },
         &mut |_, state: &Result<FinState, StudyError>| match state {
             Ok(s) => {
                 done += 1;
