@@ -155,7 +155,7 @@ struct FinScenario {
     fin: FinDesign,
 }
 
-fn read_scenario(path: &Path) -> Result<FinDesign> {
+pub(crate) fn read_scenario(path: &Path) -> Result<FinDesign> {
     crate::dome::read_study_table(path, "fin", |s: FinScenario| (s.study, s.fin))
 }
 

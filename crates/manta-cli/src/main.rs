@@ -21,6 +21,7 @@ mod reproduce;
 mod row;
 mod solve;
 mod stl;
+mod sweep;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -74,6 +75,10 @@ enum Command {
     /// Manta fin: domes in rows from the leading edge (bistable zones h1, h2 and metastable
     /// rows); the stable state of every subset of active bistable rows, P1, P2, criterion F.
     Fin(Box<fin::FinArgs>),
+    /// Fin design sweep over UC and h1 (or any one or two fin fields): fully multistable or
+    /// not, F, P1, P2 per design, the multistability map and the optimum; resumable,
+    /// shardable (--shard, merge, --emit-slurm for a Slurm job array).
+    Sweep(Box<sweep::SweepCommand>),
 }
 
 #[derive(clap::Args)]
@@ -162,6 +167,7 @@ fn main() {
         Command::Actuator(args) => actuator::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Fin(args) => fin::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
         Command::Solve(args) => solve::run(&args),

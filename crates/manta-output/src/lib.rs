@@ -44,7 +44,7 @@ pub use plot::{
     write_map, write_plot, IsoLine, LinePlot, MapCell, MapPlot, Series, SeriesStyle, PALETTE,
     PLOT_SIZE_PX,
 };
-pub use table::{CsvAppender, Table};
+pub use table::{read_rows, write_rows, CsvAppender, Table};
 pub use vtk::{
     write_vtu, write_vtu_solid, PvdSeries, SolidFrame, SurfaceFrame, VTK_QUADRATIC_TETRA,
     VTK_TRIANGLE,

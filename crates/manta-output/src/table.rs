@@ -103,6 +103,64 @@ impl Table {
     }
 }
 
+/// The data rows of a CSV written by [`CsvAppender`] (as strings), after checking that its
+/// header is `columns`; a trailing partial line (a row cut off by a kill) is left out.
+pub fn read_rows(path: &Path, columns: &[&str]) -> Result<Vec<Vec<String>>, OutputError> {
+    let bytes = std::fs::read(path).map_err(|e| OutputError::io(path, e))?;
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    rows_under_header(path, &bytes[..complete], columns)
+}
+
+/// The data rows of the CSV text `bytes` (of the file `path`), whose header must be `columns`.
+fn rows_under_header(
+    path: &Path,
+    bytes: &[u8],
+    columns: &[&str],
+) -> Result<Vec<Vec<String>>, OutputError> {
+    let csv_err = |source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(bytes);
+    let found: Vec<String> = r
+        .headers()
+        .map_err(csv_err)?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if found != columns {
+        return Err(OutputError::HeaderMismatch {
+            path: path.to_path_buf(),
+            found,
+            expected: columns.iter().map(|c| c.to_string()).collect(),
+        });
+    }
+    r.records()
+        .map(|rec| Ok(rec.map_err(csv_err)?.iter().map(str::to_string).collect()))
+        .collect()
+}
+
+/// Writes string rows under `columns` as one CSV, atomically (quoted where a field needs it).
+pub fn write_rows(path: &Path, columns: &[&str], rows: &[Vec<String>]) -> Result<(), OutputError> {
+    let csv_err = |source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    w.write_record(columns).map_err(csv_err)?;
+    for row in rows {
+        w.write_record(row).map_err(csv_err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| OutputError::Invalid(format!("{}: {e}", path.display())))?;
+    write_atomic(path, &bytes)
+}
+
 /// Append-as-you-go CSV: the header is written once and every row is flushed to the OS
 /// immediately, so a killed long run keeps all finished rows.
 ///
@@ -149,30 +207,12 @@ impl CsvAppender {
         }
         file.seek(SeekFrom::End(0)).map_err(io_err)?;
 
-        let mut existing = Vec::new();
         let fresh = bytes.is_empty();
-        if !fresh {
-            let mut r = csv::ReaderBuilder::new()
-                .has_headers(true)
-                .from_reader(bytes.as_slice());
-            let found: Vec<String> = r
-                .headers()
-                .map_err(csv_err)?
-                .iter()
-                .map(str::to_string)
-                .collect();
-            if found != columns {
-                return Err(OutputError::HeaderMismatch {
-                    path: path.to_path_buf(),
-                    found,
-                    expected: columns.iter().map(|c| c.to_string()).collect(),
-                });
-            }
-            for rec in r.records() {
-                let rec = rec.map_err(csv_err)?;
-                existing.push(rec.iter().map(str::to_string).collect());
-            }
-        }
+        let existing = if fresh {
+            Vec::new()
+        } else {
+            rows_under_header(path, &bytes, columns)?
+        };
 
         let writer = csv::WriterBuilder::new()
             .terminator(csv::Terminator::Any(b'\n'))

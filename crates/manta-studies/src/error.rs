@@ -30,3 +30,12 @@ impl StudyError {
         }
     }
 }
+
+/// The message of a caught panic (a study that records a failed point instead of aborting).
+pub(crate) fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown panic".into())
+}

@@ -13,5 +13,6 @@ pub mod reproduce;
 pub mod row;
 pub mod sheet;
 pub mod sheet_report;
+pub mod sweep;
 
 pub use error::StudyError;

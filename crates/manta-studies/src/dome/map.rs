@@ -336,13 +336,8 @@ fn classify_point(cell: &DomeCell) -> MapPoint {
             p.termination = e.to_string();
         }
         Err(panic) => {
-            let msg = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".into());
             p.classification = "failed".into();
-            p.termination = format!("panic: {msg}");
+            p.termination = format!("panic: {}", crate::error::panic_text(panic.as_ref()));
         }
     }
     p.wall_s = start.elapsed().as_secs_f64();

@@ -1,0 +1,302 @@
+//! Running a sweep into a result directory that keeps every finished design, and joining the
+//! directories of its shards.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::time::Instant;
+
+use manta_output::CsvAppender;
+use serde::{Deserialize, Serialize};
+
+use super::grid::{design_at, grid_points, Shard, SweepParam};
+use super::record::{DesignRecord, DesignStatus, RECORD_COLUMNS};
+use crate::fin::{self, FinDesign, FinOptions};
+use crate::parallel::{run_jobs, thread_count};
+use crate::protocols::InflationOptions;
+use crate::StudyError;
+
+/// Most swept fields (the map is drawn over two).
+const MAX_PARAMS: usize = 2;
+
+/// The file that says which sweep a directory holds.
+pub const META_FILE: &str = "sweep_meta.json";
+/// Finished designs, one row each, in the order they finished.
+pub const CSV_FILE: &str = "sweep.csv";
+
+/// What a sweep computes: the base design, the swept fields and the fin study's settings.
+/// A directory holds the designs of one spec; a run with another is refused.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    pub base: FinDesign,
+    pub params: Vec<SweepParam>,
+    /// Every activation subset of each design, not only the all-active one.
+    pub all_states: bool,
+    /// Nominal pressure step and highest pressure of the actuation (kPa).
+    pub step_kpa: f64,
+    pub max_pressure_kpa: f64,
+}
+
+impl SweepSpec {
+    /// The paper's sweep (UC 20 to 24 mm by 1, h1 5 to 7 mm by 0.5) over `base`.
+    pub fn paper(base: FinDesign) -> Self {
+        let inflation = InflationOptions::default();
+        SweepSpec {
+            base,
+            params: vec![
+                SweepParam::parse("uc=20:24:1").expect("a valid range"),
+                SweepParam::parse("h1=5:7:0.5").expect("a valid range"),
+            ],
+            all_states: false,
+            step_kpa: inflation.step_kpa,
+            max_pressure_kpa: inflation.max_pressure_kpa,
+        }
+    }
+
+    pub fn inflation(&self) -> InflationOptions {
+        InflationOptions {
+            step_kpa: self.step_kpa,
+            max_pressure_kpa: self.max_pressure_kpa,
+            ..InflationOptions::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if self.params.is_empty() || self.params.len() > MAX_PARAMS {
+            return Err(StudyError::invalid(
+                "swept fields",
+                self.params.len(),
+                &format!("1 to {MAX_PARAMS} fields (--param)"),
+            ));
+        }
+        if self.params.len() == 2 && self.params[0].field == self.params[1].field {
+            return Err(StudyError::invalid(
+                "swept fields",
+                &self.params[0].field,
+                "two different fields",
+            ));
+        }
+        self.inflation().validate()?;
+        // a bad fixed field is the user's error, not a design of the grid
+        self.base.validate()
+    }
+
+    /// Column names of `sweep.csv`.
+    pub fn columns(&self) -> Vec<String> {
+        let mut c: Vec<String> = self.params.iter().map(SweepParam::column).collect();
+        c.extend(RECORD_COLUMNS.iter().map(|s| s.to_string()));
+        c
+    }
+
+    pub fn points(&self) -> Vec<Vec<f64>> {
+        grid_points(&self.params)
+    }
+}
+
+/// The designs of a directory (or of a merge), in grid order, and what this run added.
+#[derive(Clone, Debug)]
+pub struct SweepRun {
+    pub records: Vec<DesignRecord>,
+    /// Designs computed by this run and designs found finished.
+    pub computed: usize,
+    pub resumed: usize,
+    /// Designs of the grid outside this shard.
+    pub other_shards: usize,
+    pub wall_s: f64,
+}
+
+/// Computes one design: the fin study of its all-active subset (every subset with
+/// `all_states`), one thread. Never panics: an invalid design or a failed solve is recorded.
+fn compute(spec: &SweepSpec, values: &[f64]) -> DesignRecord {
+    let start = Instant::now();
+    let unsolved = |status, reason: String| {
+        DesignRecord::unsolved(values, status, reason, start.elapsed().as_secs_f64())
+    };
+    let design = match design_at(&spec.base, &spec.params, values).and_then(|d| {
+        d.validate()?;
+        Ok(d)
+    }) {
+        Ok(d) => d,
+        Err(e) => return unsolved(DesignStatus::Invalid, e.to_string()),
+    };
+    let opts = FinOptions {
+        inflation: spec.inflation(),
+        subsets: if spec.all_states {
+            vec![]
+        } else {
+            vec![(0..design.bistable_rows).collect()]
+        },
+        jobs: 1,
+    };
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        fin::run(&design, &opts, &[], &mut |_, _, _| Ok(()))
+    }));
+    match run {
+        Ok(Ok(result)) => DesignRecord::of(values, &result, spec.all_states),
+        Ok(Err(e @ StudyError::Invalid(_))) => unsolved(DesignStatus::Invalid, e.to_string()),
+        Ok(Err(e)) => unsolved(DesignStatus::Failed, e.to_string()),
+        Err(panic) => unsolved(
+            DesignStatus::Failed,
+            format!("panic: {}", crate::error::panic_text(panic.as_ref())),
+        ),
+    }
+}
+
+/// Records `spec` in `dir`, or refuses a directory that holds another sweep.
+fn claim(dir: &Path, spec: &SweepSpec) -> Result<(), StudyError> {
+    let path = dir.join(META_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let same = serde_json::from_str::<SweepSpec>(&text).is_ok_and(|s| s == *spec);
+            if same {
+                Ok(())
+            } else {
+                Err(StudyError::Invalid(format!(
+                    "{} holds a sweep of other parameters ({META_FILE}); give another \
+                     output directory or the same parameters",
+                    dir.display()
+                )))
+            }
+        }
+        Err(_) if dir.join(CSV_FILE).exists() => Err(StudyError::Invalid(format!(
+            "{} holds {CSV_FILE} without {META_FILE}: cannot tell which sweep its rows \
+             belong to; give another output directory",
+            dir.display()
+        ))),
+        Err(_) => Ok(manta_output::write_json_pretty(&path, spec)?),
+    }
+}
+
+/// The records of `rows` keyed by their grid point (the last row of a point wins).
+fn find<'a>(records: &'a [DesignRecord], point: &[f64]) -> Option<&'a DesignRecord> {
+    records.iter().rev().find(|r| r.values == point)
+}
+
+fn read_rows(
+    spec: &SweepSpec,
+    path: &Path,
+    rows: &[Vec<String>],
+) -> Result<Vec<DesignRecord>, StudyError> {
+    rows.iter()
+        .enumerate()
+        .map(|(k, row)| {
+            DesignRecord::from_row(row, spec.params.len())
+                .map_err(|e| StudyError::Invalid(format!("{} line {}: {e}", path.display(), k + 2)))
+        })
+        .collect()
+}
+
+/// Runs the designs of `shard` not yet in `dir/sweep.csv`, `jobs` at a time (0: one per
+/// core), appending each as it finishes; `progress(done, failed, total)` hears of every
+/// design of the shard (the resumed ones first).
+pub fn run_sweep(
+    spec: &SweepSpec,
+    dir: &Path,
+    shard: Shard,
+    jobs: usize,
+    progress: &mut dyn FnMut(usize, usize, usize),
+) -> Result<SweepRun, StudyError> {
+    let start = Instant::now();
+    spec.validate()?;
+    claim(dir, spec)?;
+    let columns = spec.columns();
+    let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let csv = dir.join(CSV_FILE);
+    let (mut appender, rows) = CsvAppender::create_or_resume(&csv, &column_refs)?;
+    let existing = read_rows(spec, &csv, &rows)?;
+    let all = spec.points();
+    let mine: Vec<&Vec<f64>> = all
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| shard.holds(*k))
+        .map(|(_, p)| p)
+        .collect();
+    let todo: Vec<&Vec<f64>> = mine
+        .iter()
+        .copied()
+        .filter(|p| find(&existing, p).is_none())
+        .collect();
+    let resumed = mine.len() - todo.len();
+    let is_failed = |r: &DesignRecord| r.status != DesignStatus::Ok;
+    let mut failed = mine
+        .iter()
+        .filter_map(|p| find(&existing, p))
+        .filter(|r| is_failed(r))
+        .count();
+    let mut done = resumed;
+    progress(done, failed, mine.len());
+    let computed = run_jobs(
+        todo.len(),
+        thread_count(jobs, todo.len()),
+        || Ok::<(), StudyError>(()),
+        |_, k| compute(spec, todo[k]),
+        &mut |_, record: &DesignRecord| {
+            appender.append(&record.to_row())?;
+            done += 1;
+            failed += usize::from(is_failed(record));
+            progress(done, failed, mine.len());
+            Ok(())
+        },
+    )?;
+    let records = mine
+        .iter()
+        .map(|p| {
+            find(&computed, p)
+                .or_else(|| find(&existing, p))
+                .cloned()
+                .expect("every design of the shard is computed or found")
+        })
+        .collect();
+    Ok(SweepRun {
+        records,
+        computed: computed.len(),
+        resumed,
+        other_shards: all.len() - mine.len(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Joins the result directories of a sweep's shards: they must hold the same sweep; each
+/// grid point is taken from the last directory that has it. Returns the spec and the designs
+/// found, in grid order (points that no directory has are missing).
+pub fn merge_dirs(dirs: &[&Path]) -> Result<(SweepSpec, SweepRun), StudyError> {
+    let start = Instant::now();
+    let mut spec: Option<SweepSpec> = None;
+    let mut found: Vec<DesignRecord> = Vec::new();
+    for dir in dirs {
+        let meta = dir.join(META_FILE);
+        let text = std::fs::read_to_string(&meta).map_err(|e| {
+            StudyError::Invalid(format!("{}: not a sweep directory ({e})", meta.display()))
+        })?;
+        let this: SweepSpec = serde_json::from_str(&text)
+            .map_err(|e| StudyError::Invalid(format!("{}: {e}", meta.display())))?;
+        match &spec {
+            Some(s) if *s != this => {
+                return Err(StudyError::Invalid(format!(
+                    "{} holds another sweep than {}: only shards of one sweep can be merged",
+                    dir.display(),
+                    dirs[0].display()
+                )))
+            }
+            _ => spec = Some(this.clone()),
+        }
+        let csv = dir.join(CSV_FILE);
+        let columns = this.columns();
+        let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
+        let rows = manta_output::read_rows(&csv, &column_refs)?;
+        found.extend(read_rows(&this, &csv, &rows)?);
+    }
+    let spec = spec.ok_or_else(|| StudyError::Invalid("no directory to merge".into()))?;
+    let records: Vec<DesignRecord> = spec
+        .points()
+        .iter()
+        .filter_map(|p| find(&found, p).cloned())
+        .collect();
+    let run = SweepRun {
+        computed: 0,
+        resumed: records.len(),
+        other_shards: spec.points().len() - records.len(),
+        records,
+        wall_s: start.elapsed().as_secs_f64(),
+    };
+    Ok((spec, run))
+}
