@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Result};
-use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinState, FinSummary};
+use manta_output::ResumableDir;
+use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinResult, FinState, FinSummary};
 use manta_studies::StudyError;
 use serde::{Deserialize, Serialize};
 
@@ -80,7 +81,7 @@ pub struct FinArgs {
     out: PathBuf,
     /// Print the JSON summary on stdout.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
     /// No progress display.
     #[arg(short, long)]
     quiet: bool,
@@ -287,20 +288,14 @@ fn finished(dir: &Path) -> Vec<FinState> {
     out
 }
 
-/// Runs `manta fin`.
-pub fn run(args: &FinArgs) -> Result<i32> {
-    let (design, opts) = args.apply()?;
-    if let Some(path) = &args.stl {
-        return crate::stl::export(&design.setup(), path, args.json);
-    }
-    if args.dry_run {
-        if args.json {
-            println!("{}", serde_json::to_string_pretty(&design.domes())?);
-        } else {
-            print_design(&design);
-        }
-        return Ok(0);
-    }
+/// The fin study of `design` and `opts` in `args.out` (resumable: finished subsets are kept
+/// and not computed again): the result and its directory, or the exit code of a failure
+/// already reported on stderr.
+pub(crate) fn study(
+    args: &FinArgs,
+    design: &FinDesign,
+    opts: &FinOptions,
+) -> Result<Result<(FinResult, ResumableDir), i32>> {
     let dir = outdir::open_resumable(&args.out)?;
     claim(
         dir.path(),
@@ -322,21 +317,49 @@ pub fn run(args: &FinArgs) -> Result<i32> {
         "{bar:30} {pos}/{len} activation subsets [{elapsed} elapsed, {eta} left]",
     );
     let path = dir.path().to_path_buf();
-    let result = fin::run(&design, &opts, &before, &mut |state, done, _| {
+    let result = fin::run(design, opts, &before, &mut |state, done, _| {
         bar.set_position(done as u64);
         keep(&path, state)
     });
     bar.finish_and_clear();
-    let result = match result {
-        Ok(r) => r,
-        Err(e @ StudyError::Invalid(_)) => return Err(anyhow!("{e}")),
+    match result {
+        Ok(r) => Ok(Ok((r, dir))),
+        Err(e @ StudyError::Invalid(_)) => Err(anyhow!("{e}")),
         Err(e) => {
             eprintln!(
                 "error: {e} (finished subsets are kept in {}/{SUBSETS_DIR})",
                 path.display()
             );
-            return Ok(1);
+            Ok(Err(1))
         }
+    }
+}
+
+/// `--stl` and `--dry-run`: what they print, or `None` to go on with the study.
+pub(crate) fn without_solving(args: &FinArgs, design: &FinDesign) -> Result<Option<i32>> {
+    if let Some(path) = &args.stl {
+        return crate::stl::export(&design.setup(), path, args.json).map(Some);
+    }
+    if args.dry_run {
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&design.domes())?);
+        } else {
+            print_design(design);
+        }
+        return Ok(Some(0));
+    }
+    Ok(None)
+}
+
+/// Runs `manta fin`.
+pub fn run(args: &FinArgs) -> Result<i32> {
+    let (design, opts) = args.apply()?;
+    if let Some(code) = without_solving(args, &design)? {
+        return Ok(code);
+    }
+    let (result, dir) = match study(args, &design, &opts)? {
+        Ok(done) => done,
+        Err(code) => return Ok(code),
     };
     if let Err(e) = write_fin(&result, dir.path()) {
         eprintln!("error: writing results: {e}");

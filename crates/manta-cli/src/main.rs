@@ -18,6 +18,7 @@ mod modes;
 mod outdir;
 mod progress;
 mod reproduce;
+mod robot;
 mod row;
 mod solve;
 mod stl;
@@ -79,6 +80,9 @@ enum Command {
     /// not, F, P1, P2 per design, the multistability map and the optimum; resumable,
     /// shardable (--shard, merge, --emit-slurm for a Slurm job array).
     Sweep(Box<sweep::SweepCommand>),
+    /// Two-fin robot (left the mirror of right): every pair of the fin's stable states, the
+    /// stroke ratio A_L/A_R of the tips, the largest one and the manta-like pairs (1.7 ± 0.6).
+    Robot(Box<robot::RobotArgs>),
 }
 
 #[derive(clap::Args)]
@@ -168,6 +172,7 @@ fn main() {
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Fin(args) => fin::run(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Robot(args) => robot::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),
         Command::Run(args) => dome::run_file(&args),
         Command::Solve(args) => solve::run(&args),

@@ -4,9 +4,10 @@
 //! by a kill is dropped), a directory of another sweep is refused, and the two shards of the
 //! sweep merge to the designs of the whole run.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
-use manta_studies::fin::FinDesign;
 use manta_studies::sweep::{
     merge_dirs, optimum, run_sweep, write_sweep, DesignStatus, OptimumBy, Shard, SweepParam,
     SweepSpec, CSV_FILE, META_FILE,
@@ -21,14 +22,7 @@ fn temp_dir(tag: &str) -> PathBuf {
 }
 
 fn spec() -> SweepSpec {
-    let base = FinDesign {
-        span: 40.0,
-        root_chord: 40.0,
-        rows: 1,
-        bistable_rows: 1,
-        mesh_size: 2.4,
-        ..FinDesign::default()
-    };
+    let base = common::one_dome_fin();
     SweepSpec {
         params: vec![
             SweepParam::parse("uc=20,30").unwrap(),

@@ -196,7 +196,7 @@ fn planform_plot(r: &FinResult) -> LinePlot {
 }
 
 /// Outline nodes on the leading-edge half of the chord, by span.
-fn leading_edge_nodes(r: &FinResult) -> Vec<usize> {
+pub(crate) fn leading_edge_nodes(r: &FinResult) -> Vec<usize> {
     let nodes = &r.sheet.mesh.mesh.nodes;
     let poly = r.design.planform();
     let mut le: Vec<usize> = r
