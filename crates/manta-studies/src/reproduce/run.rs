@@ -52,12 +52,15 @@ pub const NOT_YET: [(&str, &str); 5] = [
     ),
     (
         "Fig. 3c",
-        "the multistable map and F over UC x h1 (`manta sweep` is not built)",
+        "the multistable map and F over UC x h1 (`manta sweep` computes them, but one \
+         default fin takes about 25 min at mesh 2.4 on this engine and the 25 designs hours: \
+         run it on its own, or sharded on a cluster)",
     ),
     ("Fig. 4a", "experimental photographs: nothing to compute"),
     (
         "Fig. 4b",
-        "the two-fin robot's A_L/A_R table (`manta robot` is not built)",
+        "the two-fin robot's A_L/A_R table (`manta robot` computes it from the fin's eight \
+         states: hours at the default mesh on this engine; run it on its own)",
     ),
     (
         "Fig. 4c",
