@@ -136,7 +136,7 @@ impl SweepArgs {
         set(&mut base.mesh_size, self.mesh_size);
         base.gravity |= self.gravity;
         for text in &self.set_fields {
-            let p = SweepParam::parse(text).map_err(|e| anyhow!("--set: {e}"))?;
+            let p = SweepParam::parse_flag(text, "--set")?;
             if p.values.len() != 1 {
                 bail!("invalid --set {text}: expected one value (name=value)");
             }
@@ -175,16 +175,25 @@ fn sweep_flags() -> Vec<String> {
             if !a.contains('=') {
                 args.next();
             }
-        } else if !alone.contains(&a.as_str()) && !a.starts_with("-v") {
+        } else if !alone.contains(&a.as_str()) && !short_flags_of_the_run(&a) {
             out.push(a);
         }
     }
     out
 }
 
+/// `-q`, `-v`, `-vv`, `-qv`, ...: how a run shows itself, not what it computes.
+fn short_flags_of_the_run(arg: &str) -> bool {
+    arg.strip_prefix('-')
+        .is_some_and(|s| !s.is_empty() && s.chars().all(|c| c == 'q' || c == 'v'))
+}
+
+/// Most tasks of a job array by default (Slurm's usual `MaxArraySize` is 1001).
+const MAX_DEFAULT_TASKS: usize = 1000;
+
 fn emit_slurm(args: &SweepArgs, spec: &SweepSpec, path: &Path) -> Result<i32> {
     let designs = spec.points().len();
-    let tasks = args.tasks.unwrap_or(designs);
+    let tasks = args.tasks.unwrap_or(designs.min(MAX_DEFAULT_TASKS));
     if !(1..=designs).contains(&tasks) {
         bail!("invalid --tasks {tasks}: expected 1 to {designs} (the designs of the sweep)");
     }
@@ -192,8 +201,13 @@ fn emit_slurm(args: &SweepArgs, spec: &SweepSpec, path: &Path) -> Result<i32> {
         .ok()
         .and_then(|p| p.to_str().map(str::to_string))
         .unwrap_or_else(|| "manta".into());
-    let out = args.out.display().to_string();
-    let script = slurm_script(&manta, &sweep_flags(), tasks, &out);
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let out = absolute(&args.out).display().to_string();
+    let workdir = std::env::current_dir()
+        .map_err(|e| anyhow!("--emit-slurm: the working directory: {e}"))?
+        .display()
+        .to_string();
+    let script = slurm_script(&manta, &sweep_flags(), tasks, &out, &workdir);
     manta_output::write_file_atomic(path, script.as_bytes())
         .map_err(|e| anyhow!("--emit-slurm: {e}"))?;
     println!(

@@ -4,9 +4,12 @@
 //! the stroke ratio `A_L / A_R` of every pair of states, the largest one reachable (the paper
 //! reports 4.7), and the pairs within the manta's outboard/inboard stroke ratio 1.7 ± 0.6.
 //!
-//! A ratio is reported only where both amplitudes are at least
-//! [`RobotOptions::min_amplitude_mm`] (a flat fin has none), and only between states that
-//! the fin study computed and certified stable.
+//! The amplitudes are measured from the as-made plane (`z = 0`) and signed (up positive), so
+//! the ratio of two fins whose tips sit on opposite sides is negative and the largest ratio
+//! is the largest signed one. A ratio is reported only where both amplitudes are at least
+//! [`RobotOptions::min_amplitude_mm`] in size (a flat fin without gravity has none; under
+//! gravity its sag counts), and only between states that the fin study computed and
+//! certified stable.
 
 mod pairs;
 mod report;

@@ -194,11 +194,22 @@ pub fn write_robot(r: &RobotResult, dir: &Path) -> Result<Vec<PathBuf>, StudyErr
     let csv = dir.join("robot.csv");
     write_pairs_csv(r, &csv)?;
     files.push(csv);
+    let vtu = dir.join("robot.vtu");
     if let Some(pair) = r.max_pair.map(|k| &r.pairs[k]) {
         write_plot_pair(dir, "robot_front", &front_view(r, pair), &mut files)?;
-        let vtu = dir.join("robot.vtu");
         write_robot_vtu(r, pair, &vtu)?;
         files.push(vtu);
+    } else {
+        // the directory is resumable: no picture of an earlier run's pair may stay behind
+        for stale in [
+            vtu,
+            dir.join("robot_front.png"),
+            dir.join("robot_front.svg"),
+        ] {
+            if stale.exists() {
+                std::fs::remove_file(stale)?;
+            }
+        }
     }
     let summary = dir.join("robot_summary.json");
     manta_output::write_json_pretty(&summary, &RobotSummary::of(r))?;

@@ -37,6 +37,12 @@ fn unit(field: &str) -> &'static str {
     }
 }
 
+/// `v` to 12 significant digits, so that `5 + 0.5 k` is 5.5 and not 5.499999999999999, at any
+/// scale (a density in t/mm^3 as well as a length in mm).
+fn significant(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 /// `start:stop:step` (inclusive of `stop`) or a comma-separated list.
 fn parse_values(field: &str, text: &str) -> Result<Vec<f64>, StudyError> {
     let number = |s: &str| {
@@ -71,9 +77,8 @@ fn parse_values(field: &str, text: &str) -> Result<Vec<f64>, StudyError> {
                     &format!("at most {MAX_VALUES} values"),
                 ));
             }
-            // rounded so that 5 + 0.5 k prints as 5.5, not 5.499999999999999
             (0..=n as usize)
-                .map(|k| ((a + k as f64 * h) * 1e9).round() / 1e9)
+                .map(|k| significant(a + k as f64 * h))
                 .collect()
         }
         [_] => text.split(',').map(number).collect::<Result<Vec<_>, _>>()?,
@@ -85,6 +90,17 @@ fn parse_values(field: &str, text: &str) -> Result<Vec<f64>, StudyError> {
             ))
         }
     };
+    if let Some(w) = values
+        .iter()
+        .enumerate()
+        .find(|(k, v)| values[..*k].contains(v))
+    {
+        return Err(StudyError::invalid(
+            &format!("sweep values of {field}"),
+            w.1,
+            "distinct values (this one is given twice)",
+        ));
+    }
     if values.is_empty() || values.len() > MAX_VALUES {
         return Err(StudyError::invalid(
             &format!("sweep values of {field}"),
@@ -98,9 +114,14 @@ fn parse_values(field: &str, text: &str) -> Result<Vec<f64>, StudyError> {
 impl SweepParam {
     /// `name=start:stop:step` or `name=v1,v2,...`; `name` a numeric field of the fin design.
     pub fn parse(text: &str) -> Result<SweepParam, StudyError> {
+        Self::parse_flag(text, "--param")
+    }
+
+    /// As [`SweepParam::parse`], errors naming `flag` (`--param`, `--set`).
+    pub fn parse_flag(text: &str, flag: &str) -> Result<SweepParam, StudyError> {
         let Some((name, values)) = text.split_once('=') else {
             return Err(StudyError::invalid(
-                "--param",
+                flag,
                 quoted(text),
                 "name=start:stop:step or name=v1,v2,...",
             ));
@@ -111,17 +132,17 @@ impl SweepParam {
         };
         let values = parse_values(&field, values)?;
         let p = SweepParam { field, values };
-        p.check_field()?;
+        p.check_field(flag)?;
         Ok(p)
     }
 
     /// The field is a number of the fin design.
-    fn check_field(&self) -> Result<(), StudyError> {
+    fn check_field(&self, flag: &str) -> Result<(), StudyError> {
         let base = serde_json::to_value(FinDesign::default()).expect("a design serialises");
         match base.get(&self.field) {
             Some(Value::Number(_)) => Ok(()),
             _ => Err(StudyError::invalid(
-                "--param field",
+                &format!("{flag} field"),
                 quoted(&self.field),
                 "a numeric field of the fin design (uc or cell, h1, h2_offset, zone_split, \
                  metastable_height, thickness, radius, root_chord, span, mesh_size, ...)",
@@ -237,6 +258,9 @@ mod tests {
         );
         let p = SweepParam::parse("h1=0.1:0.3:0.1").unwrap();
         assert_eq!(p.values, vec![0.1, 0.2, 0.3]);
+        // a density in t/mm^3: steps far below 1e-9 stay distinct
+        let p = SweepParam::parse("density=1.1e-9:1.3e-9:1e-10").unwrap();
+        assert_eq!(p.values, vec![1.1e-9, 1.2e-9, 1.3e-9]);
     }
 
     #[test]
@@ -249,6 +273,7 @@ mod tests {
             ("h1=5:7:0", "step > 0"),
             ("h1=0:1e9:1", "at most 1000"),
             ("h1=5,x", "\"x\""),
+            ("h1=5,6,5", "given twice"),
         ] {
             let e = SweepParam::parse(text).unwrap_err().to_string();
             assert!(e.contains(needle), "{text}: {e}");

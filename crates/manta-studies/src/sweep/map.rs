@@ -98,8 +98,8 @@ pub fn write_sweep_map(
     dir: &Path,
 ) -> Result<(), StudyError> {
     let y_of = |r: &DesignRecord| r.values.get(1).copied().unwrap_or(0.0);
-    let xs: Vec<f64> = records.iter().map(|r| r.values[0]).collect();
-    let ys: Vec<f64> = records.iter().map(y_of).collect();
+    let grid = |k: usize| spec.params.get(k).map_or(vec![0.0], |p| p.values.clone());
+    let (xs, ys) = (grid(0), grid(1));
     let (w, h) = (pitch(&xs), pitch(&ys));
     let best = optimum(records, by);
     let cells = records
@@ -122,8 +122,17 @@ pub fn write_sweep_map(
         .collect();
     let mut iso_lines = Vec::new();
     let fields: Vec<&str> = spec.params.iter().map(|p| p.field.as_str()).collect();
-    if fields == ["cell", "h1"] {
-        let (x, y) = PAPER_OPTIMUM;
+    let (x, y) = PAPER_OPTIMUM;
+    let within = |v: f64, values: &[f64]| {
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &q| {
+                (a.min(q), b.max(q))
+            });
+        v >= lo && v <= hi
+    };
+    // drawn where it lies in the grid (elsewhere it would only widen the axes)
+    if fields == ["cell", "h1"] && within(x, &xs) && within(y, &ys) {
         let (dx, dy) = (0.35 * w, 0.35 * h);
         iso_lines.push(IsoLine {
             label: "paper's optimum (UC 24, h1 5.5)".into(),
@@ -190,9 +199,10 @@ pub fn summary(spec: &SweepSpec, run: &SweepRun, by: OptimumBy) -> Value {
         for (p, v) in spec.params.iter().zip(&b.values) {
             m.insert(p.column(), Value::from(*v));
         }
-        m.insert("F".into(), Value::from(criterion(b, by)));
-        m.insert("F_literal".into(), Value::from(b.f_literal));
+        // the same keys as a design's: F is the paper's literal form
+        m.insert("F".into(), Value::from(b.f_literal));
         m.insert("F_distance".into(), Value::from(b.f_distance));
+        m.insert("criterion".into(), Value::from(by.name()));
         Value::Object(m)
     });
     serde_json::json!({

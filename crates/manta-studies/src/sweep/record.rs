@@ -48,6 +48,11 @@ pub struct DesignRecord {
     pub domes: usize,
     /// Bistable domes that the all-active actuation left (or vented back) uninverted.
     pub not_inverted: Vec<usize>,
+    /// Domes of other rows that the all-active actuation inverted as well.
+    pub dragged_over: Vec<usize>,
+    /// With `all_states`: the activation subsets (1-based rows) that did not leave exactly
+    /// their rows' domes inverted and stable.
+    pub subsets_not_as_intended: Vec<Vec<usize>>,
     /// `F = ((0.3 RS - P2) + (0.15 RS - P1)) / RS` and `(|0.3 RS - P2| + |0.15 RS - P1|) / RS`.
     #[serde(rename = "F")]
     pub f_literal: Option<f64>,
@@ -65,11 +70,13 @@ pub struct DesignRecord {
 }
 
 /// Columns after the swept fields' own.
-pub const RECORD_COLUMNS: [&str; 13] = [
+pub const RECORD_COLUMNS: [&str; 15] = [
     "status",
     "fully_multistable",
     "domes",
     "not_inverted",
+    "dragged_over",
+    "subsets_not_as_intended",
     "F",
     "F_distance",
     "p1_mm",
@@ -80,6 +87,19 @@ pub const RECORD_COLUMNS: [&str; 13] = [
     "wall_s",
     "reason",
 ];
+
+/// `[3, 11]` → `3 11`.
+fn spaced(list: &[usize]) -> String {
+    let items: Vec<String> = list.iter().map(|d| d.to_string()).collect();
+    items.join(" ")
+}
+
+/// `3 11` → `[3, 11]`.
+fn unspaced(text: &str) -> Result<Vec<usize>, String> {
+    text.split_whitespace()
+        .map(|s| s.parse().map_err(|_| format!("`{s}` is not a count")))
+        .collect()
+}
 
 fn cell(v: Option<f64>) -> String {
     v.map_or(String::new(), manta_output::format_f64)
@@ -103,6 +123,8 @@ impl DesignRecord {
             fully_multistable: false,
             domes: 0,
             not_inverted: vec![],
+            dragged_over: vec![],
+            subsets_not_as_intended: vec![],
             f_literal: None,
             f_distance: None,
             p1_mm: None,
@@ -147,6 +169,13 @@ impl DesignRecord {
             },
             domes: fin.domes.len(),
             not_inverted: top.map_or(vec![], |s| s.not_inverted.clone()),
+            dragged_over: top.map_or(vec![], |s| s.dragged_over.clone()),
+            subsets_not_as_intended: fin
+                .states
+                .iter()
+                .filter(|s| all_states && !(s.as_intended && s.stable))
+                .map(|s| s.active_rows.clone())
+                .collect(),
             f_literal: fin.f_literal,
             f_distance: fin.f_distance,
             p1_mm: top.map(|s| s.p1_mm),
@@ -171,12 +200,17 @@ impl DesignRecord {
             .iter()
             .map(|&v| manta_output::format_f64(v))
             .collect();
-        let list: Vec<String> = self.not_inverted.iter().map(|d| d.to_string()).collect();
         row.extend([
             self.status.as_str().to_string(),
             self.fully_multistable.to_string(),
             self.domes.to_string(),
-            list.join(" "),
+            spaced(&self.not_inverted),
+            spaced(&self.dragged_over),
+            self.subsets_not_as_intended
+                .iter()
+                .map(|rows| spaced(rows))
+                .collect::<Vec<_>>()
+                .join(";"),
             cell(self.f_literal),
             cell(self.f_distance),
             cell(self.p1_mm),
@@ -185,7 +219,8 @@ impl DesignRecord {
             cell(self.strain_energy_mj),
             self.dofs.to_string(),
             manta_output::format_f64(self.wall_s),
-            self.reason.clone(),
+            // one line per row, so that a row cut off by a kill is always a partial last line
+            self.reason.replace(['\n', '\r'], " "),
         ]);
         row
     }
@@ -214,19 +249,21 @@ impl DesignRecord {
             status: DesignStatus::parse(&f[0]).ok_or_else(|| format!("status `{}`", f[0]))?,
             fully_multistable: f[1] == "true",
             domes: whole(&f[2])?,
-            not_inverted: f[3]
-                .split_whitespace()
-                .map(whole)
-                .collect::<Result<_, _>>()?,
-            f_literal: optional(&f[4])?,
-            f_distance: optional(&f[5])?,
-            p1_mm: optional(&f[6])?,
-            p2_mm: optional(&f[7])?,
-            tip_mm: optional(&f[8])?,
-            strain_energy_mj: optional(&f[9])?,
-            dofs: whole(&f[10])?,
-            wall_s: number(&f[11])?,
-            reason: f[12].clone(),
+            not_inverted: unspaced(&f[3])?,
+            dragged_over: unspaced(&f[4])?,
+            subsets_not_as_intended: match f[5].as_str() {
+                "" => vec![],
+                text => text.split(';').map(unspaced).collect::<Result<_, _>>()?,
+            },
+            f_literal: optional(&f[6])?,
+            f_distance: optional(&f[7])?,
+            p1_mm: optional(&f[8])?,
+            p2_mm: optional(&f[9])?,
+            tip_mm: optional(&f[10])?,
+            strain_energy_mj: optional(&f[11])?,
+            dofs: whole(&f[12])?,
+            wall_s: number(&f[13])?,
+            reason: f[14].clone(),
         })
     }
 }
@@ -243,6 +280,8 @@ mod tests {
             fully_multistable: true,
             domes: 16,
             not_inverted: vec![3, 11],
+            dragged_over: vec![17],
+            subsets_not_as_intended: vec![vec![1], vec![1, 3]],
             f_literal: Some(-0.125),
             f_distance: Some(0.3),
             p1_mm: Some(13.39),
@@ -256,6 +295,12 @@ mod tests {
         assert_eq!(DesignRecord::from_row(&r.to_row(), 2).unwrap(), r);
         let bad = DesignRecord::unsolved(&[20.0, 7.0], DesignStatus::Invalid, "x, y".into(), 0.0);
         assert_eq!(DesignRecord::from_row(&bad.to_row(), 2).unwrap(), bad);
+        // a reason over several lines is written on one
+        let multi = DesignRecord::unsolved(&[1.0, 2.0], DesignStatus::Failed, "a\nb".into(), 0.0);
+        assert_eq!(
+            DesignRecord::from_row(&multi.to_row(), 2).unwrap().reason,
+            "a b"
+        );
         assert!(DesignRecord::from_row(&r.to_row(), 1).is_err());
     }
 }

@@ -1,6 +1,7 @@
 //! Running a sweep into a result directory that keeps every finished design, and joining the
 //! directories of its shards.
 
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::time::Instant;
@@ -76,8 +77,25 @@ impl SweepSpec {
             ));
         }
         self.inflation().validate()?;
-        // a bad fixed field is the user's error, not a design of the grid
-        self.base.validate()
+        self.some_design_valid()
+    }
+
+    /// A grid none of whose designs is a valid fin is the user's error (a bad fixed field),
+    /// not a sweep of invalid designs; single invalid designs are recorded as such.
+    fn some_design_valid(&self) -> Result<(), StudyError> {
+        let mut first_error = None;
+        for p in self.points() {
+            match design_at(&self.base, &self.params, &p).and_then(|d| d.validate()) {
+                Ok(()) => return Ok(()),
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        Err(StudyError::Invalid(format!(
+            "no design of the sweep is a valid fin: {}",
+            first_error.map_or("empty grid".into(), |e| e.to_string())
+        )))
     }
 
     /// Column names of `sweep.csv`.
@@ -115,6 +133,10 @@ fn compute(spec: &SweepSpec, values: &[f64]) -> DesignRecord {
         d.validate()?;
         Ok(d)
     }) {
+        Ok(d) if d.bistable_rows == 0 => {
+            let why = "invalid bistable_rows = 0: expected at least one row to activate";
+            return unsolved(DesignStatus::Invalid, why.into());
+        }
         Ok(d) => d,
         Err(e) => return unsolved(DesignStatus::Invalid, e.to_string()),
     };
@@ -166,9 +188,22 @@ fn claim(dir: &Path, spec: &SweepSpec) -> Result<(), StudyError> {
     }
 }
 
-/// The records of `rows` keyed by their grid point (the last row of a point wins).
-fn find<'a>(records: &'a [DesignRecord], point: &[f64]) -> Option<&'a DesignRecord> {
-    records.iter().rev().find(|r| r.values == point)
+/// Records by their grid point (the bits of its values; the last record of a point wins).
+struct ByPoint<'a>(HashMap<Vec<u64>, &'a DesignRecord>);
+
+fn key(point: &[f64]) -> Vec<u64> {
+    // -0 and 0 are the same point
+    point.iter().map(|v| (v + 0.0).to_bits()).collect()
+}
+
+impl<'a> ByPoint<'a> {
+    fn new(records: &'a [DesignRecord]) -> Self {
+        ByPoint(records.iter().map(|r| (key(&r.values), r)).collect())
+    }
+
+    fn get(&self, point: &[f64]) -> Option<&'a DesignRecord> {
+        self.0.get(&key(point)).copied()
+    }
 }
 
 fn read_rows(
@@ -203,6 +238,7 @@ pub fn run_sweep(
     let csv = dir.join(CSV_FILE);
     let (mut appender, rows) = CsvAppender::create_or_resume(&csv, &column_refs)?;
     let existing = read_rows(spec, &csv, &rows)?;
+    let found = ByPoint::new(&existing);
     let all = spec.points();
     let mine: Vec<&Vec<f64>> = all
         .iter()
@@ -213,13 +249,13 @@ pub fn run_sweep(
     let todo: Vec<&Vec<f64>> = mine
         .iter()
         .copied()
-        .filter(|p| find(&existing, p).is_none())
+        .filter(|p| found.get(p).is_none())
         .collect();
     let resumed = mine.len() - todo.len();
     let is_failed = |r: &DesignRecord| r.status != DesignStatus::Ok;
     let mut failed = mine
         .iter()
-        .filter_map(|p| find(&existing, p))
+        .filter_map(|p| found.get(p))
         .filter(|r| is_failed(r))
         .count();
     let mut done = resumed;
@@ -237,11 +273,13 @@ pub fn run_sweep(
             Ok(())
         },
     )?;
+    let fresh = ByPoint::new(&computed);
     let records = mine
         .iter()
         .map(|p| {
-            find(&computed, p)
-                .or_else(|| find(&existing, p))
+            fresh
+                .get(p)
+                .or_else(|| found.get(p))
                 .cloned()
                 .expect("every design of the shard is computed or found")
         })
@@ -286,10 +324,11 @@ pub fn merge_dirs(dirs: &[&Path]) -> Result<(SweepSpec, SweepRun), StudyError> {
         found.extend(read_rows(&this, &csv, &rows)?);
     }
     let spec = spec.ok_or_else(|| StudyError::Invalid("no directory to merge".into()))?;
+    let by_point = ByPoint::new(&found);
     let records: Vec<DesignRecord> = spec
         .points()
         .iter()
-        .filter_map(|p| find(&found, p).cloned())
+        .filter_map(|p| by_point.get(p).cloned())
         .collect();
     let run = SweepRun {
         computed: 0,

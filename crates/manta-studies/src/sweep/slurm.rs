@@ -2,9 +2,16 @@
 //! directory, and the merge that joins them.
 
 /// The `sbatch` script for `tasks` shards of the sweep that `sweep_args` describe (the flags
-/// of `manta sweep` without `--shard`, `--out` and `--emit-slurm`), writing into
-/// `out/shard_<i>` and merged into `out/merged` by `manta sweep merge`.
-pub fn slurm_script(manta: &str, sweep_args: &[String], tasks: usize, out: &str) -> String {
+/// of `manta sweep` without `--shard`, `--out` and `--emit-slurm`), run from `workdir` (where
+/// relative paths of the flags resolve and the logs go), writing into `out/shard_<i>` and
+/// merged into `out/merged` by `manta sweep merge`.
+pub fn slurm_script(
+    manta: &str,
+    sweep_args: &[String],
+    tasks: usize,
+    out: &str,
+    workdir: &str,
+) -> String {
     let quote = |a: &str| {
         if a.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+".contains(c))
@@ -15,7 +22,7 @@ pub fn slurm_script(manta: &str, sweep_args: &[String], tasks: usize, out: &str)
         }
     };
     let args: Vec<String> = sweep_args.iter().map(|a| quote(a)).collect();
-    let (manta, out) = (quote(manta), quote(out));
+    let (manta, out, workdir) = (quote(manta), quote(out), quote(workdir));
     let last = tasks.saturating_sub(1);
     format!(
         "#!/bin/bash\n\
@@ -27,11 +34,12 @@ pub fn slurm_script(manta: &str, sweep_args: &[String], tasks: usize, out: &str)
          #SBATCH --array=0-{last}\n\
          #SBATCH --cpus-per-task=2\n\
          #SBATCH --time=24:00:00\n\
-         #SBATCH --output={out}/slurm-%A_%a.log\n\
+         #SBATCH --chdir={workdir}\n\
+         #SBATCH --output=manta-sweep-%A_%a.log\n\
          set -euo pipefail\n\
          mkdir -p {out}\n\
          exec {manta} sweep {} --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --quiet \\\n    \
-         --shard \"${{SLURM_ARRAY_TASK_ID}}/{tasks}\" --out \"{out}/shard_${{SLURM_ARRAY_TASK_ID}}\"\n",
+         --shard \"${{SLURM_ARRAY_TASK_ID}}/{tasks}\" --out {out}/shard_\"${{SLURM_ARRAY_TASK_ID}}\"\n",
         args.join(" ")
     )
 }
@@ -48,7 +56,7 @@ mod tests {
             "--mesh-size".into(),
             "2.4".into(),
         ];
-        let s = slurm_script("manta", &args, 5, "runs/sweep");
+        let s = slurm_script("manta", &args, 5, "runs/sweep", "/home/me");
         assert!(s.starts_with("#!/bin/bash\n"), "{s}");
         assert!(s.contains("#SBATCH --array=0-4\n"), "{s}");
         assert!(s.contains("--param h1=5:7:0.5 --mesh-size 2.4"), "{s}");
@@ -57,7 +65,11 @@ mod tests {
             s.contains("manta sweep merge runs/sweep/shard_* --out runs/sweep/merged"),
             "{s}"
         );
-        let s = slurm_script("manta", &["--h1".into(), "5 6".into()], 1, "o");
+        let s = slurm_script("manta", &["--h1".into(), "5 6".into()], 1, "my out", "/w");
         assert!(s.contains("'5 6'"), "{s}");
+        assert!(
+            s.contains("--out 'my out'/shard_\"${SLURM_ARRAY_TASK_ID}\""),
+            "{s}"
+        );
     }
 }
