@@ -133,15 +133,16 @@ pub fn write_sweep_map(
     };
     // drawn where it lies in the grid (elsewhere it would only widen the axes)
     if fields == ["cell", "h1"] && within(x, &xs) && within(y, &ys) {
-        let (dx, dy) = (0.35 * w, 0.35 * h);
+        // an outline inside its cell, so that the cell's F stays readable
+        let (dx, dy) = (0.45 * w, 0.45 * h);
         iso_lines.push(IsoLine {
             label: "paper's optimum (UC 24, h1 5.5)".into(),
             points: vec![
                 (x - dx, y - dy),
-                (x + dx, y + dy),
-                (f64::NAN, f64::NAN),
-                (x - dx, y + dy),
                 (x + dx, y - dy),
+                (x + dx, y + dy),
+                (x - dx, y + dy),
+                (x - dx, y - dy),
             ],
         });
     }
@@ -152,11 +153,14 @@ pub fn write_sweep_map(
     };
     let title = match best {
         Some(b) => format!(
-            "multistability map; optimum (smallest {} among fully multistable) at {:?}",
+            "multistability map (cells: {}); optimum (smallest among fully multistable) at {:?}",
             by.name(),
             b.values
         ),
-        None => "multistability map; no fully multistable design".into(),
+        None => format!(
+            "multistability map (cells: {}); no fully multistable design",
+            by.name()
+        ),
     };
     let plot = MapPlot {
         title,
