@@ -56,11 +56,12 @@ pub struct ActuatorArgs {
     /// Set points to burst about, comma separated.
     #[arg(long, value_delimiter = ',', value_enum)]
     set_points: Option<Vec<SetPointArg>>,
-    /// Peak pulse pressure (kPa) [default: pulse factor x the metastable row's first
-    /// critical pressure about the set point].
+    /// Peak pulse pressure (kPa) [default: pulse factor x the metastable row's inversion
+    /// pressure about the set point].
     #[arg(long, allow_hyphen_values = true)]
     pulse_pressure: Option<f64>,
-    /// Peak pulse pressure over the metastable row's first critical pressure.
+    /// Peak pulse pressure over the metastable row's inversion pressure (where its first dome
+    /// snaps through under quasi-static inflation about the set point).
     #[arg(long, allow_hyphen_values = true)]
     pulse_factor: Option<f64>,
     /// Rayleigh damping ratio at the strip's lowest frequency f1 and at 10 f1.

@@ -22,8 +22,9 @@ fn a_burst_about_the_flat_set_point_inverts_the_metastable_dome_and_returns() {
     let b = &r.runs[0];
     assert_eq!(b.set_point.inverted, vec![false, false]);
     assert!(b.set_point.stable && b.set_point.tip_displacement_mm.abs() < 1e-9);
-    // measured at mesh 2.4: critical 29.16 kPa, 1 dome inverted, amplitude 11.37 mm
-    let critical = b.metastable_critical_pressure_kpa.unwrap();
+    // measured at mesh 2.4: critical 29.16 kPa (the first critical point of the pressure
+    // path, the reference of an earlier build), 1 dome inverted, amplitude 11.37 mm
+    let critical = b.metastable_inversion_pressure_kpa.unwrap();
     assert!((20.0..40.0).contains(&critical), "critical {critical} kPa");
     assert!((b.pulse_pressure_kpa / critical - 1.5).abs() < 1e-12);
     assert_eq!(b.most_inverted, 1, "the metastable dome snaps through");

@@ -9,9 +9,10 @@
 //!    seconds, far slower than the strip's lowest period, so inertia plays no part), the
 //!    vented state certified stable.
 //! 2. Burst, with inertia ([`crate::protocols::run_schedule`]): the metastable row's chambers
-//!    get a pulse (rise, hold, vent; peak `pulse_factor` x the row's first critical pressure
-//!    about the set point, or where its arc-length path finds none, the pressure of its first
-//!    inversion under the quasi-static inflation), the motion integrated by generalized-alpha
+//!    get a pulse (rise, hold, vent; peak `pulse_factor` x the row's inversion pressure about
+//!    the set point: the pressure where its first dome snaps through under the quasi-static
+//!    inflation of its inlet; an event of the locked row on the way, such as a bistable dome
+//!    snapping back, is noted and does not count), the motion integrated by generalized-alpha
 //!    (`ρ∞ = 0.8`, a little numerical damping of the kHz ringing of snapped domes) with lumped
 //!    mass, mass-proportional damping and an objective Kelvin–Voigt viscosity (together the
 //!    ratio `ζ = 0.02` at the strip's lowest frequency `f1` about the set point and at

@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
 use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
-    first_critical_pressure, inflate_and_vent, lowest_frequency, relax_to_stable, run_schedule,
-    InflationOptions, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
+    inflate_and_vent, lowest_frequency, relax_to_stable, run_schedule, InflationOptions,
+    InletSchedule, ScheduleOptions, ScheduleRun, Watch,
 };
 use crate::row::RowFrame;
 use crate::sheet::Sheet;
@@ -42,8 +42,8 @@ pub struct ActuatorOptions {
     pub set_points: Vec<SetPoint>,
     /// How the bistable row is inflated and vented to lock the curved set point.
     pub inflation: InflationOptions,
-    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the metastable row's first
-    /// critical pressure about the set point.
+    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the metastable row's inversion
+    /// pressure about the set point.
     pub pulse_pressure_kpa: Option<f64>,
     pub pulse_factor: f64,
     pub rise_periods: f64,
@@ -131,9 +131,9 @@ pub struct SetPointRun {
     pub name: &'static str,
     pub set_point: RestState,
     pub tip_displacement_mm: f64,
-    /// The metastable row's first critical pressure about the set point (kPa), when computed.
-    #[serde(rename = "metastable_critical_pressure_kPa")]
-    pub metastable_critical_pressure_kpa: Option<f64>,
+    /// The metastable row's inversion pressure about the set point (kPa), when computed.
+    #[serde(rename = "metastable_inversion_pressure_kPa")]
+    pub metastable_inversion_pressure_kpa: Option<f64>,
     #[serde(rename = "pulse_pressure_kPa")]
     pub pulse_pressure_kpa: f64,
     /// Rise, hold, vent and end of the run (s).
@@ -237,25 +237,40 @@ fn lock(
 }
 
 /// The pressure at which the metastable row's first domes snap through about the set point
-/// `u` (kPa): the first critical point of its pressure path (arc-length), or, where that
-/// path finds none (on coarse meshes it can turn back or end first), the first inversion of
-/// the quasi-static inflation that `manta row` does.
+/// `u` (kPa): the pressure maximum before the first event of the quasi-static inflation of its
+/// inlet (the rise of `manta row`) at which a metastable dome inverts. Not the first critical
+/// point of the inlet's pressure path: about a curved set point that can be an event of the
+/// locked row instead (at mesh 1.6, a 7.5 mm bistable dome snapping back at 3.1 kPa beside
+/// the metastable chambers, where the metastable domes invert near 28 kPa), and a pulse
+/// scaled by it inverts no metastable dome.
 fn metastable_inversion_pressure(
     sheet: &mut Sheet,
     u: &[f64],
     opts: &ActuatorOptions,
+    notes: &mut Vec<String>,
 ) -> Result<Option<f64>, StudyError> {
     let inlet = [METASTABLE_INLET];
-    if let Some(c) = first_critical_pressure(sheet, &inlet, u, 2000.0, 2.0)? {
-        return Ok(Some(c.pressure_kpa));
-    }
+    let metastable = sheet.domes_on(&inlet);
     let rise = InflationOptions {
         vent_plateaus: false,
         ..opts.inflation.clone()
     };
     let inflation = inflate_and_vent(sheet, &inlet, u, &rise)?;
     sheet.pressurise(&[])?;
-    Ok(inflation.events.first().map(|e| e.pressure_kpa))
+    for e in &inflation.events {
+        if e.inverted.iter().any(|d| metastable.contains(d)) {
+            return Ok(Some(e.pressure_kpa));
+        }
+        if !e.reverted.is_empty() {
+            notes.push(format!(
+                "the metastable inlet's pressure snaps dome(s) {:?} of the set point back at \
+                 {:.2} kPa, before any metastable dome inverts",
+                e.reverted.iter().map(|d| d + 1).collect::<Vec<_>>(),
+                e.pressure_kpa
+            ));
+        }
+    }
+    Ok(None)
 }
 
 /// The burst about a locked set point.
@@ -266,19 +281,26 @@ fn burst(
     set_point: RestState,
     opts: &ActuatorOptions,
     progress: &(dyn Fn(&str) + Sync),
+    notes: &mut Vec<String>,
 ) -> Result<SetPointRun, StudyError> {
+    let mut heard = Vec::new();
     let critical = match opts.pulse_pressure_kpa {
         Some(_) => None,
-        None => metastable_inversion_pressure(sheet, &set_point.u, opts)?,
+        None => metastable_inversion_pressure(sheet, &set_point.u, opts, &mut heard)?,
     };
+    notes.extend(
+        heard
+            .iter()
+            .map(|n| format!("{} set point: {n}", which.name())),
+    );
     let peak = match (opts.pulse_pressure_kpa, critical) {
         (Some(p), _) => p,
         (None, Some(p)) => opts.pulse_factor * p,
         (None, None) => {
             return Err(StudyError::solve(
                 "burst",
-                "the metastable row does not invert (no critical point up to 2000 kPa, no \
-                 inversion under inflation): give the pulse pressure",
+                "no metastable dome inverts under inflation up to the highest pressure: give \
+                 the pulse pressure",
             ))
         }
     };
@@ -362,7 +384,7 @@ fn summarise(
     SetPointRun {
         name: which.name(),
         tip_displacement_mm: tip0,
-        metastable_critical_pressure_kpa: critical,
+        metastable_inversion_pressure_kpa: critical,
         pulse_pressure_kpa: peak,
         pulse_times_s: times,
         most_inverted: most,
@@ -397,10 +419,10 @@ fn lock_and_burst(
     progress(&format!("{}: locking the set point", which.name()));
     let set_point = lock(sheet, frame, which, opts, notes)?;
     progress(&format!(
-        "{}: the metastable row's critical pressure",
+        "{}: the metastable row's inversion pressure",
         which.name()
     ));
-    burst(sheet, frame, which, set_point, opts, progress)
+    burst(sheet, frame, which, set_point, opts, progress, notes)
 }
 
 /// Runs the actuator study; `progress` is told what is being done (from the threads of the

@@ -49,7 +49,7 @@ pub fn run(
             "2 x 5 strip of 22 mm cells, root clamped; bistable row H1 = 6.5 (3 cells), \
              H2 = 7.5 mm (2 at the tip), metastable row H3 = 3.15 mm, own inlets; curved set \
              point by quasi-static inflation, hold and vent; burst: pulse to 1.5 x the \
-             metastable row's first critical pressure, generalized-alpha, 2 % damping \
+             metastable row's inversion pressure, generalized-alpha, 2 % damping \
              (mass-proportional and Kelvin–Voigt); mesh {mesh_size} mm"
         ),
         comparisons,
