@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
 use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
-    inflate_and_vent, lowest_frequency, relax_to_stable, run_schedule, InflationOptions,
-    InletSchedule, ScheduleOptions, ScheduleRun, Watch,
+    inflate_and_vent, inversion_events, lowest_frequency, relax_to_stable, run_schedule,
+    InflationOptions, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
 };
 use crate::row::RowFrame;
 use crate::sheet::Sheet;
@@ -251,13 +251,9 @@ fn metastable_inversion_pressure(
 ) -> Result<Option<f64>, StudyError> {
     let inlet = [METASTABLE_INLET];
     let metastable = sheet.domes_on(&inlet);
-    let rise = InflationOptions {
-        vent_plateaus: false,
-        ..opts.inflation.clone()
-    };
-    let inflation = inflate_and_vent(sheet, &inlet, u, &rise)?;
+    let events = inversion_events(sheet, &inlet, u, &opts.inflation)?;
     sheet.pressurise(&[])?;
-    for e in &inflation.events {
+    for e in &events {
         if e.inverted.iter().any(|d| metastable.contains(d)) {
             return Ok(Some(e.pressure_kpa));
         }

@@ -478,14 +478,13 @@ fn rise(
     (points, end)
 }
 
-/// Fills the chambers of `inlets`, holds and vents (see the module docs). The sheet starts
-/// from its as-made state `u0` (zeros) or any stable state given, at zero pressure.
-pub fn inflate_and_vent(
+/// Checks the options and `inlets`, and pressurises them: the domes they feed and their
+/// chambers' cavities.
+fn pressurised(
     sheet: &mut Sheet,
     inlets: &[usize],
-    u0: &[f64],
     opts: &InflationOptions,
-) -> Result<Inflation, StudyError> {
+) -> Result<(Vec<usize>, Vec<usize>), StudyError> {
     opts.validate()?;
     let actuated = sheet.domes_on(inlets);
     if actuated.is_empty() {
@@ -500,6 +499,40 @@ pub fn inflate_and_vent(
         .filter_map(|&d| sheet.dome_cavity[d])
         .collect();
     sheet.pressurise(inlets)?;
+    Ok((actuated, cavities))
+}
+
+/// The inversion events of the rise of [`inflate_and_vent`] alone (no vent), for a caller
+/// that needs only where domes snap; the inlets are left pressurised.
+pub fn inversion_events(
+    sheet: &mut Sheet,
+    inlets: &[usize],
+    u0: &[f64],
+    opts: &InflationOptions,
+) -> Result<Vec<InversionEvent>, StudyError> {
+    let (actuated, cavities) = pressurised(sheet, inlets, opts)?;
+    let (mut iterations, mut notes) = (0, Vec::new());
+    let (rise, _) = rise(
+        sheet,
+        &cavities,
+        &actuated,
+        u0,
+        opts,
+        &mut iterations,
+        &mut notes,
+    );
+    Ok(events(&rise))
+}
+
+/// Fills the chambers of `inlets`, holds and vents (see the module docs). The sheet starts
+/// from its as-made state `u0` (zeros) or any stable state given, at zero pressure.
+pub fn inflate_and_vent(
+    sheet: &mut Sheet,
+    inlets: &[usize],
+    u0: &[f64],
+    opts: &InflationOptions,
+) -> Result<Inflation, StudyError> {
+    let (actuated, cavities) = pressurised(sheet, inlets, opts)?;
     let mut iterations = 0;
     let (mut notes, mut failures) = (Vec::new(), Vec::new());
     let (rise, rise_end) = rise(

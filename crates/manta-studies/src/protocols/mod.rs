@@ -7,8 +7,8 @@ pub mod relax;
 pub mod schedule;
 
 pub use inflation::{
-    inflate_and_vent, Inflation, InflationOptions, InversionEvent, PressurePoint, RiseControl,
-    VentedState,
+    inflate_and_vent, inversion_events, Inflation, InflationOptions, InversionEvent, PressurePoint,
+    RiseControl, VentedState,
 };
 pub use limit::{first_critical_pressure, FirstCritical};
 pub use relax::{relax_to_stable, Relaxed};
