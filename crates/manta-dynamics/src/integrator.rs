@@ -17,7 +17,7 @@ use crate::error::{check_positive, DynamicsError};
 use crate::loading::Loading;
 use crate::mass::{Mass, MassSolver};
 use crate::scheme::Scheme;
-use crate::viscous::{shell_kelvin_voigt, ViscousForce};
+use crate::viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};
 
 /// A [`Problem`] that can split its potential into strain energy and load potential (for the
 /// energy audit). The default gives no split (`U = Π`).
@@ -798,7 +798,34 @@ pub fn integrate<P, L>(
     observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
 ) -> Result<DynamicResult, DynamicsError>
 where
-    P: DynamicProblem + ?Sized,
+    P: DynamicProblem + ?Sized + 'static,
+    L: Loading<P> + ?Sized,
+{
+    integrate_with_forces(
+        problem,
+        loading,
+        mass,
+        (u0, v0, t0),
+        opts,
+        Vec::new(),
+        observer,
+    )
+}
+
+/// [`integrate`] with further velocity-dependent forces `extra` (e.g. the drag of a
+/// surrounding liquid, [`crate::fluid::QuadraticDrag`]) beside the material's viscosity; their
+/// dissipation is part of `viscous_dissipated`. `start` is `(u0, v0, t0)`.
+pub fn integrate_with_forces<P, L>(
+    problem: &mut P,
+    loading: &L,
+    mass: &Mass,
+    (u0, v0, t0): (&[f64], &[f64], f64),
+    opts: &DynamicOptions,
+    extra: Vec<Box<dyn ViscousForce<P>>>,
+    observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+) -> Result<DynamicResult, DynamicsError>
+where
+    P: DynamicProblem + ?Sized + 'static,
     L: Loading<P> + ?Sized,
 {
     opts.validate()?;
@@ -826,10 +853,14 @@ where
     mass.validate(Some(&fixed))?;
     let lambda0 = loading.apply(problem, t0);
     let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
-    let viscous = if opts.viscous_tau > 0.0 {
-        Some(problem.kelvin_voigt(opts.viscous_tau)?)
-    } else {
-        None
+    let mut forces = extra;
+    if opts.viscous_tau > 0.0 {
+        forces.insert(0, problem.kelvin_voigt(opts.viscous_tau)?);
+    }
+    let viscous: Option<Box<dyn ViscousForce<P>>> = match forces.len() {
+        0 => None,
+        1 => forces.pop(),
+        _ => Some(Box::new(ViscousSum(forces))),
     };
     let pattern = problem.pattern();
     let mut solver = LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;

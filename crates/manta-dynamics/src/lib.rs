@@ -12,6 +12,7 @@
 //! * [`history`]: time histories (tables, ramps, steps, square waves, pulses);
 //! * [`damping`]: Rayleigh damping with the *initial* stiffness;
 //! * [`viscous`]: rate-dependent internal forces (objective Kelvin–Voigt viscosity);
+//! * [`fluid`]: loads of a surrounding liquid (quadratic normal drag, normal added mass);
 //! * [`energy`]: energy audit (kinetic, strain, work of loads, dissipated);
 //! * [`integrator`]: the time-stepping driver ([`integrate`]);
 //! * [`modes`]: natural frequencies and modes about any equilibrium by shift-invert.
@@ -20,6 +21,7 @@ pub mod adaptive;
 pub mod damping;
 pub mod energy;
 pub mod error;
+pub mod fluid;
 pub mod history;
 pub mod integrator;
 pub mod loading;
@@ -32,12 +34,14 @@ pub use adaptive::AdaptiveOptions;
 pub use damping::Rayleigh;
 pub use energy::{EnergyAudit, EnergyRecord};
 pub use error::DynamicsError;
+pub use fluid::{with_added_mass, QuadraticDrag, WettedSurface};
 pub use history::History;
 pub use integrator::{
-    integrate, DynamicOptions, DynamicProblem, DynamicResult, Observation, StepRecord,
+    integrate, integrate_with_forces, DynamicOptions, DynamicProblem, DynamicResult, Observation,
+    StepRecord,
 };
 pub use loading::{CavityPressureLoading, LoadFactorLoading, Loading};
 pub use mass::Mass;
 pub use modes::{natural_frequencies, Mode, ModeOptions};
 pub use scheme::Scheme;
-pub use viscous::{shell_kelvin_voigt, ViscousForce};
+pub use viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};

@@ -67,3 +67,35 @@ pub fn shell_kelvin_voigt(
         .map(|k| Box::new(k) as Box<dyn ViscousForce<ShellModel>>)
         .map_err(|e| DynamicsError::invalid("viscous tau", tau, &e.to_string()))
 }
+
+/// Several velocity-dependent forces acting together (e.g. the material's viscosity and the
+/// drag of a surrounding liquid): forces and tangents add.
+pub struct ViscousSum<P: ?Sized>(pub Vec<Box<dyn ViscousForce<P>>>);
+
+impl<P: ?Sized> ViscousForce<P> for ViscousSum<P> {
+    fn force(&self, problem: &P, u: &[f64], v: &[f64], lambda: f64) -> Result<Vec<f64>, String> {
+        let mut total = vec![0.0; u.len()];
+        for f in &self.0 {
+            for (t, x) in total.iter_mut().zip(f.force(problem, u, v, lambda)?) {
+                *t += x;
+            }
+        }
+        Ok(total)
+    }
+
+    fn add_tangent(
+        &self,
+        problem: &P,
+        u: &[f64],
+        v: &[f64],
+        lambda: f64,
+        c_u: f64,
+        c_v: f64,
+        values: &mut [f64],
+    ) -> Result<(), String> {
+        for f in &self.0 {
+            f.add_tangent(problem, u, v, lambda, c_u, c_v, values)?;
+        }
+        Ok(())
+    }
+}
