@@ -333,7 +333,7 @@ mod tests {
         let pattern = Arc::new(SparsityPattern::from_element_nodes(
             4,
             3,
-            [[0usize, 1, 2, 3].as_slice()].into_iter(),
+            [[0usize, 1, 2, 3].as_slice()],
         ));
         let lumped = vec![1e-9; 12];
         let m = with_added_mass(&lumped, pattern, &s, &[0.0; 12], &|_| 2e-9).unwrap();
