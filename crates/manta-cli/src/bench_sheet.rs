@@ -89,6 +89,7 @@ fn paper_sheet(rows: usize, cols: usize, mesh_size: f64) -> Result<Sheet> {
         sheet_size_factor: 1.0,
         clamped_segments: vec![3],
         gravity: None,
+        liquid_density: 0.0,
     })?)
 }
 

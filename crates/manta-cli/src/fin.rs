@@ -78,13 +78,13 @@ pub struct FinArgs {
     dry_run: bool,
     /// Output directory.
     #[arg(long, default_value = "out/fin")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Print the JSON summary on stdout.
     #[arg(long)]
     pub(crate) json: bool,
     /// No progress display.
     #[arg(short, long)]
-    quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 /// `1;1,2;none` → `[[0], [0, 1], []]`.

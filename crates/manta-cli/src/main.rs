@@ -13,6 +13,7 @@ mod dome_dynamic;
 mod dome_map;
 mod export_inp;
 mod fin;
+mod fin_burst;
 mod logger;
 mod modes;
 mod outdir;
@@ -75,7 +76,7 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Manta fin: domes in rows from the leading edge (bistable zones h1, h2 and metastable
     /// rows); the stable state of every subset of active bistable rows, P1, P2, criterion F.
-    Fin(Box<fin::FinArgs>),
+    Fin(Box<FinCommand>),
     /// Fin design sweep over UC and h1 (or any one or two fin fields): fully multistable or
     /// not, F, P1, P2 per design, the multistability map and the optimum; resumable,
     /// shardable (--shard, merge, --emit-slurm for a Slurm job array).
@@ -92,6 +93,23 @@ struct DomeCommand {
     sub: Option<DomeSub>,
     #[command(flatten)]
     args: dome::DomeArgs,
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct FinCommand {
+    #[command(subcommand)]
+    sub: Option<FinSub>,
+    #[command(flatten)]
+    args: fin::FinArgs,
+}
+
+#[derive(Subcommand)]
+enum FinSub {
+    /// Bursting about a set point (flat, curved or any rows) in air or water: the metastable
+    /// rows pulsed, the motion integrated with inertia to rest; tip and P1 amplitudes (mm and
+    /// RS), trailing-edge paths, return to the set point, ringing frequency, energy audit.
+    Burst(Box<fin_burst::FinBurstArgs>),
 }
 
 #[derive(Subcommand)]
@@ -170,7 +188,10 @@ fn main() {
         Command::Row(args) => row::run(&args),
         Command::Actuator(args) => actuator::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
-        Command::Fin(args) => fin::run(&args),
+        Command::Fin(f) => match f.sub {
+            Some(FinSub::Burst(b)) => fin_burst::run(&b),
+            None => fin::run(&f.args),
+        },
         Command::Sweep(args) => sweep::run(&args),
         Command::Robot(args) => robot::run(&args),
         Command::Dome(DomeCommand { sub: None, args }) => dome::run_dome(&args),

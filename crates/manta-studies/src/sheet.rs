@@ -38,6 +38,11 @@ pub struct SheetSetup {
     pub clamped_segments: Vec<usize>,
     /// Gravity acceleration (mm/s^2), a dead load on the sheet and the domes.
     pub gravity: Option<[f64; 3]>,
+    /// Density of a liquid the sheet is immersed in (tonne/mm^3; 0: in air). Under gravity it
+    /// buoys the material (a dead load `-ρ_l g` per volume of shell) and the air in the
+    /// chambers (`ρ_l |g| V` of each chamber's as-made volume, upward, shared among the
+    /// cavity's nodes by area).
+    pub liquid_density: f64,
 }
 
 /// A built sheet: its mesh and model.
@@ -148,6 +153,67 @@ pub fn design_mesh(setup: &SheetSetup) -> Result<DesignMesh, StudyError> {
     Ok(mesh_design(design, &sizing)?)
 }
 
+/// The buoyancy of a sheet immersed in `setup.liquid_density` under gravity `g` (see
+/// [`SheetSetup::liquid_density`]); none in air.
+fn buoyancy(setup: &SheetSetup, mesh: &DesignMesh, g: [f64; 3]) -> Result<Vec<Load>, StudyError> {
+    let rho = setup.liquid_density;
+    if !(rho.is_finite() && rho >= 0.0) {
+        return Err(StudyError::invalid(
+            "liquid density",
+            rho,
+            ">= 0 tonne/mm^3 (0: in air)",
+        ));
+    }
+    if rho == 0.0 {
+        return Ok(vec![]);
+    }
+    if setup.density <= 0.0 {
+        return Err(StudyError::invalid(
+            "density",
+            setup.density,
+            "> 0 tonne/mm^3 for buoyancy in a liquid",
+        ));
+    }
+    let ratio = rho / setup.density;
+    let mut loads = vec![Load::Gravity {
+        acceleration: g.map(|x| -ratio * x),
+        scaled: false,
+    }];
+    let nodes = &mesh.mesh.nodes;
+    for (k, cavity) in mesh.cavities.iter().enumerate() {
+        let lift = rho * mesh.cavity_volume(k);
+        let areas: Vec<f64> = cavity
+            .triangles
+            .iter()
+            .map(|t| triangle_area(nodes[t[0]], nodes[t[1]], nodes[t[2]]))
+            .collect();
+        let total: f64 = areas.iter().sum();
+        for (t, a) in cavity.triangles.iter().zip(&areas) {
+            for &n in t {
+                loads.push(Load::NodalForce {
+                    node: n,
+                    force: g.map(|x| -lift * x * a / (3.0 * total)),
+                    scaled: false,
+                });
+            }
+        }
+    }
+    Ok(loads)
+}
+
+fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    let (e1, e2) = (
+        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+    );
+    let n = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+}
+
 impl Sheet {
     /// Meshes the design and builds the model (all cavities vented).
     pub fn build(setup: SheetSetup) -> Result<Sheet, StudyError> {
@@ -194,6 +260,7 @@ impl Sheet {
                 acceleration: g,
                 scaled: false,
             });
+            spec.loads.extend(buoyancy(&setup, &mesh, g)?);
         }
         let mut dome_cavity = vec![None; design.domes.len()];
         for (k, cavity) in mesh.cavities.iter().enumerate() {

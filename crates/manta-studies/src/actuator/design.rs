@@ -136,6 +136,7 @@ impl ActuatorDesign {
             sheet_size_factor: 1.0,
             clamped_segments: vec![3],
             gravity: self.gravity.then_some([0.0, 0.0, -GRAVITY]),
+            liquid_density: 0.0,
         }
     }
 }

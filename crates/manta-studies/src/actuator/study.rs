@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
 use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
-    inflate_and_vent, inversion_events, lowest_frequency, relax_to_stable, run_schedule,
-    InflationOptions, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
+    inflate_and_vent, inversion_pressure, pulse_burst, relax_to_stable, InflationOptions, Pulse,
+    ScheduleOptions, ScheduleRun, Surroundings,
 };
 use crate::row::RowFrame;
 use crate::sheet::Sheet;
@@ -236,40 +236,10 @@ fn lock(
     Ok(rest_state(frame, &relaxed))
 }
 
-/// The pressure at which the metastable row's first domes snap through about the set point
-/// `u` (kPa): the pressure maximum before the first event of the quasi-static inflation of its
-/// inlet (the rise of `manta row`) at which a metastable dome inverts. Not the first critical
-/// point of the inlet's pressure path: about a curved set point that can be an event of the
-/// locked row instead (at mesh 1.6, a 7.5 mm bistable dome snapping back at 3.1 kPa beside
-/// the metastable chambers, where the metastable domes invert near 28 kPa), and a pulse
-/// scaled by it inverts no metastable dome.
-fn metastable_inversion_pressure(
-    sheet: &mut Sheet,
-    u: &[f64],
-    opts: &ActuatorOptions,
-    notes: &mut Vec<String>,
-) -> Result<Option<f64>, StudyError> {
-    let inlet = [METASTABLE_INLET];
-    let metastable = sheet.domes_on(&inlet);
-    let events = inversion_events(sheet, &inlet, u, &opts.inflation)?;
-    sheet.pressurise(&[])?;
-    for e in &events {
-        if e.inverted.iter().any(|d| metastable.contains(d)) {
-            return Ok(Some(e.pressure_kpa));
-        }
-        if !e.reverted.is_empty() {
-            notes.push(format!(
-                "the metastable inlet's pressure snaps dome(s) {:?} of the set point back at \
-                 {:.2} kPa, before any metastable dome inverts",
-                e.reverted.iter().map(|d| d + 1).collect::<Vec<_>>(),
-                e.pressure_kpa
-            ));
-        }
-    }
-    Ok(None)
-}
-
-/// The burst about a locked set point.
+/// The burst about a locked set point: the metastable row pulsed to `pulse_factor` x its
+/// inversion pressure about the set point ([`inversion_pressure`]; about a curved set point at
+/// mesh 1.6 the first critical point of its inlet's path is a 7.5 mm bistable dome snapping
+/// back at 3.1 kPa, where the metastable domes invert near 28 kPa).
 fn burst(
     sheet: &mut Sheet,
     frame: &RowFrame,
@@ -279,16 +249,21 @@ fn burst(
     progress: &(dyn Fn(&str) + Sync),
     notes: &mut Vec<String>,
 ) -> Result<SetPointRun, StudyError> {
-    let mut heard = Vec::new();
+    let inlet = [METASTABLE_INLET];
     let critical = match opts.pulse_pressure_kpa {
         Some(_) => None,
-        None => metastable_inversion_pressure(sheet, &set_point.u, opts, &mut heard)?,
+        None => {
+            let metastable = sheet.domes_on(&inlet);
+            let (p, heard) =
+                inversion_pressure(sheet, &inlet, &set_point.u, &metastable, &opts.inflation)?;
+            notes.extend(
+                heard
+                    .iter()
+                    .map(|n| format!("{} set point: {n}", which.name())),
+            );
+            p
+        }
     };
-    notes.extend(
-        heard
-            .iter()
-            .map(|n| format!("{} set point: {n}", which.name())),
-    );
     let peak = match (opts.pulse_pressure_kpa, critical) {
         (Some(p), _) => p,
         (None, Some(p)) => opts.pulse_factor * p,
@@ -300,45 +275,43 @@ fn burst(
             ))
         }
     };
-    let f1 = lowest_frequency(sheet, &set_point.u)?;
-    let t1 = 1.0 / f1;
-    let (rise, hold, vent) = (
-        opts.rise_periods * t1,
-        opts.hold_periods * t1,
-        opts.vent_periods * t1,
-    );
-    let end = rise + hold + vent + opts.ring_periods * t1;
-    let schedule = InletSchedule::pulse(METASTABLE_INLET, 0.0, peak, rise, hold, vent);
+    let pulse = Pulse {
+        peak_kpa: peak,
+        time_unit_hz: None,
+        rise_periods: opts.rise_periods,
+        hold_periods: opts.hold_periods,
+        vent_periods: opts.vent_periods,
+        ring_periods: opts.ring_periods,
+    };
     let probes = |u: &[f64]| {
         let (x, z) = frame.tip_position(u);
         vec![frame.tip_displacement(u), x, z]
     };
-    let told = |t: f64| {
+    let told = |t: f64, end: f64| {
         progress(&format!(
             "{}: burst, t = {t:.4} of {end:.4} s",
             which.name()
         ))
     };
-    let watch = Watch {
-        probes: &probes,
-        progress: &told,
-    };
-    let run = run_schedule(
+    let air = Surroundings::air(sheet);
+    let b = pulse_burst(
         sheet,
         &set_point.u,
-        (f1, end),
-        &[schedule],
-        &opts.schedule,
-        &watch,
+        &inlet,
+        &pulse,
+        (&opts.schedule, &air),
+        &probes,
+        &told,
     )?;
+    let [rise, hold, vent] = b.durations_s;
     Ok(summarise(
         frame,
         which,
         set_point,
         critical,
         peak,
-        [rise, hold, vent, end],
-        run,
+        [rise, hold, vent, b.end_s],
+        b.run,
         opts,
     ))
 }

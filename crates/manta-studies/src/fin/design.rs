@@ -354,6 +354,7 @@ impl FinDesign {
             sheet_size_factor: self.sheet_size_factor,
             clamped_segments: self.root_segment().into_iter().collect(),
             gravity: self.gravity.then_some([0.0, 0.0, -GRAVITY]),
+            liquid_density: 0.0,
         }
     }
 

@@ -26,11 +26,15 @@
 //! `F = ((0.3 RS - P2) + (0.15 RS - P1)) / RS` (the paper's, where overshooting scores below
 //! meeting the targets) and `F_distance = (|0.3 RS - P2| + |0.15 RS - P1|) / RS`.
 
+pub mod burst;
+pub mod burst_report;
 mod design;
 pub mod planform;
 pub mod report;
 mod study;
 
+pub use burst::{FinBurst, FinBurstOptions};
+pub use burst_report::write_fin_burst;
 pub use design::{FinDesign, FinDome};
 pub use report::{write_fin, FinSummary};
 pub use study::{all_subsets, criterion, run, FinOptions, FinResult, FinState};

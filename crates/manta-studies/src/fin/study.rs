@@ -110,7 +110,7 @@ pub fn all_subsets(n: usize) -> Vec<Vec<usize>> {
         .collect()
 }
 
-fn nearest_outline_node(sheet: &Sheet, p: [f64; 2]) -> usize {
+pub(super) fn nearest_outline_node(sheet: &Sheet, p: [f64; 2]) -> usize {
     let nodes = &sheet.mesh.mesh.nodes;
     *sheet
         .mesh
@@ -133,7 +133,7 @@ fn as_made(sheet: &mut Sheet) -> Result<(Vec<f64>, usize, bool), StudyError> {
 }
 
 /// Runs one subset from the as-made fin.
-fn run_subset(
+pub(super) fn run_subset(
     sheet: &mut Sheet,
     domes: &[FinDome],
     rows: &[usize],

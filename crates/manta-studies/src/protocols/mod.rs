@@ -1,16 +1,20 @@
 //! Protocols: what is done to a sheet design (inflated and vented, indented, pulsed, relaxed),
 //! independent of which design it is.
 
+pub mod burst;
 pub mod inflation;
 pub mod limit;
+pub mod medium;
 pub mod relax;
 pub mod schedule;
 
+pub use burst::{inversion_pressure, peak_to_peak, pulse_burst, ringing_frequency, Burst, Pulse};
 pub use inflation::{
     inflate_and_vent, inversion_events, Inflation, InflationOptions, InversionEvent, PressurePoint,
     RiseControl, VentedState,
 };
 pub use limit::{first_critical_pressure, FirstCritical};
+pub use medium::{Liquid, Medium, Surroundings, WATER_DENSITY};
 pub use relax::{relax_to_stable, Relaxed};
 pub use schedule::{
     lowest_frequency, run_schedule, InletSchedule, ScheduleOptions, ScheduleRun, ScheduleSample,

@@ -3,7 +3,8 @@
 //! integrated (`manta_dynamics`, lumped mass, mass-proportional damping `α M` and an objective
 //! Kelvin–Voigt viscosity of relaxation time `τ`); the state
 //! the sheet settles in at the end is the stable equilibrium at the final pressures, found by
-//! energy minimisation from the last state and certified ([`relax_to_stable`]).
+//! energy minimisation from the last state and certified ([`relax_to_stable`]). The mass and
+//! any fluid forces are those of the sheet's surroundings ([`super::medium`]).
 //!
 //! Time scales come from the sheet: `f1` is the lowest natural frequency about the starting
 //! state, the damping ratio `ζ` is matched at `f1` and `10 f1` (modal ratio
@@ -11,12 +12,15 @@
 //! `step_fraction / f1` and the adaptive step is kept below `max_step_periods / f1`.
 
 use manta_dynamics::{
-    integrate, natural_frequencies, AdaptiveOptions, CavityPressureLoading, DynamicOptions,
-    EnergyRecord, History, Mass, ModeOptions, Observation, Rayleigh, Scheme,
+    integrate_with_forces, natural_frequencies, AdaptiveOptions, CavityPressureLoading,
+    DynamicOptions, EnergyRecord, History, ModeOptions, Observation, Rayleigh, Scheme,
+    ViscousForce,
 };
+use manta_model::ShellModel;
 use manta_solvers::Problem;
 use serde::Serialize;
 
+use super::medium::Surroundings;
 use super::relax::{relax_to_stable, Relaxed};
 use crate::sheet::Sheet;
 use crate::StudyError;
@@ -154,18 +158,22 @@ pub struct ScheduleRun {
     pub failure: Option<String>,
 }
 
-/// The lowest natural frequency (Hz) of the vented sheet about the equilibrium `u` (lumped
-/// mass).
-pub fn lowest_frequency(sheet: &mut Sheet, u: &[f64]) -> Result<f64, StudyError> {
+/// The lowest natural frequency (Hz) of the vented sheet about the equilibrium `u` with the
+/// mass of its surroundings (its own lumped mass in air, with the added mass in water).
+pub fn lowest_frequency(
+    sheet: &mut Sheet,
+    u: &[f64],
+    surroundings: &Surroundings,
+) -> Result<f64, StudyError> {
     sheet.pressurise(&[])?;
-    let mass = Mass::Lumped(sheet.model.lumped_mass());
+    let mass = &surroundings.mass;
     // f1 only sets time scales; on long strips the relative residual of the lowest mode stalls
     // near 1e-6 (f1 of a few Hz beside dome modes of kHz), far below what a time scale needs
     let opts = ModeOptions {
         tolerance: 1e-5,
         ..ModeOptions::default()
     };
-    let modes = natural_frequencies(&mut sheet.model, &mass, u, 0.0, 1, &opts)
+    let modes = natural_frequencies(&mut sheet.model, mass, u, 0.0, 1, &opts)
         .map_err(|e| StudyError::solve("modes about the start", e.to_string()))?;
     Ok(modes[0].frequency_hz)
 }
@@ -179,14 +187,15 @@ pub struct Watch<'a> {
 }
 
 /// Integrates `schedules` from rest at `start` (an equilibrium with every inlet vented, whose
-/// lowest natural frequency is `f1` Hz, see [`lowest_frequency`]) up to `end_s`, sampling
-/// the watch's probes at every step; the other inlets stay vented.
+/// lowest natural frequency is `f1` Hz, see [`lowest_frequency`]) up to `end_s` with the mass
+/// and fluid forces of `surroundings`, sampling the watch's probes at every step; the other
+/// inlets stay vented.
 pub fn run_schedule(
     sheet: &mut Sheet,
     start: &[f64],
     (f1, end_s): (f64, f64),
     schedules: &[InletSchedule],
-    opts: &ScheduleOptions,
+    (opts, surroundings): (&ScheduleOptions, &Surroundings),
     watch: &Watch,
 ) -> Result<ScheduleRun, StudyError> {
     opts.validate()?;
@@ -208,7 +217,7 @@ pub fn run_schedule(
     let loading = cavity_loading(sheet, schedules)?;
     sheet.pressurise(&[])?;
     let n = sheet.model.num_dofs();
-    let mass = Mass::Lumped(sheet.model.lumped_mass());
+    let mass = &surroundings.mass;
     let period = 1.0 / f1;
     let fit = Rayleigh::from_ratio(opts.damping_ratio, f1, 10.0 * f1)
         .map_err(|e| StudyError::Invalid(e.to_string()))?;
@@ -244,14 +253,18 @@ pub fn run_schedule(
             .last()
             .is_none_or(|f| t - f.0 >= frame_dt * (1.0 - 1e-9))
     };
-    let res = integrate(
+    let forces: Vec<Box<dyn ViscousForce<ShellModel>>> = surroundings
+        .drag
+        .iter()
+        .map(|d| Box::new(d.clone()) as Box<dyn ViscousForce<ShellModel>>)
+        .collect();
+    let res = integrate_with_forces(
         &mut sheet.model,
         &loading,
-        &mass,
-        start,
-        &vec![0.0; n],
-        0.0,
+        mass,
+        (start, &vec![0.0; n], 0.0),
         &dyn_opts,
+        forces,
         &mut |s| {
             samples.push(ScheduleSample {
                 time_s: s.time,
