@@ -91,3 +91,54 @@ fn a_fin_without_metastable_rows_has_nothing_to_burst() {
         .to_string();
     assert!(e.contains("rows") && e.contains("metastable"), "{e}");
 }
+
+#[test]
+fn in_water_under_gravity_the_material_and_the_chamber_air_are_buoyed() {
+    use manta_model::Load;
+    let design = manta_studies::fin::FinDesign {
+        gravity: true,
+        ..common::two_dome_fin()
+    };
+    let opts = FinBurstOptions {
+        medium: Medium::Water(Liquid::default()),
+        ..FinBurstOptions::default()
+    };
+    let fin = build(&design, &opts).unwrap();
+    let model = &fin.sheet.model;
+    let accelerations: Vec<f64> = model
+        .loads
+        .iter()
+        .filter_map(|l| match l {
+            Load::Gravity { acceleration, .. } => Some(acceleration[2]),
+            _ => None,
+        })
+        .collect();
+    // the weight, and the material's buoyancy as a gravity of -rho_l / rho_s g
+    let ratio = 1e-9 / design.density;
+    assert_eq!(accelerations.len(), 2);
+    let g = -accelerations[0];
+    assert!((g - 9806.65).abs() < 1e-9, "{g}");
+    assert!((accelerations[1] - ratio * g).abs() < 1e-12 * g);
+    let lift: f64 = model
+        .loads
+        .iter()
+        .filter_map(|l| match l {
+            Load::NodalForce { force, .. } => Some(force[2]),
+            _ => None,
+        })
+        .sum();
+    let chambers: f64 = (0..fin.sheet.mesh.cavities.len())
+        .map(|k| fin.sheet.mesh.cavity_volume(k))
+        .sum();
+    let expected = 1e-9 * g * chambers;
+    let weight = model.lumped_mass().iter().step_by(3).sum::<f64>() * g;
+    println!(
+        "chamber air {chambers:.0} mm^3 lifts {lift:.4e} N (expected {expected:.4e}); the sheet \
+         weighs {weight:.4e} N, buoyed by {:.4e} N",
+        ratio * weight
+    );
+    assert!((lift - expected).abs() < 1e-12 * expected);
+    // in air: no buoyancy
+    let dry = build(&design, &FinBurstOptions::default()).unwrap();
+    assert_eq!(dry.sheet.model.loads.len(), 1);
+}
