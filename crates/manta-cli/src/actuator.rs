@@ -11,9 +11,9 @@ use manta_studies::StudyError;
 use serde::Deserialize;
 
 use crate::dome::set;
-use crate::dome_dynamic::{scheme_of, SchemeArg};
 use crate::outdir;
 use crate::progress::spinner;
+use crate::pulse::PulseArgs;
 use crate::row::parse_heights;
 
 /// Flags of `manta actuator`.
@@ -56,39 +56,8 @@ pub struct ActuatorArgs {
     /// Set points to burst about, comma separated.
     #[arg(long, value_delimiter = ',', value_enum)]
     set_points: Option<Vec<SetPointArg>>,
-    /// Peak pulse pressure (kPa) [default: pulse factor x the metastable row's inversion
-    /// pressure about the set point].
-    #[arg(long, allow_hyphen_values = true)]
-    pulse_pressure: Option<f64>,
-    /// Peak pulse pressure over the metastable row's inversion pressure (where its first dome
-    /// snaps through under quasi-static inflation about the set point).
-    #[arg(long, allow_hyphen_values = true)]
-    pulse_factor: Option<f64>,
-    /// Rayleigh damping ratio at the strip's lowest frequency f1 and at 10 f1.
-    #[arg(long, allow_hyphen_values = true)]
-    damping_ratio: Option<f64>,
-    /// Time integrator [default: energy-consistent].
-    #[arg(long, value_enum)]
-    scheme: Option<SchemeArg>,
-    /// Spectral radius at infinite frequency of generalized-alpha (0: strongest damping of high
-    /// frequencies, 1: none).
-    #[arg(long, allow_hyphen_values = true)]
-    rho_inf: Option<f64>,
-    /// Allowed local displacement error of a time step (mm).
-    #[arg(long, allow_hyphen_values = true)]
-    adaptive_tolerance: Option<f64>,
-    /// Pulse rise, in periods 1/f1 of the strip about the set point.
-    #[arg(long, allow_hyphen_values = true)]
-    rise_periods: Option<f64>,
-    /// Pulse hold, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    hold_periods: Option<f64>,
-    /// Pulse vent, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    vent_periods: Option<f64>,
-    /// Free motion after the vent, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    ring_periods: Option<f64>,
+    #[command(flatten)]
+    pulse: PulseArgs,
     /// Set points locked and burst at the same time, each on its own thread (0: one per
     /// core); the results do not depend on it.
     #[arg(long, default_value_t = 0)]
@@ -143,18 +112,7 @@ impl ActuatorArgs {
                 })
                 .collect();
         }
-        o.pulse_pressure_kpa = self.pulse_pressure.or(o.pulse_pressure_kpa);
-        set(&mut o.pulse_factor, self.pulse_factor);
-        set(&mut o.schedule.damping_ratio, self.damping_ratio);
-        set(
-            &mut o.schedule.adaptive_tolerance_mm,
-            self.adaptive_tolerance,
-        );
-        o.schedule.scheme = scheme_of(self.scheme, self.rho_inf, o.schedule.scheme);
-        set(&mut o.rise_periods, self.rise_periods);
-        set(&mut o.hold_periods, self.hold_periods);
-        set(&mut o.vent_periods, self.vent_periods);
-        set(&mut o.ring_periods, self.ring_periods);
+        self.pulse.apply(&mut o.burst);
         d.validate().map_err(|e| anyhow!("{e}"))?;
         o.validate().map_err(|e| anyhow!("{e}"))?;
         Ok((d, o))
@@ -235,7 +193,7 @@ pub fn run(args: &ActuatorArgs) -> Result<i32> {
             return Ok(outdir::finish(dir, 1));
         }
     };
-    let damping = opts.schedule.damping_ratio;
+    let damping = opts.burst.schedule.damping_ratio;
     if let Err(e) = write_actuator(&result, damping, dir.path()) {
         eprintln!("error: writing results: {e}");
         return Ok(outdir::finish(dir, 1));

@@ -110,6 +110,11 @@ fn parse_subsets(text: &str) -> Result<Vec<Vec<usize>>> {
 }
 
 impl FinArgs {
+    /// Whether `--subsets` was given.
+    pub(crate) fn subsets_given(&self) -> bool {
+        self.subsets.is_some()
+    }
+
     /// The design and options the flags give, over the defaults.
     pub fn apply(&self) -> Result<(FinDesign, FinOptions)> {
         let mut d = match &self.scenario {

@@ -13,10 +13,10 @@ use manta_studies::protocols::{Liquid, Medium};
 use manta_studies::StudyError;
 
 use crate::dome::set;
-use crate::dome_dynamic::{scheme_of, SchemeArg};
 use crate::fin::{self, FinArgs};
 use crate::outdir;
 use crate::progress::spinner;
+use crate::pulse::PulseArgs;
 
 /// Flags of `manta fin burst`: those of `manta fin` (the design) and the burst's.
 #[derive(clap::Args, Clone, Debug)]
@@ -37,37 +37,10 @@ pub struct FinBurstArgs {
     /// Factor on strip theory's added mass rho pi c^2 / 4 per unit span (water).
     #[arg(long, allow_hyphen_values = true)]
     added_mass_coefficient: Option<f64>,
-    /// Peak pulse pressure (kPa) [default: pulse factor x the metastable rows' inversion
-    /// pressure about the set point].
-    #[arg(long, allow_hyphen_values = true)]
-    pulse_pressure: Option<f64>,
-    /// Peak pulse pressure over the metastable rows' inversion pressure.
-    #[arg(long, allow_hyphen_values = true)]
-    pulse_factor: Option<f64>,
-    /// Damping ratio at the fin's lowest frequency f1 and at 10 f1.
-    #[arg(long, allow_hyphen_values = true)]
-    damping_ratio: Option<f64>,
-    /// Time integrator [default: generalized-alpha, rho_inf 0.8].
-    #[arg(long, value_enum)]
-    scheme: Option<SchemeArg>,
-    /// Spectral radius at infinite frequency of generalized-alpha.
-    #[arg(long, allow_hyphen_values = true)]
-    rho_inf: Option<f64>,
-    /// Allowed local displacement error of a time step (mm).
-    #[arg(long, allow_hyphen_values = true)]
-    adaptive_tolerance: Option<f64>,
-    /// Pulse rise, in periods 1/f1 of the fin about the set point in its medium.
-    #[arg(long, allow_hyphen_values = true)]
-    rise_periods: Option<f64>,
-    /// Pulse hold, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    hold_periods: Option<f64>,
-    /// Pulse vent, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    vent_periods: Option<f64>,
-    /// Free motion after the vent, in periods 1/f1.
-    #[arg(long, allow_hyphen_values = true)]
-    ring_periods: Option<f64>,
+    /// The pulse's phases count in periods of the fin in air (the same valve timing in air
+    /// and water), the free motion after it in periods of the fin in its medium.
+    #[command(flatten)]
+    pulse: PulseArgs,
     /// Trailing-edge points whose paths are recorded, evenly along the span.
     #[arg(long)]
     edge_points: Option<usize>,
@@ -105,6 +78,9 @@ fn parse_set_point(text: &str, bistable_rows: usize) -> Result<Vec<usize>> {
 
 impl FinBurstArgs {
     fn apply(&self) -> Result<(FinDesign, FinOptions, FinBurstOptions)> {
+        if self.fin.subsets_given() {
+            bail!("--subsets does not apply to a burst: give its set point with --set-point");
+        }
         let (design, fin_opts) = self.fin.apply()?;
         let mut o = FinBurstOptions {
             set_point: parse_set_point(&self.set_point, design.bistable_rows)?,
@@ -122,18 +98,7 @@ impl FinBurstArgs {
         } else if self.drag_coefficient.is_some() || self.added_mass_coefficient.is_some() {
             bail!("--drag-coefficient and --added-mass-coefficient need --medium water");
         }
-        o.pulse_pressure_kpa = self.pulse_pressure;
-        set(&mut o.pulse_factor, self.pulse_factor);
-        set(&mut o.schedule.damping_ratio, self.damping_ratio);
-        set(
-            &mut o.schedule.adaptive_tolerance_mm,
-            self.adaptive_tolerance,
-        );
-        o.schedule.scheme = scheme_of(self.scheme, self.rho_inf, o.schedule.scheme);
-        set(&mut o.rise_periods, self.rise_periods);
-        set(&mut o.hold_periods, self.hold_periods);
-        set(&mut o.vent_periods, self.vent_periods);
-        set(&mut o.ring_periods, self.ring_periods);
+        self.pulse.apply(&mut o.burst);
         set(&mut o.edge_points, self.edge_points);
         o.validate(&design).map_err(|e| anyhow!("{e}"))?;
         Ok((design, fin_opts, o))
@@ -185,6 +150,9 @@ fn print_table(b: &FinBurst) {
 /// Runs `manta fin burst`.
 pub fn run(args: &FinBurstArgs) -> Result<i32> {
     let (design, fin_opts, opts) = args.apply()?;
+    if let Some(code) = fin::without_solving(&args.fin, &design)? {
+        return Ok(code);
+    }
     let name = format!(
         "burst_{}_{}",
         opts.set_point_name(design.bistable_rows),

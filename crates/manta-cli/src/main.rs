@@ -18,6 +18,7 @@ mod logger;
 mod modes;
 mod outdir;
 mod progress;
+mod pulse;
 mod reproduce;
 mod robot;
 mod row;

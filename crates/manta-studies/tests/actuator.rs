@@ -2,6 +2,7 @@
 
 use manta_dynamics::Scheme;
 use manta_studies::actuator::{run, ActuatorDesign, ActuatorOptions, SetPoint};
+use manta_studies::protocols::BurstOptions;
 
 fn strip() -> ActuatorDesign {
     ActuatorDesign {
@@ -50,7 +51,7 @@ fn a_burst_about_the_flat_set_point_inverts_the_metastable_dome_and_returns() {
 
     // the energy-consistent scheme: the work of the chamber pressures, the strain and kinetic
     // energy and the dissipation balance to the Newton tolerance; the same burst
-    opts.schedule.scheme = Scheme::EnergyConsistent;
+    opts.burst.schedule.scheme = Scheme::EnergyConsistent;
     let exact = run(&strip(), &opts, &|_| ()).unwrap();
     let e = &exact.runs[0];
     assert!(e.energy_balance_error < 1e-5, "{}", e.energy_balance_error);
@@ -68,7 +69,10 @@ fn a_burst_about_the_flat_set_point_inverts_the_metastable_dome_and_returns() {
 fn a_pulse_below_the_critical_pressure_inverts_nothing() {
     let opts = ActuatorOptions {
         set_points: vec![SetPoint::Flat],
-        pulse_pressure_kpa: Some(10.0),
+        burst: BurstOptions {
+            pulse_pressure_kpa: Some(10.0),
+            ..BurstOptions::default()
+        },
         ..ActuatorOptions::default()
     };
     let r = run(&strip(), &opts, &|_| ()).unwrap();
@@ -124,7 +128,10 @@ fn bad_actuator_input_names_the_field() {
     let e = run(&strip(), &opts, &|_| ()).err().unwrap().to_string();
     assert!(e.contains("set points"), "{e}");
     let opts = ActuatorOptions {
-        pulse_factor: f64::NAN,
+        burst: BurstOptions {
+            pulse_factor: f64::NAN,
+            ..BurstOptions::default()
+        },
         ..ActuatorOptions::default()
     };
     let e = run(&strip(), &opts, &|_| ()).err().unwrap().to_string();
@@ -138,7 +145,10 @@ fn set_points_on_two_threads_give_the_runs_of_one_thread() {
     let solve = |jobs: usize| {
         let opts = ActuatorOptions {
             set_points: vec![SetPoint::Curved, SetPoint::Flat],
-            pulse_pressure_kpa: Some(10.0),
+            burst: BurstOptions {
+                pulse_pressure_kpa: Some(10.0),
+                ..BurstOptions::default()
+            },
             jobs,
             ..ActuatorOptions::default()
         };

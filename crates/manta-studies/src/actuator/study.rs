@@ -3,14 +3,13 @@
 
 use std::time::Instant;
 
-use manta_dynamics::Scheme;
 use serde::Serialize;
 
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
 use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
-    inflate_and_vent, inversion_pressure, pulse_burst, relax_to_stable, InflationOptions, Pulse,
-    ScheduleOptions, ScheduleRun, Surroundings,
+    inflate_and_vent, inversion_pressure, pulse_burst, relax_to_stable, BurstOptions,
+    InflationOptions, ScheduleRun, Surroundings,
 };
 use crate::row::RowFrame;
 use crate::sheet::Sheet;
@@ -42,19 +41,9 @@ pub struct ActuatorOptions {
     pub set_points: Vec<SetPoint>,
     /// How the bistable row is inflated and vented to lock the curved set point.
     pub inflation: InflationOptions,
-    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the metastable row's inversion
-    /// pressure about the set point.
-    pub pulse_pressure_kpa: Option<f64>,
-    pub pulse_factor: f64,
-    pub rise_periods: f64,
-    pub hold_periods: f64,
-    pub vent_periods: f64,
-    /// Free motion after the vent, before the rest state is found by minimisation.
-    pub ring_periods: f64,
-    pub schedule: ScheduleOptions,
-    /// Tip displacement within which the rest state counts as the set point (mm), besides
-    /// every dome in its set-point state.
-    pub return_tolerance_mm: f64,
+    /// The pulse (its peak by default 1.5 x the metastable row's inversion pressure about the
+    /// set point), its phases in periods `T1`, the integration, the return test.
+    pub burst: BurstOptions,
     /// Set points locked and burst at the same time, each on its own thread and sheet (0: one
     /// per core); the results do not depend on it.
     pub jobs: usize,
@@ -65,20 +54,7 @@ impl Default for ActuatorOptions {
         ActuatorOptions {
             set_points: vec![SetPoint::Flat, SetPoint::Curved],
             inflation: InflationOptions::default(),
-            pulse_pressure_kpa: None,
-            pulse_factor: 1.5,
-            rise_periods: 0.1,
-            hold_periods: 0.5,
-            vent_periods: 0.1,
-            ring_periods: 1.5,
-            // generalized-alpha damps the kHz ringing of snapped domes that the energy-consistent
-            // scheme carries on, and takes 1.75x fewer steps for the same burst (2 x 1 strip,
-            // mesh 2.4: 512 against 894 steps, amplitude within 0.05 %)
-            schedule: ScheduleOptions {
-                scheme: Scheme::GeneralizedAlpha { rho_inf: 0.8 },
-                ..ScheduleOptions::default()
-            },
-            return_tolerance_mm: 0.1,
+            burst: BurstOptions::default(),
             jobs: 0,
         }
     }
@@ -93,21 +69,8 @@ impl ActuatorOptions {
                 "flat, curved or both",
             ));
         }
-        if let Some(p) = self.pulse_pressure_kpa {
-            crate::checks::positive("pulse pressure", p, "kPa")?;
-        }
-        for (field, v) in [
-            ("pulse factor", self.pulse_factor),
-            ("rise periods", self.rise_periods),
-            ("hold periods", self.hold_periods),
-            ("vent periods", self.vent_periods),
-            ("ring periods", self.ring_periods),
-            ("return tolerance", self.return_tolerance_mm),
-        ] {
-            crate::checks::positive(field, v, "")?;
-        }
         self.inflation.validate()?;
-        self.schedule.validate()
+        self.burst.validate()
     }
 }
 
@@ -250,7 +213,7 @@ fn burst(
     notes: &mut Vec<String>,
 ) -> Result<SetPointRun, StudyError> {
     let inlet = [METASTABLE_INLET];
-    let critical = match opts.pulse_pressure_kpa {
+    let critical = match opts.burst.pulse_pressure_kpa {
         Some(_) => None,
         None => {
             let metastable = sheet.domes_on(&inlet);
@@ -264,25 +227,8 @@ fn burst(
             p
         }
     };
-    let peak = match (opts.pulse_pressure_kpa, critical) {
-        (Some(p), _) => p,
-        (None, Some(p)) => opts.pulse_factor * p,
-        (None, None) => {
-            return Err(StudyError::solve(
-                "burst",
-                "no metastable dome inverts under inflation up to the highest pressure: give \
-                 the pulse pressure",
-            ))
-        }
-    };
-    let pulse = Pulse {
-        peak_kpa: peak,
-        time_unit_hz: None,
-        rise_periods: opts.rise_periods,
-        hold_periods: opts.hold_periods,
-        vent_periods: opts.vent_periods,
-        ring_periods: opts.ring_periods,
-    };
+    let peak = opts.burst.peak_kpa(critical)?;
+    let pulse = opts.burst.pulse(peak, None);
     let probes = |u: &[f64]| {
         let (x, z) = frame.tip_position(u);
         vec![frame.tip_displacement(u), x, z]
@@ -299,7 +245,7 @@ fn burst(
         &set_point.u,
         &inlet,
         &pulse,
-        (&opts.schedule, &air),
+        (&opts.burst.schedule, &air),
         &probes,
         &told,
     )?;
@@ -340,7 +286,7 @@ fn summarise(
     let returns = rest.as_ref().is_some_and(|r| {
         r.stable
             && r.inverted == set_point.inverted
-            && (r.tip_displacement_mm - tip0).abs() <= opts.return_tolerance_mm
+            && (r.tip_displacement_mm - tip0).abs() <= opts.burst.return_tolerance_mm
     });
     // the metastable row's domes come after the bistable row's
     let cells = set_point.inverted.len() / 2;

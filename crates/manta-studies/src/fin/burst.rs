@@ -25,7 +25,7 @@ use super::planform::chord_at;
 use super::study::{nearest_outline_node, run_subset, FinState};
 use crate::protocols::{
     inversion_pressure, lowest_frequency, peak_to_peak, pulse_burst, ringing_frequency,
-    InflationOptions, Liquid, Medium, Pulse, ScheduleOptions, ScheduleRun, Surroundings,
+    BurstOptions, InflationOptions, Liquid, Medium, ScheduleRun, Surroundings,
 };
 use crate::sheet::Sheet;
 use crate::StudyError;
@@ -40,39 +40,26 @@ pub struct FinBurstOptions {
     /// How the set point's rows are inflated and vented, and the metastable rows' inversion
     /// pressure found.
     pub inflation: InflationOptions,
-    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the metastable rows' inversion
-    /// pressure about the set point.
-    pub pulse_pressure_kpa: Option<f64>,
-    pub pulse_factor: f64,
-    /// Pulse phases in periods `1/f1` of the fin about the set point in air (the same valve
-    /// timing in air and water), the free motion after it in periods of the fin in its medium.
-    pub rise_periods: f64,
-    pub hold_periods: f64,
-    pub vent_periods: f64,
-    pub ring_periods: f64,
-    pub schedule: ScheduleOptions,
-    /// Tip displacement within which the rest state counts as the set point (mm).
-    pub return_tolerance_mm: f64,
+    /// The pulse (its peak by default 1.5 x the metastable rows' inversion pressure about the
+    /// set point; its phases in periods `1/f1` of the fin about the set point in air, the same
+    /// valve timing in air and water; the free motion after it in periods of the fin in its
+    /// medium), the integration and the return test.
+    pub burst: BurstOptions,
     /// Points on the trailing edge whose paths are recorded, evenly along the span.
     pub edge_points: usize,
 }
 
 impl Default for FinBurstOptions {
     fn default() -> Self {
-        let actuator = crate::actuator::ActuatorOptions::default();
         FinBurstOptions {
             set_point: vec![],
             medium: Medium::Air,
             inflation: InflationOptions::default(),
-            pulse_pressure_kpa: None,
-            pulse_factor: actuator.pulse_factor,
-            rise_periods: actuator.rise_periods,
-            hold_periods: actuator.hold_periods,
-            vent_periods: actuator.vent_periods,
-            // long enough for a few cycles of ringing to give a frequency
-            ring_periods: 3.0,
-            schedule: actuator.schedule,
-            return_tolerance_mm: actuator.return_tolerance_mm,
+            burst: BurstOptions {
+                // long enough for a few cycles of ringing to give a frequency
+                ring_periods: 3.0,
+                ..BurstOptions::default()
+            },
             edge_points: 5,
         }
     }
@@ -97,19 +84,6 @@ impl FinBurstOptions {
                 ),
             ));
         }
-        if let Some(p) = self.pulse_pressure_kpa {
-            crate::checks::positive("pulse pressure", p, "kPa")?;
-        }
-        for (field, v) in [
-            ("pulse factor", self.pulse_factor),
-            ("rise periods", self.rise_periods),
-            ("hold periods", self.hold_periods),
-            ("vent periods", self.vent_periods),
-            ("ring periods", self.ring_periods),
-            ("return tolerance", self.return_tolerance_mm),
-        ] {
-            crate::checks::positive(field, v, "")?;
-        }
         if !(1..=50).contains(&self.edge_points) {
             return Err(StudyError::invalid(
                 "edge points",
@@ -119,7 +93,7 @@ impl FinBurstOptions {
         }
         self.medium.validate()?;
         self.inflation.validate()?;
-        self.schedule.validate()
+        self.burst.validate()
     }
 
     /// `flat`, `curved` or `rows_1_3` (1-based rows).
@@ -309,7 +283,7 @@ pub fn run_burst(
     let inlets: Vec<usize> = (design.bistable_rows..design.rows).collect();
     let metastable = fin.sheet.domes_on(&inlets);
     progress("the metastable rows' inversion pressure about the set point");
-    let critical = match opts.pulse_pressure_kpa {
+    let critical = match opts.burst.pulse_pressure_kpa {
         Some(_) => None,
         None => {
             let (p, heard) = inversion_pressure(
@@ -323,17 +297,7 @@ pub fn run_burst(
             p
         }
     };
-    let peak = match (opts.pulse_pressure_kpa, critical) {
-        (Some(p), _) => p,
-        (None, Some(p)) => opts.pulse_factor * p,
-        (None, None) => {
-            return Err(StudyError::solve(
-                "burst",
-                "no metastable dome inverts under inflation up to the highest pressure: give \
-                 the pulse pressure",
-            ))
-        }
-    };
+    let peak = opts.burst.peak_kpa(critical)?;
     let poly = design.planform();
     let surroundings = Surroundings::of(&fin.sheet, &opts.medium, &set_point.u, &|p| {
         local_chord(&poly, p)
@@ -342,14 +306,7 @@ pub fn run_burst(
     // fin in air in both
     let air = Surroundings::air(&fin.sheet);
     let f1_air = lowest_frequency(&mut fin.sheet, &set_point.u, &air)?;
-    let pulse = Pulse {
-        peak_kpa: peak,
-        time_unit_hz: Some(f1_air),
-        rise_periods: opts.rise_periods,
-        hold_periods: opts.hold_periods,
-        vent_periods: opts.vent_periods,
-        ring_periods: opts.ring_periods,
-    };
+    let pulse = opts.burst.pulse(peak, Some(f1_air));
     let reference = fin.sheet.mesh.mesh.nodes.clone();
     let (nodes, edge) = (fin.nodes, fin.edge.clone());
     let probes = |u: &[f64]| {
@@ -366,7 +323,7 @@ pub fn run_burst(
         &set_point.u,
         &inlets,
         &pulse,
-        (&opts.schedule, &surroundings),
+        (&opts.burst.schedule, &surroundings),
         &probes,
         &told,
     )?;
@@ -416,12 +373,12 @@ fn summarise(
     let p1_amplitude = peak_to_peak(p1.iter().copied());
     let [rise, hold, vent] = b.durations_s;
     let vent_end = rise + hold + vent;
-    let band = opts.return_tolerance_mm.max(0.05 * amplitude);
+    let band = opts.burst.return_tolerance_mm.max(0.05 * amplitude);
     let rest_tip = run.rest.as_ref().map(|r| r.u[3 * fin.nodes[2] + 2]);
     let returns = run.rest.as_ref().is_some_and(|r| {
         r.stable
             && r.inverted == set_point.inverted
-            && rest_tip.is_some_and(|t| (t - tip0).abs() <= opts.return_tolerance_mm)
+            && rest_tip.is_some_and(|t| (t - tip0).abs() <= opts.burst.return_tolerance_mm)
     });
     let most = run
         .samples

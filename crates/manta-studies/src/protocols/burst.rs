@@ -46,6 +46,92 @@ pub fn inversion_pressure(
     Ok((None, notes))
 }
 
+/// How a burst is pulsed and integrated, for any design: the pulse's peak (given, or a factor
+/// on the pulsed domes' inversion pressure), its phases in periods of a time unit, the free
+/// motion after it, the integration and when the rest state counts as the set point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BurstOptions {
+    /// Peak pulse pressure (kPa); `None`: `pulse_factor` x the inversion pressure.
+    pub pulse_pressure_kpa: Option<f64>,
+    pub pulse_factor: f64,
+    pub rise_periods: f64,
+    pub hold_periods: f64,
+    pub vent_periods: f64,
+    /// Free motion after the vent, before the rest state is found by minimisation.
+    pub ring_periods: f64,
+    pub schedule: ScheduleOptions,
+    /// Tip displacement within which the rest state counts as the set point (mm), besides
+    /// every dome in its set-point state.
+    pub return_tolerance_mm: f64,
+}
+
+impl Default for BurstOptions {
+    fn default() -> Self {
+        BurstOptions {
+            pulse_pressure_kpa: None,
+            pulse_factor: 1.5,
+            rise_periods: 0.1,
+            hold_periods: 0.5,
+            vent_periods: 0.1,
+            ring_periods: 1.5,
+            // generalized-alpha damps the kHz ringing of snapped domes that the energy-consistent
+            // scheme carries on, and takes 1.75x fewer steps for the same burst (2 x 1 strip,
+            // mesh 2.4: 512 against 894 steps, amplitude within 0.05 %)
+            schedule: ScheduleOptions {
+                scheme: manta_dynamics::Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+                ..ScheduleOptions::default()
+            },
+            return_tolerance_mm: 0.1,
+        }
+    }
+}
+
+impl BurstOptions {
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if let Some(p) = self.pulse_pressure_kpa {
+            crate::checks::positive("pulse pressure", p, "kPa")?;
+        }
+        for (field, v) in [
+            ("pulse factor", self.pulse_factor),
+            ("rise periods", self.rise_periods),
+            ("hold periods", self.hold_periods),
+            ("vent periods", self.vent_periods),
+            ("ring periods", self.ring_periods),
+            ("return tolerance", self.return_tolerance_mm),
+        ] {
+            crate::checks::positive(field, v, "")?;
+        }
+        self.schedule.validate()
+    }
+
+    /// The pulse's peak (kPa): the given pressure, or `pulse_factor` x the inversion pressure
+    /// `inversion` (an error when none of the pulsed domes inverts).
+    pub fn peak_kpa(&self, inversion: Option<f64>) -> Result<f64, StudyError> {
+        match (self.pulse_pressure_kpa, inversion) {
+            (Some(p), _) => Ok(p),
+            (None, Some(p)) => Ok(self.pulse_factor * p),
+            (None, None) => Err(StudyError::solve(
+                "burst",
+                "no pulsed dome inverts under inflation up to the highest pressure: give the \
+                 pulse pressure",
+            )),
+        }
+    }
+
+    /// The pulse to `peak` kPa with these phases, counted in periods of `time_unit_hz`
+    /// (`None`: the lowest mode in the medium).
+    pub fn pulse(&self, peak_kpa: f64, time_unit_hz: Option<f64>) -> Pulse {
+        Pulse {
+            peak_kpa,
+            time_unit_hz,
+            rise_periods: self.rise_periods,
+            hold_periods: self.hold_periods,
+            vent_periods: self.vent_periods,
+            ring_periods: self.ring_periods,
+        }
+    }
+}
+
 /// A pulse: its peak (kPa) and its phases in periods `T = 1/f` of a time unit `f`: the
 /// sheet's lowest mode about the set point in its medium, or a frequency given (e.g. that in
 /// air, so that a burst in water gets the same valve timing). The free motion after the vent

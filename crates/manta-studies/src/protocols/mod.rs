@@ -8,7 +8,9 @@ pub mod medium;
 pub mod relax;
 pub mod schedule;
 
-pub use burst::{inversion_pressure, peak_to_peak, pulse_burst, ringing_frequency, Burst, Pulse};
+pub use burst::{
+    inversion_pressure, peak_to_peak, pulse_burst, ringing_frequency, Burst, BurstOptions, Pulse,
+};
 pub use inflation::{
     inflate_and_vent, inversion_events, Inflation, InflationOptions, InversionEvent, PressurePoint,
     RiseControl, VentedState,

@@ -21,7 +21,7 @@ pub fn run(
     };
     let opts = ActuatorOptions::default();
     let r = actuator::run(&design, &opts, progress)?;
-    write_actuator(&r, opts.schedule.damping_ratio, dir)?;
+    write_actuator(&r, opts.burst.schedule.damping_ratio, dir)?;
     let mut comparisons: Vec<Comparison> = r.runs.iter().flat_map(lines).collect();
     comparisons.extend(r.failures.iter().map(|f| {
         Comparison::new(
