@@ -4,44 +4,16 @@
 //! `1/A_{k+1} - 1/A_k = (8/3) c_q / m_q` per cycle with `c_q = ½ ρ C_D Σ A_a |φ_a·n_a|³` and
 //! `m_q = φᵀ M φ`; its dissipation closes the energy audit.
 
-use std::f64::consts::PI;
+mod common;
 
+use common::{clamped_plate, DENSITY, THICKNESS};
 use manta_dynamics::{
     integrate_with_forces, natural_frequencies, with_added_mass, DynamicOptions, History,
     LoadFactorLoading, Mass, ModeOptions, Observation, QuadraticDrag, Scheme, ViscousForce,
     WettedSurface,
 };
-use manta_mesh::{circle_polygon, mesh_planar, PlanarDomain};
-use manta_model::{EdgeCondition, Material, ShellModel, ShellSpec};
+use manta_model::ShellModel;
 use manta_solvers::Problem;
-
-const THICKNESS: f64 = 0.2;
-const DENSITY: f64 = 1.0e-9;
-
-/// Clamped circular plate a = 10 mm, t = 0.2 mm, E = 1e4 MPa, nu = 0.3, rho = 1e-9 t/mm^3.
-fn clamped_plate(element: f64) -> ShellModel {
-    let a = 10.0;
-    let segments = (2.0 * PI * a / element).ceil() as usize;
-    let domain = PlanarDomain {
-        outer: circle_polygon([0.0, 0.0], a, segments),
-        holes: vec![],
-        constraints: vec![],
-    };
-    let mesh = mesh_planar(&domain, &|_| element, 1_000_000).unwrap();
-    let on_rim = move |p: [f64; 3]| (p[0].hypot(p[1]) - a).abs() < 1e-6 * a;
-    let mut spec = ShellSpec::new(
-        mesh,
-        THICKNESS,
-        Material::StVenantKirchhoff {
-            youngs: 1.0e4,
-            poisson: 0.3,
-        },
-    );
-    spec.density = DENSITY;
-    spec.fix_nodes_where(on_rim, &[0, 1, 2]);
-    spec.edges_where(on_rim, EdgeCondition::Clamped);
-    ShellModel::new(spec).unwrap()
-}
 
 fn surface(model: &ShellModel) -> WettedSurface {
     WettedSurface {

@@ -4,56 +4,16 @@
 
 use std::f64::consts::PI;
 
+mod common;
+
+use common::{clamped_plate, peaks};
 use manta_dynamics::{
     integrate, natural_frequencies, DynamicOptions, History, LoadFactorLoading, Mass, ModeOptions,
     Observation, Scheme,
 };
-use manta_mesh::{
-    circle_polygon, mesh_planar, rectangle_structured, DiagonalPattern, PlanarDomain,
-};
+use manta_mesh::{rectangle_structured, DiagonalPattern};
 use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
 use manta_solvers::Problem;
-
-/// Clamped circular plate a = 10 mm, t = 0.2 mm, E = 1e4 MPa, nu = 0.3, rho = 1e-9 t/mm^3.
-fn clamped_plate(element: f64) -> ShellModel {
-    let a = 10.0;
-    let segments = (2.0 * PI * a / element).ceil() as usize;
-    let domain = PlanarDomain {
-        outer: circle_polygon([0.0, 0.0], a, segments),
-        holes: vec![],
-        constraints: vec![],
-    };
-    let mesh = mesh_planar(&domain, &|_| element, 1_000_000).unwrap();
-    let on_rim = move |p: [f64; 3]| (p[0].hypot(p[1]) - a).abs() < 1e-6 * a;
-    let mut spec = ShellSpec::new(
-        mesh,
-        0.2,
-        Material::StVenantKirchhoff {
-            youngs: 1.0e4,
-            poisson: 0.3,
-        },
-    );
-    spec.density = 1.0e-9;
-    spec.fix_nodes_where(on_rim, &[0, 1, 2]);
-    spec.edges_where(on_rim, EdgeCondition::Clamped);
-    ShellModel::new(spec).unwrap()
-}
-
-/// Peaks of `q` (parabolic interpolation through the three samples around each maximum).
-fn peaks(q: &[f64]) -> Vec<f64> {
-    (1..q.len() - 1)
-        .filter(|&i| q[i] > q[i - 1] && q[i] >= q[i + 1] && q[i] > 0.0)
-        .map(|i| {
-            let (a, b, c) = (q[i - 1], q[i], q[i + 1]);
-            let den = a - 2.0 * b + c;
-            if den == 0.0 {
-                b
-            } else {
-                b - 0.125 * (a - c) * (a - c) / den
-            }
-        })
-        .collect()
-}
 
 /// Damping ratio of mode 1 measured on a free vibration started in mode 1, with `steps`
 /// per period; returns (measured zeta, tau omega / 2).
