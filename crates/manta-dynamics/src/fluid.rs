@@ -21,6 +21,7 @@
 use std::sync::Arc;
 
 use manta_linalg::{SparsityPattern, SymmetricMatrix};
+use manta_mesh::vec3::{cross, dot, norm, scale, sub};
 use manta_solvers::Problem;
 
 use crate::error::DynamicsError;
@@ -43,15 +44,9 @@ impl WettedSurface {
         };
         let mut normals = vec![[0.0; 3]; self.nodes.len()];
         for t in &self.triangles {
-            let (a, b, c) = (x(t[0]), x(t[1]), x(t[2]));
-            let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let a = x(t[0]);
             // A_t n_t / 3 = (e1 x e2) / 6
-            let n = [
-                (e1[1] * e2[2] - e1[2] * e2[1]) / 6.0,
-                (e1[2] * e2[0] - e1[0] * e2[2]) / 6.0,
-                (e1[0] * e2[1] - e1[1] * e2[0]) / 6.0,
-            ];
+            let n = scale(cross(sub(x(t[1]), a), sub(x(t[2]), a)), 1.0 / 6.0);
             for &k in t {
                 for i in 0..3 {
                     normals[k][i] += n[i];
@@ -74,12 +69,13 @@ impl WettedSurface {
 
 /// `A_a` and `n_a` of an area-weighted normal (`None` for a node off the surface).
 fn area_and_unit(n: [f64; 3]) -> Option<(f64, [f64; 3])> {
-    let a = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    (a > 0.0).then(|| (a, [n[0] / a, n[1] / a, n[2] / a]))
+    let a = norm(n);
+    (a > 0.0).then(|| (a, scale(n, 1.0 / a)))
 }
 
-fn dot3(a: [f64; 3], b: &[f64]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+/// The velocity of node `a` out of the DOF vector `v`.
+fn node_velocity(v: &[f64], a: usize) -> [f64; 3] {
+    [v[3 * a], v[3 * a + 1], v[3 * a + 2]]
 }
 
 /// Quadratic normal drag of a liquid of density `density` (tonne/mm^3) on a wetted surface
@@ -105,7 +101,7 @@ impl QuadraticDrag {
             let Some((area, n)) = area_and_unit(n) else {
                 continue;
             };
-            let w = dot3(n, &v[3 * a..3 * a + 3]);
+            let w = dot(n, node_velocity(v, a));
             let s = self.k() * area * w.abs() * w;
             for i in 0..3 {
                 f[3 * a + i] = s * n[i];
@@ -136,7 +132,7 @@ impl<P: Problem + ?Sized> ViscousForce<P> for QuadraticDrag {
             let Some((area, n)) = area_and_unit(n) else {
                 continue;
             };
-            let w = dot3(n, &v[3 * a..3 * a + 3]);
+            let w = dot(n, node_velocity(v, a));
             let s = c_v * 2.0 * self.k() * area * w.abs();
             if s == 0.0 {
                 continue;

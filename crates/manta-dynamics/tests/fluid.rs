@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{clamped_plate, DENSITY, THICKNESS};
+use common::{clamped_plate, peaks, DENSITY, THICKNESS};
 use manta_dynamics::{
     integrate_with_forces, natural_frequencies, with_added_mass, DynamicOptions, History,
     LoadFactorLoading, Mass, ModeOptions, Observation, QuadraticDrag, Scheme, ViscousForce,
@@ -121,10 +121,7 @@ fn quadratic_drag_decays_mode_one_as_the_modal_oscillator_and_closes_the_audit()
     )
     .unwrap();
     assert!(res.failure.is_none(), "{:?}", res.failure);
-    let peaks: Vec<f64> = (1..q.len() - 1)
-        .filter(|&i| q[i] > q[i - 1] && q[i] >= q[i + 1] && q[i] > 0.0)
-        .map(|i| q[i])
-        .collect();
+    let peaks = peaks(&q);
     assert!(peaks.len() >= 5, "{} peaks", peaks.len());
     let k = peaks.len() - 1;
     let measured = (1.0 / peaks[k] - 1.0 / peaks[0]) / k as f64;

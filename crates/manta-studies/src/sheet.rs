@@ -12,6 +12,7 @@
 //! has `+h` however the sheet bends); a dome is inverted when that height is negative.
 
 use manta_geometry::{mesh_design, DesignMesh, SheetDesign, Sizing};
+use manta_mesh::vec3::{cross, norm, sub};
 use manta_model::{Cavity, CavityControl, EdgeCondition, Load, Material, ShellModel, ShellSpec};
 
 use crate::StudyError;
@@ -202,16 +203,7 @@ fn buoyancy(setup: &SheetSetup, mesh: &DesignMesh, g: [f64; 3]) -> Result<Vec<Lo
 }
 
 fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let (e1, e2) = (
-        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-    );
-    let n = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
-    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+    0.5 * norm(cross(sub(b, a), sub(c, a)))
 }
 
 impl Sheet {

@@ -37,7 +37,6 @@ pub fn clamped_plate(element: f64) -> ShellModel {
 }
 
 /// Peaks of `q` (parabolic interpolation through the three samples around each maximum).
-#[allow(dead_code)] // not every test file reads peaks
 pub fn peaks(q: &[f64]) -> Vec<f64> {
     (1..q.len() - 1)
         .filter(|&i| q[i] > q[i - 1] && q[i] >= q[i + 1] && q[i] > 0.0)

@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::design::{ActuatorDesign, BISTABLE_INLET, METASTABLE_INLET};
 use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::{
-    inflate_and_vent, inversion_pressure, pulse_burst, relax_to_stable, BurstOptions,
+    inflate_and_vent, inversion_pressure, peak_to_peak, pulse_burst, relax_to_stable, BurstOptions,
     InflationOptions, ScheduleRun, Surroundings,
 };
 use crate::row::RowFrame;
@@ -274,11 +274,6 @@ fn summarise(
     opts: &ActuatorOptions,
 ) -> SetPointRun {
     let tips: Vec<f64> = run.samples.iter().map(|s| s.probes[0]).collect();
-    let (lo, hi) = tips
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
     let tip0 = set_point.tip_displacement_mm;
     let departure = tips.iter().fold(0.0_f64, |m, &t| m.max((t - tip0).abs()));
     let rest = run.rest.as_ref().map(|r| rest_state(frame, r));
@@ -303,7 +298,7 @@ fn summarise(
         pulse_pressure_kpa: peak,
         pulse_times_s: times,
         most_inverted: most,
-        burst_amplitude_mm: if hi >= lo { hi - lo } else { 0.0 },
+        burst_amplitude_mm: peak_to_peak(tips.iter().copied()),
         burst_departure_mm: departure,
         end_departure_mm: tips.last().map_or(0.0, |t| t - tip0),
         final_inverted: rest.as_ref().map(|r| r.inverted.clone()),

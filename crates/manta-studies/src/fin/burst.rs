@@ -303,10 +303,15 @@ pub fn run_burst(
         local_chord(&poly, p)
     })?;
     // the valve's timing does not depend on the medium: the pulse counts in periods of the
-    // fin in air in both
-    let air = Surroundings::air(&fin.sheet);
-    let f1_air = lowest_frequency(&mut fin.sheet, &set_point.u, &air)?;
-    let pulse = opts.burst.pulse(peak, Some(f1_air));
+    // fin in air in both (in air that is the medium's own f1, which the burst finds)
+    let f1_air = match opts.medium {
+        Medium::Air => None,
+        Medium::Water(_) => {
+            let air = Surroundings::air(&fin.sheet);
+            Some(lowest_frequency(&mut fin.sheet, &set_point.u, &air)?)
+        }
+    };
+    let pulse = opts.burst.pulse(peak, f1_air);
     let reference = fin.sheet.mesh.mesh.nodes.clone();
     let (nodes, edge) = (fin.nodes, fin.edge.clone());
     let probes = |u: &[f64]| {
@@ -331,7 +336,7 @@ pub fn run_burst(
     out.metastable_inversion_pressure_kpa = critical;
     out.pulse_pressure_kpa = peak;
     out.added_mass_ratio = surroundings.added_mass_ratio(&fin.sheet);
-    out.first_frequency_air_hz = f1_air;
+    out.first_frequency_air_hz = f1_air.unwrap_or(out.first_frequency_hz);
     out.notes = notes;
     out.dofs = dofs;
     out.factorizations = manta_linalg::phases::snapshot()
