@@ -109,31 +109,6 @@ pub struct EnergySplit {
     pub bending: f64,
 }
 
-type Mat3 = [[f64; 3]; 3];
-
-/// `[a]x` with `[a]x b = a x b`.
-fn skew(a: [f64; 3]) -> Mat3 {
-    [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
-}
-fn matmul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
-}
-fn transpose(a: &Mat3) -> Mat3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[j][i];
-        }
-    }
-    c
-}
-
 impl KlTriangle {
     /// Builds an element from its reference data (the compact curvature operator is derived).
     pub fn new(
@@ -300,101 +275,15 @@ impl KlTriangle {
         }
 
         // ---------------- bending
-        let g = self.curvature_vectors(x);
-        let z = cross(sub(x[1], x[0]), sub(x[2], x[0]));
-        let r = dot(z, z).sqrt();
-        if !(r.is_finite() && r > 0.0) {
-            return Err(ModelError::Element(
-                "degenerate (collapsed) triangle in the deformed state".into(),
-            ));
-        }
-        let n = [z[0] / r, z[1] / r, z[2] / r];
-        let kappa = [
-            dot(n, g[0]) - self.b_ref[0],
-            dot(n, g[1]) - self.b_ref[1],
-            dot(n, g[2]) - self.b_ref[2],
-        ];
-        let cb = self.bending_moduli;
+        let form = self.second_form_derivatives(x)?;
+        let kappa: [f64; 3] = std::array::from_fn(|c| form.b[c] - self.b_ref[c]);
         let wb = a0 * t * t * t / 12.0;
-        let mut dbend = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                dbend[i][j] = wb * cb[i][j];
-            }
-        }
-        let mut m = [0.0; 3];
-        for i in 0..3 {
-            m[i] = dbend[i][0] * kappa[0] + dbend[i][1] * kappa[1] + dbend[i][2] * kappa[2];
-        }
+        let dbend = self.bending_moduli.map(|row| row.map(|c| wb * c));
+        let m: [f64; 3] = std::array::from_fn(|i| {
+            dbend[i][0] * kappa[0] + dbend[i][1] * kappa[1] + dbend[i][2] * kappa[2]
+        });
         *out.energy += 0.5 * (m[0] * kappa[0] + m[1] * kappa[1] + m[2] * kappa[2]);
-
-        // dz/dx_k for the three vertices, and J_k = dn/dx_k = P Z_k / r
-        let e1 = sub(x[1], x[0]);
-        let e2 = sub(x[2], x[0]);
-        let zk: [Mat3; 3] = {
-            let s1 = skew(e1);
-            let s2 = skew(e2);
-            let mut z0 = [[0.0; 3]; 3];
-            let mut z1 = [[0.0; 3]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    z0[i][j] = s2[i][j] - s1[i][j];
-                    z1[i][j] = -s2[i][j];
-                }
-            }
-            [z0, z1, s1]
-        };
-        let mut proj = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                proj[i][j] = (if i == j { 1.0 } else { 0.0 }) - n[i] * n[j];
-            }
-        }
-        let jk: [Mat3; 3] = {
-            let mut out = [[[0.0; 3]; 3]; 3];
-            for k in 0..3 {
-                let pz = matmul(&proj, &zk[k]);
-                for i in 0..3 {
-                    for j in 0..3 {
-                        out[k][i][j] = pz[i][j] / r;
-                    }
-                }
-            }
-            out
-        };
-        // db_c/dx_k = M_kc^T n + [k<3] J_k^T G_c, stored as db[k][c][i]
-        let mut db = vec![[[0.0; 3]; 3]; nl];
-        for (k, sk) in self.operator.scalar.iter().enumerate() {
-            for c in 0..3 {
-                for i in 0..3 {
-                    db[k][c][i] = sk[c] * n[i];
-                }
-            }
-        }
-        for &(k, coef, u) in &self.operator.projected {
-            let un = dot(u, n);
-            for c in 0..3 {
-                for i in 0..3 {
-                    db[k][c][i] += coef[c] * un * u[i];
-                }
-            }
-        }
-        for k in 0..nl {
-            for c in 0..3 {
-                if k < 3 {
-                    for i in 0..3 {
-                        db[k][c][i] +=
-                            jk[k][0][i] * g[c][0] + jk[k][1][i] * g[c][1] + jk[k][2][i] * g[c][2];
-                    }
-                }
-            }
-        }
-        for k in 0..nl {
-            for i in 0..3 {
-                out.gradient[3 * k + i] +=
-                    m[0] * db[k][0][i] + m[1] * db[k][1][i] + m[2] * db[k][2][i];
-            }
-        }
+        form.add_weighted_gradient(m, out.gradient);
 
         let Some(h) = out.hessian else {
             return Ok(());
@@ -426,16 +315,17 @@ impl KlTriangle {
         }
 
         // bending material part: db^T D db
-        let mut ddb = vec![[[0.0; 3]; 3]; nl]; // D db, [k][c][i]
-        for k in 0..nl {
-            for c in 0..3 {
-                for i in 0..3 {
-                    ddb[k][c][i] = dbend[c][0] * db[k][0][i]
-                        + dbend[c][1] * db[k][1][i]
-                        + dbend[c][2] * db[k][2][i];
-                }
-            }
-        }
+        let db = &form.gradient;
+        let ddb: Vec<[[f64; 3]; 3]> = db
+            .iter()
+            .map(|dk| {
+                std::array::from_fn(|c| {
+                    std::array::from_fn(|i| {
+                        dbend[c][0] * dk[0][i] + dbend[c][1] * dk[1][i] + dbend[c][2] * dk[2][i]
+                    })
+                })
+            })
+            .collect();
         for j in 0..nl {
             for p in 0..3 {
                 let row = (3 * j + p) * nd;
@@ -448,95 +338,8 @@ impl KlTriangle {
                 }
             }
         }
-
         // bending geometric part: m . d2b
-        // (1) d2(n.v)/dx_j dx_k for vertices with v = sum_c m_c G_c
-        let mut v = [0.0; 3];
-        for c in 0..3 {
-            for i in 0..3 {
-                v[i] += m[c] * g[c][i];
-            }
-        }
-        let vn = dot(v, n);
-        let w = {
-            let mut w = [0.0; 3];
-            for i in 0..3 {
-                w[i] = (v[i] - vn * n[i]) / r;
-            }
-            w
-        };
-        let mut hzz = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let delta = if i == j { 1.0 } else { 0.0 };
-                hzz[i][j] =
-                    (-v[i] * n[j] - n[i] * v[j] - vn * delta + 3.0 * vn * n[i] * n[j]) / (r * r);
-            }
-        }
-        // C = -[w]x enters the bilinear part of z = e1 x e2: H01 = C, H02 = -C, H12 = C.
-        let cw = {
-            let s = skew(w);
-            let mut c = [[0.0; 3]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    c[i][j] = -s[i][j];
-                }
-            }
-            c
-        };
-        for j in 0..3 {
-            let zt = transpose(&zk[j]);
-            let zh = matmul(&zt, &hzz);
-            for k in 0..3 {
-                let mut blk = matmul(&zh, &zk[k]);
-                let sign = match (j, k) {
-                    (0, 1) | (1, 2) => 1.0,
-                    (0, 2) => -1.0,
-                    (1, 0) | (2, 1) => -1.0, // transpose of C = -C
-                    (2, 0) => 1.0,
-                    _ => 0.0,
-                };
-                if sign != 0.0 {
-                    for p in 0..3 {
-                        for q in 0..3 {
-                            blk[p][q] += sign * cw[p][q];
-                        }
-                    }
-                }
-                for p in 0..3 {
-                    for q in 0..3 {
-                        h[(3 * j + p) * nd + 3 * k + q] += blk[p][q];
-                    }
-                }
-            }
-        }
-        // (2) cross terms J_j^T Q_k + Q_j^T J_k with Q_k = sum_c m_c M_kc
-        let mut q_blocks = vec![[[0.0; 3]; 3]; nl];
-        for (k, sk) in self.operator.scalar.iter().enumerate() {
-            let sm = m[0] * sk[0] + m[1] * sk[1] + m[2] * sk[2];
-            for d in 0..3 {
-                q_blocks[k][d][d] = sm;
-            }
-        }
-        for &(k, coef, u) in &self.operator.projected {
-            let cm = m[0] * coef[0] + m[1] * coef[1] + m[2] * coef[2];
-            for p in 0..3 {
-                for q in 0..3 {
-                    q_blocks[k][p][q] += cm * u[p] * u[q];
-                }
-            }
-        }
-        for (k, qk) in q_blocks.iter().enumerate() {
-            for j in 0..3 {
-                let blk = matmul(&transpose(&jk[j]), qk); // rows: x_j comps, cols: x_k comps
-                for p in 0..3 {
-                    for q in 0..3 {
-                        h[(3 * j + p) * nd + 3 * k + q] += blk[p][q];
-                        h[(3 * k + q) * nd + 3 * j + p] += blk[p][q];
-                    }
-                }
-            }
-        }
+        form.add_weighted_hessian(self, m, h);
         Ok(())
     }
 }

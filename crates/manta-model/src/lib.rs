@@ -11,6 +11,7 @@ mod fixed;
 pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;
+pub mod second_form;
 pub mod stencil;
 
 pub use crease::{Crease, DEFAULT_CREASE_PENALTY};

@@ -30,18 +30,13 @@
 //! left to the Newton iteration); [`KelvinVoigt::jacobians`] gives all three parts densely for
 //! small models (finite-difference checks).
 //!
-//! Bending derivatives reuse the elastic element exactly: a *probe* copy of an element with
-//! no membrane stiffness, bending moduli `s I / w` (`w = A t³/12`) and reference form
-//! `b_ref' = b(x) - μ / s` has moments `m = μ`, hence gradient `B_bᵀ μ` and Hessian
-//! `s B_bᵀ B_b + Σ_c μ_c ∂²b_c`. Unit `μ` gives the rows of `B_b`; `(H(μ) - H(-μ)) / 2` gives
-//! `Σ μ_c ∂²b_c` free of the material term. The rigid folds ([`crate::Crease`]) and cavities
+//! Bending derivatives are the elastic element's own ([`crate::second_form`]): `B_b = ∂b/∂x`
+//! and `Σ_c μ_c ∂²b_c` for any weights `μ`. The rigid folds ([`crate::Crease`]) and cavities
 //! carry no viscosity. Velocities of fixed DOFs are whatever the caller passes (the
 //! integrators pass 0).
 
 use manta_linalg::{Assembler, LocalContribution};
 
-use crate::kl_triangle::{ElementOutput, KlTriangle};
-use crate::material::Material;
 use crate::model::ShellModel;
 use crate::ModelError;
 
@@ -51,8 +46,8 @@ pub struct KelvinVoigt {
     assembler: Assembler,
     /// Position in the model's pattern of every entry of ours.
     map: Vec<usize>,
-    /// Bending probes, one per element (see the module doc).
-    probes: Vec<KlTriangle>,
+    /// Elements of the model it was built for.
+    elements: usize,
 }
 
 /// Dense Jacobians of the viscous force (row-major `n x n`, all DOFs).
@@ -84,13 +79,6 @@ struct ElementViscous {
     vel: Vec<f64>,
 }
 
-fn zero_membrane() -> Material {
-    Material::StVenantKirchhoff {
-        youngs: 0.0,
-        poisson: 0.0,
-    }
-}
-
 impl KelvinVoigt {
     /// Viscosity with relaxation time `tau >= 0` (s) for the elements of `model`.
     pub fn new(model: &ShellModel, tau: f64) -> Result<Self, ModelError> {
@@ -116,20 +104,11 @@ impl KelvinVoigt {
                 })?);
             }
         }
-        let probes = model
-            .elements
-            .iter()
-            .map(|el| {
-                let mut p = el.clone();
-                p.material = zero_membrane();
-                p
-            })
-            .collect();
         Ok(KelvinVoigt {
             tau,
             assembler,
             map,
-            probes,
+            elements: model.elements.len(),
         })
     }
 
@@ -139,7 +118,7 @@ impl KelvinVoigt {
 
     fn check(&self, model: &ShellModel, u: &[f64], v: &[f64]) -> Result<(), ModelError> {
         let n = 3 * model.num_nodes();
-        if model.elements.len() != self.probes.len() || u.len() != n || v.len() != n {
+        if model.elements.len() != self.elements || u.len() != n || v.len() != n {
             return Err(ModelError::invalid(
                 "viscosity model size",
                 format!(
@@ -150,7 +129,7 @@ impl KelvinVoigt {
                 ),
                 &format!(
                     "the model it was built for ({} elements, {n} DOFs)",
-                    self.probes.len()
+                    self.elements
                 ),
             ));
         }
@@ -366,44 +345,24 @@ impl KelvinVoigt {
             }
         }
 
-        // ---------------- bending, through the probe element
-        let b = el.second_form(&xl)?;
+        // ---------------- bending: rows of B_b = db/dx, the elastic element's own
+        let form = el.second_form_derivatives(&xl)?;
         let wb = el.area * el.thickness.powi(3) / 12.0;
-        let mut probe = self.probes[e].clone();
-        // gradient (and Hessian) of the probe with moments mu, scale s
-        let mut probe_eval =
-            |mu: [f64; 3], s: f64, hess: bool| -> Result<(Vec<f64>, Vec<f64>), ModelError> {
-                probe.bending_moduli = [[s / wb, 0.0, 0.0], [0.0, s / wb, 0.0], [0.0, 0.0, s / wb]];
-                probe.b_ref = std::array::from_fn(|c| b[c] - mu[c] / s);
-                let mut energy = 0.0;
-                let mut grad = vec![0.0; nd];
-                let mut h = if hess { vec![0.0; nd * nd] } else { Vec::new() };
-                probe.evaluate(
-                    &xl,
-                    ElementOutput {
-                        energy: &mut energy,
-                        gradient: &mut grad,
-                        hessian: hess.then_some(h.as_mut_slice()),
-                    },
-                )?;
-                Ok((grad, h))
-            };
-        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(3);
-        for c in 0..3 {
-            let mut mu = [0.0; 3];
-            mu[c] = 1.0;
-            rows.push(probe_eval(mu, 1.0, false)?.0);
-        }
         let db = el.bending_moduli.map(|r| r.map(|x| wb * x));
-        let rate_b: [f64; 3] =
-            std::array::from_fn(|c| rows[c].iter().zip(&vl).map(|(r, v)| r * v).sum());
+        let rate_b: [f64; 3] = std::array::from_fn(|c| {
+            form.gradient
+                .iter()
+                .zip(vl.chunks_exact(3))
+                .map(|(dk, vk)| dk[c][0] * vk[0] + dk[c][1] * vk[1] + dk[c][2] * vk[2])
+                .sum()
+        });
         let m: [f64; 3] = std::array::from_fn(|c| {
             tau * (db[c][0] * rate_b[0] + db[c][1] * rate_b[1] + db[c][2] * rate_b[2])
         });
-        for a in 0..nd {
-            out.force[a] += m[0] * rows[0][a] + m[1] * rows[1][a] + m[2] * rows[2][a];
-        }
+        form.add_weighted_gradient(m, &mut out.force);
         if need_blocks {
+            let rows: [Vec<f64>; 3] =
+                std::array::from_fn(|c| (0..nd).map(|a| form.gradient[a / 3][c][a % 3]).collect());
             let drows: Vec<Vec<f64>> = (0..3)
                 .map(|c| {
                     (0..nd)
@@ -417,28 +376,16 @@ impl KelvinVoigt {
                         tau * (0..3).map(|c| rows[c][a] * drows[c][bb]).sum::<f64>();
                 }
             }
-            // sum_c m_c d2b_c
-            let s = m.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
-            if s > 0.0 {
-                let (_, hp) = probe_eval(m, s, true)?;
-                let (_, hm_) = probe_eval(m.map(|x| -x), s, true)?;
-                for (k, (p, q)) in hp.iter().zip(&hm_).enumerate() {
-                    sym[k] += 0.5 * (p - q);
-                }
-            }
+            form.add_weighted_hessian(el, m, &mut sym);
             if want.dense {
                 for d in 0..3 {
-                    let mut mu = [0.0; 3];
-                    mu[d] = 1.0;
-                    let (_, hp) = probe_eval(mu, 1.0, true)?;
-                    let (_, hn) = probe_eval(mu.map(|x| -x), 1.0, true)?;
+                    let mut unit = [0.0; 3];
+                    unit[d] = 1.0;
+                    let mut hd = vec![0.0; nd * nd];
+                    form.add_weighted_hessian(el, unit, &mut hd);
                     // (H_d v)
                     let hv: Vec<f64> = (0..nd)
-                        .map(|bb| {
-                            (0..nd)
-                                .map(|l| 0.5 * (hp[bb * nd + l] - hn[bb * nd + l]) * vl[l])
-                                .sum()
-                        })
+                        .map(|bb| (0..nd).map(|l| hd[bb * nd + l] * vl[l]).sum())
                         .collect();
                     for a in 0..nd {
                         for bb in 0..nd {
