@@ -52,6 +52,15 @@ pub struct BenchDynamicsArgs {
     /// Ring-down after venting, in periods of f1.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
     ring_periods: f64,
+    /// Relaxation time of the Kelvin–Voigt viscous material (s) in every run; 0: none (the
+    /// viscous force is a second element loop per Newton iteration, as in the sheet bursts).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "SECONDS",
+        default_value_t = 0.0
+    )]
+    viscous_tau: f64,
     /// Print JSON rows instead of the table.
     #[arg(long)]
     json: bool,
@@ -65,6 +74,7 @@ pub struct BenchDynamicsRow {
     pub rejected: usize,
     /// Steps cut after a Newton divergence (fixed-step runs too: they cut and double back).
     pub cuts: usize,
+    pub newton_iterations: usize,
     pub wall_s: f64,
     pub steps_per_second: f64,
     pub snap_time_s: Option<f64>,
@@ -124,6 +134,7 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
         settle_periods: 1e9,
         max_hold_s: args.hold,
         ring_periods: args.ring_periods,
+        viscous_tau_s: args.viscous_tau,
         frames: 1,
         ..DynamicDomeOptions::default()
     };
@@ -172,6 +183,7 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
             steps: r.steps,
             rejected: r.rejected_steps,
             cuts: r.step_cuts,
+            newton_iterations: r.newton_iterations,
             wall_s: r.wall_s,
             steps_per_second: r.steps_per_second,
             snap_time_s: r.snap_time_s,
@@ -196,7 +208,7 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     }
     println!(
         "dome cell pulse: h = {} mm, t = {} mm, mesh {} mm, {} DOFs, f1 = {:.1} Hz, peak {:.2} kPa \
-         (1.5 x static inversion {:.2} kPa), scheme {}",
+         (1.5 x static inversion {:.2} kPa), scheme {}, Kelvin–Voigt tau {} s",
         cell.height,
         cell.thickness,
         cell.mesh_size,
@@ -204,18 +216,20 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
         reference.first_frequency_hz,
         1.5 * p_inv,
         p_inv,
-        reference.scheme
+        reference.scheme,
+        args.viscous_tau
     );
     println!(
         "errors vs the reference: snap time (s), apex at the end (mm), apex history \
          max_t |x - x_ref| (mm)"
     );
     println!(
-        "{:<28} {:>7} {:>6} {:>6} {:>9} {:>8} {:>10} {:>11} {:>10} {:>10} {:>7} {:>9}",
+        "{:<28} {:>7} {:>6} {:>6} {:>8} {:>9} {:>8} {:>10} {:>11} {:>10} {:>10} {:>7} {:>9}",
         "run",
         "steps",
         "rej",
         "cuts",
+        "newton",
         "wall_s",
         "steps/s",
         "snap_s",
@@ -228,11 +242,12 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     let ad_wall = rows[1].wall_s;
     for r in &rows {
         println!(
-            "{:<28} {:>7} {:>6} {:>6} {:>9.2} {:>8.2} {:>10} {:>11} {:>10.3e} {:>10.3e} {:>7.2} {:>9}",
+            "{:<28} {:>7} {:>6} {:>6} {:>8} {:>9.2} {:>8.2} {:>10} {:>11} {:>10.3e} {:>10.3e} {:>7.2} {:>9}",
             r.run,
             r.steps,
             r.rejected,
             r.cuts,
+            r.newton_iterations,
             r.wall_s,
             r.steps_per_second,
             r.snap_time_s

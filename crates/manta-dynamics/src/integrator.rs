@@ -7,7 +7,7 @@
 
 use manta_linalg::{solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix};
 use manta_model::ShellModel;
-use manta_solvers::Problem;
+use manta_solvers::{BroydenSteps, Problem};
 use serde::{Deserialize, Serialize};
 
 use crate::adaptive::{local_error, AdaptiveOptions};
@@ -73,6 +73,10 @@ pub struct DynamicOptions {
     /// undone and redone with a fresh factorisation. `None`: a fresh factorisation for every
     /// correction.
     pub tangent_reuse: Option<f64>,
+    /// Broyden steps kept on the held factorisation within one time step
+    /// ([`manta_solvers::broyden`]): corrections made with a stale factorisation converge
+    /// superlinearly instead of at its linear rate. 0: plain modified Newton.
+    pub broyden_memory: usize,
 }
 
 impl Default for DynamicOptions {
@@ -88,7 +92,8 @@ impl Default for DynamicOptions {
             max_steps: 1_000_000,
             newton_max_iter: 25,
             newton_tolerance: 1e-9,
-            tangent_reuse: Some(0.25),
+            tangent_reuse: Some(0.5),
+            broyden_memory: 8,
         }
     }
 }
@@ -199,6 +204,8 @@ struct Context<'a, P: ?Sized, L: ?Sized> {
     held: bool,
     /// The held factorisation contracted badly: factorise afresh at the next correction.
     refresh: bool,
+    /// Broyden steps on the held factorisation in the current time step.
+    broyden: BroydenSteps,
 }
 
 /// What one Newton correction of a step did.
@@ -316,6 +323,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         let reused = self.reuse_rate.is_some() && self.held && !self.refresh;
         if !reused {
             self.factorize_effective(u, v, t, c_k, c_m, c_c)?;
+            self.broyden.clear();
         }
         let mut x: Vec<f64> = rhs.iter().map(|v| -v).collect();
         for (xi, &f) in x.iter_mut().zip(&self.fixed) {
@@ -338,6 +346,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 reason: "non-finite Newton correction".into(),
             });
         }
+        self.broyden.next_step(&mut x);
         Ok(Correction { step: x, reused })
     }
 
@@ -357,6 +366,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 for (ui, d) in u.iter_mut().zip(&c.step) {
                     *ui -= d;
                 }
+                self.broyden.clear();
                 LastCorrection::Undone
             }
             Some(_) => LastCorrection::Reused,
@@ -883,6 +893,7 @@ where
         reuse_rate: opts.tangent_reuse,
         held: false,
         refresh: false,
+        broyden: BroydenSteps::new(opts.broyden_memory),
     };
     let to_err = |f: StepFailure, t: f64| DynamicsError::Problem {
         time: t,
@@ -951,6 +962,8 @@ where
             h_try = b - t;
         }
         let clipped = h_try < wanted * (1.0 - 1e-12);
+        // a new step is a new set of equations: the Broyden history of the last one is void
+        ctx.broyden.clear();
         let outcome = match opts.scheme {
             Scheme::EnergyConsistent => ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi),
             s => ctx.alpha_step(&s, opts, t, h_try, &u, &v, &a, pi),

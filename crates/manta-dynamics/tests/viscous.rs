@@ -189,3 +189,65 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
     );
     assert!(results[1] < 1e-2, "trapezoidal balance {:e}", results[1]);
 }
+
+/// Tip history, final state and Newton iterations of the cantilever's step response with
+/// generalized-alpha, with `broyden_memory` Broyden steps on the held factorisation.
+fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
+    let (mut model, mass) = cantilever();
+    let n = model.num_dofs();
+    let opts = DynamicOptions {
+        scheme: Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+        viscous_tau: 1e-4,
+        end_time: 0.05,
+        step: 5e-4,
+        broyden_memory,
+        ..DynamicOptions::default()
+    };
+    let tip = 3 * 10 + 2;
+    let mut max_tip = 0.0f64;
+    let res = integrate(
+        &mut model,
+        &LoadFactorLoading(History::Step {
+            at: 0.0,
+            value: 0.6,
+        }),
+        &mass,
+        &vec![0.0; n],
+        &vec![0.0; n],
+        0.0,
+        &opts,
+        &mut |s| {
+            max_tip = max_tip.max(s.u[tip].abs());
+            Observation::Continue
+        },
+    )
+    .unwrap();
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    (max_tip, res.u, res.newton_iterations, res.factorizations)
+}
+
+#[test]
+fn broyden_steps_save_newton_iterations_and_keep_the_motion() {
+    let (tip0, u0, it0, f0) = cantilever_response(0);
+    let (tip8, u8, it8, f8) = cantilever_response(8);
+    println!(
+        "modified Newton: {it0} iterations, {f0} factorisations; with Broyden: {it8} \
+         iterations, {f8} factorisations; tip {tip0:.6} / {tip8:.6} mm"
+    );
+    let scale = u0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let worst = u0
+        .iter()
+        .zip(&u8)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!(
+        "final state apart by {:.2e} of its largest displacement",
+        worst / scale
+    );
+    assert!(tip0 > 10.0, "not a large deflection: {tip0}");
+    assert!((tip0 - tip8).abs() <= 1e-6 * tip0, "tip {tip0} vs {tip8}");
+    assert!(worst <= 1e-6 * scale, "final states differ by {worst:e}");
+    assert!(
+        it8 + f8 < it0 + f0,
+        "no saving: {it8} + {f8} vs {it0} + {f0}"
+    );
+}

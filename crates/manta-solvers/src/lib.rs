@@ -14,6 +14,7 @@
 //!   unstable states, snap-back traces, jumps), with a typed end.
 
 pub mod arc_length;
+pub mod broyden;
 pub mod constraint;
 pub mod critical;
 mod eigen;
@@ -32,6 +33,7 @@ pub mod stability;
 pub mod stable_path;
 
 pub use arc_length::{ArcLengthConstraint, ArcLengthKind};
+pub use broyden::BroydenSteps;
 pub use constraint::{
     ConstraintValue, DofControl, HyperplaneConstraint, LoadControl, StepConstraint,
 };
