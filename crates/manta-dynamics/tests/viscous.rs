@@ -8,8 +8,8 @@ mod common;
 
 use common::{clamped_plate, peaks};
 use manta_dynamics::{
-    integrate, natural_frequencies, DynamicOptions, History, LoadFactorLoading, Mass, ModeOptions,
-    Observation, Scheme,
+    integrate, natural_frequencies, DynamicOptions, DynamicResult, History, LoadFactorLoading,
+    Mass, ModeOptions, Observation, Scheme,
 };
 use manta_mesh::{rectangle_structured, DiagonalPattern};
 use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
@@ -112,6 +112,36 @@ fn cantilever() -> (ShellModel, Mass) {
     (model, mass)
 }
 
+/// The cantilever's response to its tip load stepped to 0.6 at t = 0 under `opts`: the largest
+/// tip deflection (mm) and the run.
+fn step_response(
+    model: &mut ShellModel,
+    mass: &Mass,
+    opts: &DynamicOptions,
+) -> (f64, DynamicResult) {
+    let n = model.num_dofs();
+    let tip = 3 * 10 + 2; // node 10 (x = 40, y = 0), z
+    let mut max_tip = 0.0f64;
+    let res = integrate(
+        model,
+        &LoadFactorLoading(History::Step {
+            at: 0.0,
+            value: 0.6,
+        }),
+        mass,
+        &vec![0.0; n],
+        &vec![0.0; n],
+        0.0,
+        opts,
+        &mut |s| {
+            max_tip = max_tip.max(s.u[tip].abs());
+            Observation::Continue
+        },
+    )
+    .unwrap();
+    (max_tip, res)
+}
+
 #[test]
 fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantilever() {
     let (mut model, mass) = cantilever();
@@ -128,7 +158,6 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
     let f1 = modes[0].frequency_hz;
     let omega = 2.0 * PI * f1;
     let period = 1.0 / f1;
-    let tip = 3 * 10 + 2; // node 10 (x = 40, y = 0), z
     let mut results = Vec::new();
     for scheme in [
         Scheme::EnergyConsistent,
@@ -142,24 +171,7 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
             step: period / 100.0,
             ..DynamicOptions::default()
         };
-        let mut max_tip = 0.0f64;
-        let res = integrate(
-            &mut model,
-            &LoadFactorLoading(History::Step {
-                at: 0.0,
-                value: 0.6,
-            }),
-            &mass,
-            &vec![0.0; n],
-            &vec![0.0; n],
-            0.0,
-            &opts,
-            &mut |s| {
-                max_tip = max_tip.max(s.u[tip].abs());
-                Observation::Continue
-            },
-        )
-        .unwrap();
+        let (max_tip, res) = step_response(&mut model, &mass, &opts);
         assert!(res.failure.is_none(), "{scheme:?}: {:?}", res.failure);
         println!(
             "{} steps, {} cuts, {} Newton iterations",
@@ -194,7 +206,6 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
 /// generalized-alpha, with `broyden_memory` Broyden steps on the held factorisation.
 fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
     let (mut model, mass) = cantilever();
-    let n = model.num_dofs();
     let opts = DynamicOptions {
         scheme: Scheme::GeneralizedAlpha { rho_inf: 0.8 },
         viscous_tau: 1e-4,
@@ -203,25 +214,7 @@ fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
         broyden_memory,
         ..DynamicOptions::default()
     };
-    let tip = 3 * 10 + 2;
-    let mut max_tip = 0.0f64;
-    let res = integrate(
-        &mut model,
-        &LoadFactorLoading(History::Step {
-            at: 0.0,
-            value: 0.6,
-        }),
-        &mass,
-        &vec![0.0; n],
-        &vec![0.0; n],
-        0.0,
-        &opts,
-        &mut |s| {
-            max_tip = max_tip.max(s.u[tip].abs());
-            Observation::Continue
-        },
-    )
-    .unwrap();
+    let (max_tip, res) = step_response(&mut model, &mass, &opts);
     assert!(res.failure.is_none(), "{:?}", res.failure);
     (max_tip, res.u, res.newton_iterations, res.factorizations)
 }
