@@ -75,7 +75,8 @@ pub struct DynamicOptions {
     pub tangent_reuse: Option<f64>,
     /// Broyden steps kept on the held factorisation within one time step
     /// ([`manta_solvers::broyden`]): corrections made with a stale factorisation converge
-    /// superlinearly instead of at its linear rate. 0: plain modified Newton.
+    /// superlinearly instead of at its linear rate. 0 or 1: plain modified Newton (the first
+    /// step of a sequence is the factorisation's own).
     pub broyden_memory: usize,
 }
 
@@ -308,7 +309,9 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
     /// One Newton correction `δ = -A⁻¹ rhs` of the step balance with the effective tangent
     /// `A = c_k K(u, λ(t)) + c_m M + c_c C` (plus `c_k ∂f_v/∂u + c_c ∂f_v/∂v` of a viscous
     /// material at `(u, v)`): with the held factorisation (of an earlier iterate or step) when
-    /// reuse is on and it last contracted well, else factorised afresh here.
+    /// reuse is on and it last contracted well, else factorised afresh here. `A⁻¹` is the
+    /// factorisation's inverse with the Broyden updates of this step's earlier corrections
+    /// made with it ([`manta_solvers::broyden`]); the caller takes the correction whole.
     #[allow(clippy::too_many_arguments)]
     fn newton_solve(
         &mut self,
@@ -340,13 +343,13 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             residual: f64::NAN,
             reason: format!("solve: {e}"),
         })?;
+        self.broyden.next_step(&mut x);
         if x.iter().any(|v| !v.is_finite()) {
             return Err(StepFailure {
                 residual: f64::NAN,
                 reason: "non-finite Newton correction".into(),
             });
         }
-        self.broyden.next_step(&mut x);
         Ok(Correction { step: x, reused })
     }
 
@@ -553,6 +556,9 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
                 LastCorrection::Undone => {
                     tiny = false;
+                    // the iterate is the one before the undone correction: its residual is
+                    // no sign of stagnation, so the round-off test must not compare with it
+                    last_res = f64::INFINITY;
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,
@@ -712,6 +718,9 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
                 LastCorrection::Undone => {
                     tiny = false;
+                    // the iterate is the one before the undone correction: its residual is
+                    // no sign of stagnation, so the round-off test must not compare with it
+                    last_res = f64::INFINITY;
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,

@@ -1,6 +1,7 @@
 //! Kelvin–Voigt viscosity in the time integrators: the modal damping of a clamped plate
-//! (problem 11's plate, coarse mesh) against `zeta = tau omega / 2`, and the energy audit of a
-//! large-deflection cantilever with the viscosity on.
+//! (problem 11's plate, coarse mesh) against `zeta = tau omega / 2`, the energy audit of a
+//! large-deflection cantilever with the viscosity on, and the same cantilever with and without
+//! Broyden steps on the held factorisation (same motion, fewer Newton iterations).
 
 use std::f64::consts::PI;
 
@@ -202,8 +203,9 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
     assert!(results[1] < 1e-2, "trapezoidal balance {:e}", results[1]);
 }
 
-/// Tip history, final state and Newton iterations of the cantilever's step response with
-/// generalized-alpha, with `broyden_memory` Broyden steps on the held factorisation.
+/// Largest tip deflection (mm), final state, Newton iterations and factorisations of the
+/// cantilever's step response with generalized-alpha, with `broyden_memory` Broyden steps on
+/// the held factorisation.
 fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
     let (mut model, mass) = cantilever();
     let opts = DynamicOptions {

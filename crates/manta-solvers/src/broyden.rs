@@ -27,8 +27,9 @@ pub struct BroydenSteps {
 }
 
 impl BroydenSteps {
-    /// A history of at most `capacity` steps; at capacity 0 [`Self::next_step`] leaves every
-    /// step as `M⁻¹` gives it (plain modified Newton).
+    /// A history of at most `capacity` steps; at capacity 0 or 1 [`Self::next_step`] leaves
+    /// every step as `M⁻¹` gives it (plain modified Newton: the first step of a sequence is
+    /// `M⁻¹`'s own, so `capacity - 1` steps are corrected before a restart).
     pub fn new(capacity: usize) -> Self {
         BroydenSteps {
             steps: Vec::new(),
@@ -212,7 +213,7 @@ mod tests {
     }
 
     #[test]
-    fn a_full_history_restarts_and_capacity_zero_changes_nothing() {
+    fn a_full_history_or_a_singular_update_restarts_and_capacity_zero_changes_nothing() {
         let mut history = BroydenSteps::new(2);
         let mut z = vec![1.0, 0.0];
         history.next_step(&mut z);
@@ -223,6 +224,14 @@ mod tests {
         history.next_step(&mut z);
         assert_eq!(history.len(), 1);
         assert_eq!(z, vec![0.1, 0.2]);
+        // a step that repeats the last one makes the update singular: restart with it
+        let mut singular = BroydenSteps::new(4);
+        let mut z = vec![1.0, 0.0];
+        singular.next_step(&mut z);
+        let mut z = vec![1.0, 0.0];
+        singular.next_step(&mut z);
+        assert_eq!(singular.len(), 1);
+        assert_eq!(z, vec![1.0, 0.0]);
         let mut off = BroydenSteps::new(0);
         let mut z = vec![3.0, 4.0];
         off.next_step(&mut z);
