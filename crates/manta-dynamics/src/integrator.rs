@@ -326,7 +326,6 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         let reused = self.reuse_rate.is_some() && self.held && !self.refresh;
         if !reused {
             self.factorize_effective(u, v, t, c_k, c_m, c_c)?;
-            self.broyden.clear();
         }
         let mut x: Vec<f64> = rhs.iter().map(|v| -v).collect();
         for (xi, &f) in x.iter_mut().zip(&self.fixed) {
@@ -400,6 +399,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
     ) -> Result<(), StepFailure> {
         self.held = false;
         self.refresh = false;
+        // the Broyden steps correct the factorisation they were taken with
+        self.broyden.clear();
         let lambda = self.loading.apply(self.problem, t);
         self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
         self.low_rank.clear();

@@ -18,6 +18,8 @@
 //! The caller must take every step whole, and [`BroydenSteps::clear`] the history whenever the
 //! factorisation, the equations (a new time step) or the iterate (a step taken back) change.
 
+use crate::problem::dot;
+
 /// The steps `s_0 .. s_n` of the current Broyden sequence.
 #[derive(Debug, Default)]
 pub struct BroydenSteps {
@@ -88,10 +90,6 @@ impl BroydenSteps {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 fn axpy(c: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += c * xi);
 }
@@ -106,30 +104,11 @@ mod tests {
         a.iter().map(|row| dot(row, x)).collect()
     }
 
-    /// `x` solving `a x = b` by Gaussian elimination (small dense test systems).
+    /// `x` solving `a x = b` (small dense test systems).
     fn dense_solve(a: &Mat, b: &[f64]) -> Vec<f64> {
-        let n = b.len();
-        let mut m: Mat = a.clone();
+        let flat: Vec<f64> = a.iter().flatten().copied().collect();
         let mut x = b.to_vec();
-        for k in 0..n {
-            let p = (k..n)
-                .max_by(|&i, &j| m[i][k].abs().total_cmp(&m[j][k].abs()))
-                .unwrap();
-            m.swap(k, p);
-            x.swap(k, p);
-            for i in k + 1..n {
-                let f = m[i][k] / m[k][k];
-                let pivot_row = m[k].clone();
-                for (mij, mkj) in m[i].iter_mut().zip(&pivot_row).skip(k) {
-                    *mij -= f * mkj;
-                }
-                x[i] -= f * x[k];
-            }
-        }
-        for k in (0..n).rev() {
-            let s: f64 = (k + 1..n).map(|j| m[k][j] * x[j]).sum();
-            x[k] = (x[k] - s) / m[k][k];
-        }
+        manta_linalg::dense::lu_solve(&flat, b.len(), &mut x, 1e-14).expect("regular test matrix");
         x
     }
 
