@@ -7,7 +7,7 @@
 
 use manta_linalg::{solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix};
 use manta_model::ShellModel;
-use manta_solvers::{BroydenSteps, Problem};
+use manta_solvers::{BroydenSteps, Problem, ProblemError};
 use serde::{Deserialize, Serialize};
 
 use crate::adaptive::{local_error, AdaptiveOptions};
@@ -17,12 +17,20 @@ use crate::error::{check_positive, DynamicsError};
 use crate::loading::Loading;
 use crate::mass::{Mass, MassSolver};
 use crate::scheme::Scheme;
+use crate::settle::Settle;
 use crate::viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};
 
 /// A [`Problem`] that can split its potential into strain energy and load potential (for the
 /// energy audit). The default gives no split (`U = Π`).
 pub trait DynamicProblem: Problem {
     fn strain_energy_of(&self, _u: &[f64], _lambda: f64) -> Option<f64> {
+        None
+    }
+
+    /// The potential `Π(u, λ)` alone, where the problem has a cheaper way to it than its
+    /// residual (the energy audit needs it two or three times a step). Default: `None`, the
+    /// potential comes with the residual.
+    fn potential_of(&self, _u: &[f64], _lambda: f64) -> Option<Result<f64, ProblemError>> {
         None
     }
 
@@ -40,6 +48,10 @@ pub trait DynamicProblem: Problem {
 impl DynamicProblem for ShellModel {
     fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
         self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
+    }
+
+    fn potential_of(&self, u: &[f64], lambda: f64) -> Option<Result<f64, ProblemError>> {
+        Some(self.potential(u, lambda))
     }
 
     fn kelvin_voigt(&self, tau: f64) -> Result<Box<dyn ViscousForce<Self>>, DynamicsError> {
@@ -78,6 +90,12 @@ pub struct DynamicOptions {
     /// superlinearly instead of at its linear rate. 0 or 1: plain modified Newton (the first
     /// step of a sequence is the factorisation's own).
     pub broyden_memory: usize,
+    /// With adaptive steps of the alpha family, a step's iteration also ends when its
+    /// estimated remaining displacement error is at most this fraction of the adaptive
+    /// tolerance ([`crate::settle`]) and its imbalance does at most 1e-6 of the step's work;
+    /// 0: only the force test (`newton_tolerance`) ends it. The energy-consistent scheme
+    /// always iterates to the force test: its energy identity holds at the solution only.
+    pub newton_settle: f64,
 }
 
 impl Default for DynamicOptions {
@@ -95,6 +113,7 @@ impl Default for DynamicOptions {
             newton_tolerance: 1e-9,
             tangent_reuse: Some(0.5),
             broyden_memory: 8,
+            newton_settle: 0.01,
         }
     }
 }
@@ -127,6 +146,13 @@ impl DynamicOptions {
                     "0 < rate < 1",
                 ));
             }
+        }
+        if !(self.newton_settle >= 0.0 && self.newton_settle < 1.0) {
+            return Err(DynamicsError::invalid(
+                "newton settle fraction",
+                self.newton_settle,
+                "0 <= fraction < 1 (of the adaptive tolerance)",
+            ));
         }
         if !(self.newton_tolerance > 0.0 && self.newton_tolerance < 1.0) {
             return Err(DynamicsError::invalid(
@@ -184,6 +210,37 @@ pub struct DynamicResult {
     pub stopped: bool,
     /// Why the run ended early (the state above is the last converged one).
     pub failure: Option<DynamicsError>,
+}
+
+/// The share of a step's work that a settled iteration's imbalance may leave out of the
+/// step's energy identity ([`balanced_along`]).
+const SETTLED_ENERGY_TOLERANCE: f64 = 1e-6;
+
+/// Whether the step balance `rr` (free DOFs) leaves the step's energy identity out by at most
+/// [`SETTLED_ENERGY_TOLERANCE`] of the work its forces do along the step's increment `d`:
+/// `|rr · d| <= ε Σ_f |f · d|` over the inertial, damping, viscous and internal-minus-external
+/// forces. The settled test bounds the displacement error only; where steps are short the
+/// inertia `M / (β h²)` turns a small displacement error into a large force, and this is what
+/// the energy audit would see (`rr · d` per step).
+fn balanced_along(d: &[f64], rr: &[f64], forces: [&[f64]; 4], fixed: &[bool]) -> bool {
+    let along = |f: &[f64]| {
+        f.iter()
+            .zip(d)
+            .zip(fixed)
+            .filter(|(_, &x)| !x)
+            .map(|((a, b), _)| a * b)
+            .sum::<f64>()
+    };
+    let work: f64 = forces.iter().map(|f| along(f).abs()).sum();
+    along(rr).abs() <= SETTLED_ENERGY_TOLERANCE * work
+}
+
+/// `κ · tol` of the settled test (mm): without adaptive steps there is no tolerance to be a
+/// fraction of, and only the force test ends an iteration.
+fn settle_bound(opts: &DynamicOptions) -> f64 {
+    opts.adaptive
+        .map(|a| opts.newton_settle * a.tolerance)
+        .unwrap_or(0.0)
 }
 
 struct Context<'a, P: ?Sized, L: ?Sized> {
@@ -303,7 +360,27 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
     }
 
     fn potential(&mut self, u: &[f64], t: f64) -> Result<f64, StepFailure> {
-        Ok(self.eval(u, t)?.1.unwrap_or(0.0))
+        Ok(self.potential_if_any(u, t)?.unwrap_or(0.0))
+    }
+
+    /// `Π(u, λ(t))` by the problem's own way to it if it has one (no forces), else with its
+    /// residual; `None` for a problem without a potential.
+    fn potential_if_any(&mut self, u: &[f64], t: f64) -> Result<Option<f64>, StepFailure> {
+        let lambda = self.loading.apply(self.problem, t);
+        let pi = match self.problem.potential_of(u, lambda) {
+            Some(pi) => pi.map_err(|e| StepFailure {
+                residual: f64::NAN,
+                reason: format!("potential: {e}"),
+            })?,
+            None => return Ok(self.eval(u, t)?.1),
+        };
+        if !pi.is_finite() {
+            return Err(StepFailure {
+                residual: f64::NAN,
+                reason: "non-finite potential".into(),
+            });
+        }
+        Ok(Some(pi))
     }
 
     /// One Newton correction `δ = -A⁻¹ rhs` of the step balance with the effective tangent
@@ -526,6 +603,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
         let mut last_res = f64::INFINITY;
         let mut tiny = false;
+        let mut settle = Settle::new(settle_bound(opts));
+        let mut settled = false;
         let mut last_du = f64::INFINITY;
         let mut last: Option<Correction> = None;
         for it in 0..=opts.newton_max_iter {
@@ -557,6 +636,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
                 LastCorrection::Undone => {
                     tiny = false;
+                    settled = false;
+                    settle.forget();
                     // the iterate is the one before the undone correction: its residual is
                     // no sign of stagnation, so the round-off test must not compare with it
                     last_res = f64::INFINITY;
@@ -569,19 +650,21 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 .max(free_norm(&fv, &self.fixed))
                 .max(self.force_scale * lambda.abs())
                 .max(1e-30);
-            let inc: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
-            let inc = free_norm(&inc, &self.fixed);
+            let increment: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
+            let inc = free_norm(&increment, &self.fixed);
             // stagnation of fresh corrections at round-off level (energy differences of the
             // discrete gradient, positions much larger than displacements) counts as converged
             let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
+            let settled_balance =
+                settled && balanced_along(&increment, &rr, [&ma, &cv, &fv, &r], &self.fixed);
             if tiny
+                || settled_balance
                 || stagnated
                 || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
-                let _ = r1;
-                let pi1 = pi1.unwrap_or(0.0);
+                let pi1 = self.potential(&u, t + h)?;
+                let lambda1 = self.loading.apply(self.problem, t + h);
                 let same = matches!(
                     (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
                     (Some(a), Some(b)) if a == b
@@ -634,6 +717,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             last_res = res;
             let c = self.newton_solve(&ua, &va, t_a, c_k, c_m, c_c, &rr)?;
             last_du = free_norm(&c.step, &self.fixed);
+            settled = settle.after(&c.step, &self.fixed);
             for (ui, d) in u.iter_mut().zip(&c.step) {
                 *ui += d;
             }
@@ -668,8 +752,7 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
     ) -> Result<Converged, StepFailure> {
         let n = un.len();
         let t_m = t + 0.5 * h;
-        let (_, pi_nm, _) = self.eval(un, t_m)?;
-        let Some(pi_nm) = pi_nm else {
+        let Some(pi_nm) = self.potential_if_any(un, t_m)? else {
             return Err(StepFailure {
                 residual: f64::NAN,
                 reason: "the energy-consistent scheme needs a problem with a potential".into(),
@@ -740,8 +823,8 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let (r1, pi1, lambda1) = self.eval(&u, t + h)?;
-                let pi1 = pi1.unwrap_or(0.0);
+                let (r1, _, lambda1) = self.eval(&u, t + h)?;
+                let pi1 = self.potential(&u, t + h)?;
                 // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
                 let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
                 let mut cvm = vec![0.0; n];
@@ -911,7 +994,8 @@ where
     };
     let mut u = ctx.masked(u0.to_vec());
     let mut v = ctx.masked(v0.to_vec());
-    let (r0, pi0, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
+    let (r0, _, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
+    let pi0 = ctx.potential_if_any(&u, t0).map_err(|f| to_err(f, t0))?;
     let mut a = ctx
         .acceleration(&msolver, &r0, &u, &v, lambda0)
         .map_err(|f| to_err(f, t0))?;

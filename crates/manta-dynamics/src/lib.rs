@@ -28,6 +28,7 @@ pub mod loading;
 pub mod mass;
 pub mod modes;
 pub mod scheme;
+mod settle;
 pub mod viscous;
 
 pub use adaptive::AdaptiveOptions;

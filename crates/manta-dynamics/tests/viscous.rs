@@ -1,7 +1,9 @@
 //! Kelvin–Voigt viscosity in the time integrators: the modal damping of a clamped plate
 //! (problem 11's plate, coarse mesh) against `zeta = tau omega / 2`, the energy audit of a
 //! large-deflection cantilever with the viscosity on, and the same cantilever with and without
-//! Broyden steps on the held factorisation (same motion, fewer Newton iterations).
+//! Broyden steps on the held factorisation (same motion, fewer Newton iterations) and, with
+//! adaptive steps, with and without the settled test (same motion within the step tolerance,
+//! fewer iterations).
 
 use std::f64::consts::PI;
 
@@ -9,8 +11,8 @@ mod common;
 
 use common::{clamped_plate, peaks};
 use manta_dynamics::{
-    integrate, natural_frequencies, DynamicOptions, DynamicResult, History, LoadFactorLoading,
-    Mass, ModeOptions, Observation, Scheme,
+    integrate, natural_frequencies, AdaptiveOptions, DynamicOptions, DynamicResult, History,
+    LoadFactorLoading, Mass, ModeOptions, Observation, Scheme,
 };
 use manta_mesh::{rectangle_structured, DiagonalPattern};
 use manta_model::{EdgeCondition, Load, Material, ShellModel, ShellSpec};
@@ -203,22 +205,40 @@ fn energy_audit_closes_with_kelvin_voigt_viscosity_on_a_large_deflection_cantile
     assert!(results[1] < 1e-2, "trapezoidal balance {:e}", results[1]);
 }
 
-/// Largest tip deflection (mm), final state, Newton iterations and factorisations of the
-/// cantilever's step response with generalized-alpha, with `broyden_memory` Broyden steps on
-/// the held factorisation.
-fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
-    let (mut model, mass) = cantilever();
-    let opts = DynamicOptions {
+/// Generalized-alpha with the viscosity on, for the cantilever's step response.
+fn cantilever_options() -> DynamicOptions {
+    DynamicOptions {
         scheme: Scheme::GeneralizedAlpha { rho_inf: 0.8 },
         viscous_tau: 1e-4,
         end_time: 0.05,
         step: 5e-4,
-        broyden_memory,
         ..DynamicOptions::default()
-    };
-    let (max_tip, res) = step_response(&mut model, &mass, &opts);
+    }
+}
+
+/// Largest tip deflection (mm), final state, Newton iterations, factorisations and accepted
+/// steps of the cantilever's step response under `opts`.
+fn cantilever_run(opts: &DynamicOptions) -> (f64, Vec<f64>, usize, usize, usize) {
+    let (mut model, mass) = cantilever();
+    let (max_tip, res) = step_response(&mut model, &mass, opts);
     assert!(res.failure.is_none(), "{:?}", res.failure);
-    (max_tip, res.u, res.newton_iterations, res.factorizations)
+    (
+        max_tip,
+        res.u,
+        res.newton_iterations,
+        res.factorizations,
+        res.steps,
+    )
+}
+
+/// [`cantilever_run`] with `broyden_memory` Broyden steps on the held factorisation: tip,
+/// final state, iterations and factorisations.
+fn cantilever_response(broyden_memory: usize) -> (f64, Vec<f64>, usize, usize) {
+    let (tip, u, iterations, factorizations, _) = cantilever_run(&DynamicOptions {
+        broyden_memory,
+        ..cantilever_options()
+    });
+    (tip, u, iterations, factorizations)
 }
 
 #[test]
@@ -244,5 +264,46 @@ fn broyden_steps_save_newton_iterations_and_keep_the_motion() {
     assert!(
         it8 + f8 < it0 + f0,
         "no saving: {it8} + {f8} vs {it0} + {f0}"
+    );
+}
+
+/// [`cantilever_run`] with adaptive steps (tolerance [`TOLERANCE`]) and the settled test at
+/// `settle` of that tolerance: tip, final state, iterations and accepted steps.
+fn adaptive_cantilever_response(settle: f64) -> (f64, Vec<f64>, usize, usize) {
+    let (tip, u, iterations, _, steps) = cantilever_run(&DynamicOptions {
+        adaptive: Some(AdaptiveOptions {
+            tolerance: TOLERANCE,
+            ..AdaptiveOptions::default()
+        }),
+        newton_settle: settle,
+        ..cantilever_options()
+    });
+    (tip, u, iterations, steps)
+}
+
+/// Local displacement error allowed per step in [`adaptive_cantilever_response`] (mm).
+const TOLERANCE: f64 = 1e-3;
+
+#[test]
+fn settled_iterations_stop_early_and_keep_the_motion_within_the_step_tolerance() {
+    let (tip0, u0, it0, steps0) = adaptive_cantilever_response(0.0);
+    let (tip1, u1, it1, steps1) = adaptive_cantilever_response(0.01);
+    let worst = u0
+        .iter()
+        .zip(&u1)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!(
+        "force test only: {it0} iterations in {steps0} steps; settled at 1 % of the \
+         tolerance: {it1} iterations in {steps1} steps; tip {tip0:.6} / {tip1:.6} mm; final \
+         states apart by {worst:.2e} mm (tolerance {TOLERANCE:e} mm per step)"
+    );
+    assert!(tip0 > 10.0, "not a large deflection: {tip0}");
+    // the iteration error is 1 % of what each step may err by: over the run's steps the two
+    // motions stay within one step's tolerance
+    assert!((tip0 - tip1).abs() <= TOLERANCE, "tip {tip0} vs {tip1}");
+    assert!(worst <= TOLERANCE, "final states differ by {worst:e} mm");
+    assert!(
+        (it1 as f64) < 0.8 * it0 as f64,
+        "no saving: {it1} against {it0} iterations"
     );
 }

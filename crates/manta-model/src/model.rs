@@ -903,16 +903,7 @@ impl ShellModel {
         low_rank: &mut Vec<LowRankTerm>,
     ) -> Result<f64, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = self
-            .cavities
-            .iter()
-            .map(|c| self.cavity_state(c, &x, lambda))
-            .collect();
-        if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
-            return Err(ProblemError::msg(format!(
-                "cavity {bad} volume is not finite"
-            )));
-        }
+        let states = self.finite_cavity_states(&x, lambda)?;
         let mut energy = self.assembler.assemble(r, values, |e, local| {
             self.kernel(e, &x, lambda, &states, local)
         })?;
@@ -924,20 +915,7 @@ impl ShellModel {
         }
         for (c, cavity) in self.cavities.iter().enumerate() {
             let s = states[c];
-            match cavity.control {
-                // the wall kernels carry the forces -p grad V only; the potentials are added here
-                CavityControl::Pressure { .. } => {
-                    energy -= s.pressure * (s.volume - self.reference_volumes[c])
-                }
-                CavityControl::IsothermalGas {
-                    sealed_pressure,
-                    sealed_volume,
-                    ambient_pressure,
-                } => {
-                    let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                    energy += -sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume;
-                }
-            }
+            energy += self.cavity_potential(c, &s);
             if let Some(coef) = self.gas_rank_one_coefficient(c, &s) {
                 let mut g = vec![0.0; r.len()];
                 add_volume_gradient(&x, &cavity.triangles, 1.0, &mut g);
@@ -951,6 +929,80 @@ impl ShellModel {
                     vector: g,
                 });
             }
+        }
+        Ok(energy)
+    }
+
+    /// Every cavity's state at positions `x`; an error where a volume is not finite.
+    fn finite_cavity_states(
+        &self,
+        x: &[[f64; 3]],
+        lambda: f64,
+    ) -> Result<Vec<CavityState>, ProblemError> {
+        let states: Vec<CavityState> = self
+            .cavities
+            .iter()
+            .map(|c| self.cavity_state(c, x, lambda))
+            .collect();
+        if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
+            return Err(ProblemError::msg(format!(
+                "cavity {bad} volume is not finite"
+            )));
+        }
+        Ok(states)
+    }
+
+    /// The potential of cavity `c`'s gas in state `s` (the wall kernels carry the forces
+    /// `-p ∇V` only): `-p (V - V_ref)` at a prescribed pressure, `-p_s V_s ln V + p_a V` for a
+    /// sealed isothermal gas.
+    fn cavity_potential(&self, c: usize, s: &CavityState) -> f64 {
+        match self.cavities[c].control {
+            CavityControl::Pressure { .. } => -s.pressure * (s.volume - self.reference_volumes[c]),
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ambient_pressure,
+            } => {
+                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
+                -sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume
+            }
+        }
+    }
+
+    /// The total potential `Π(u, λ)` alone, the value [`Problem::residual`] returns, without
+    /// forces: the elements' membrane and bending energies from their strains (no
+    /// derivatives, [`KlTriangle::energy_split`]), the folds', row moments' and cavities'
+    /// energies as in the assembly, minus the work of the nodal loads. Summed in element
+    /// order, so it matches the residual's value to round-off, not to the bit.
+    pub fn potential(&self, u: &[f64], lambda: f64) -> Result<f64, ProblemError> {
+        let x = self.positions(u, lambda);
+        let states = self.finite_cavity_states(&x, lambda)?;
+        let mut energy = 0.0;
+        for (e, el) in self.elements.iter().enumerate() {
+            let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
+            let split = el
+                .energy_split(&xl)
+                .map_err(|err| ProblemError::msg(format!("element {e}: {err}")))?;
+            energy += split.membrane + split.bending;
+        }
+        let ns = self.elements.len();
+        let mut local = LocalContribution::default();
+        for k in 0..self.extras.len() {
+            let nodes = self.assembler.element_nodes(ns + k);
+            local.energy = 0.0;
+            local.gradient.clear();
+            local.gradient.resize(3 * nodes.len(), 0.0);
+            local.hessian.clear();
+            local.want_hessian = false;
+            self.kernel(ns + k, &x, lambda, &states, &mut local)?;
+            energy += local.energy;
+        }
+        let ud = self.full_displacement(u, lambda);
+        for (d, &ud) in ud.iter().enumerate() {
+            energy -= (lambda * self.f_scaled[d] + self.f_dead[d]) * ud;
+        }
+        for (c, s) in states.iter().enumerate() {
+            energy += self.cavity_potential(c, s);
         }
         Ok(energy)
     }

@@ -103,6 +103,10 @@ fn folded_model_residual_and_tangent_match_finite_differences() {
     let mut r = vec![0.0; n];
     let mut q = vec![0.0; n];
     let e0 = m.residual(&u, 0.0, &mut r, &mut q).unwrap().unwrap();
+    // the potential alone (no forces) is the residual's, folds included
+    let alone = m.potential(&u, 0.0).unwrap();
+    println!("potential {e0:.15e} with the residual, {alone:.15e} alone");
+    assert!((alone - e0).abs() <= 1e-12 * e0.abs(), "{alone} vs {e0}");
     let h = 1e-6;
     let mut worst_g: f64 = 0.0;
     let gnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();

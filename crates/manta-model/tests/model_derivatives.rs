@@ -1,7 +1,8 @@
 //! The assembled model against finite differences: residual = dPi/du, tangent (sparse part plus
 #![allow(clippy::needless_range_loop)]
 //! rank-one gas terms) = dr/du, load vector q = -dr/dlambda; with shells, a pressure cavity,
-//! an isothermal gas cavity, a follower row moment and prescribed displacements all active.
+//! an isothermal gas cavity, a follower row moment and prescribed displacements all active;
+//! and the potential alone (`ShellModel::potential`) against the residual's.
 
 use manta_linalg::{LdltSolver, SymmetricMatrix};
 use manta_mesh::{rectangle_structured, sphere_octant, DiagonalPattern};
@@ -103,6 +104,9 @@ fn check_derivatives(model: &mut ShellModel, scale: f64) {
     let (mut r, mut q) = (vec![0.0; n], vec![0.0; n]);
     let energy = model.residual(&u, lambda, &mut r, &mut q).unwrap().unwrap();
     assert!(energy.is_finite());
+    // the potential alone (no forces): loads, cavities and row moments as with the residual
+    let alone = model.potential(&u, lambda).unwrap();
+    let worst_pi = (alone - energy).abs() / energy.abs().max(1e-300);
     let pattern = model.pattern();
     let mut values = vec![0.0; pattern.nnz()];
     let mut low_rank = Vec::new();
@@ -155,7 +159,12 @@ fn check_derivatives(model: &mut ShellModel, scale: f64) {
         worst_q = worst_q.max((-(rp[i] - rm[i]) / (2.0 * eps) - q[i]).abs() / qmax);
     }
     println!(
-        "relative errors: residual {worst_r:.2e}, tangent {worst_k:.2e}, load vector {worst_q:.2e}"
+        "relative errors: residual {worst_r:.2e}, tangent {worst_k:.2e}, load vector \
+         {worst_q:.2e}, potential alone {worst_pi:.2e}"
+    );
+    assert!(
+        worst_pi < 1e-12,
+        "potential alone vs with the residual: {worst_pi:e}"
     );
     assert!(worst_r < 1e-6, "residual vs energy: {worst_r:e}");
     assert!(worst_k < 1e-5, "tangent vs residual: {worst_k:e}");

@@ -66,7 +66,7 @@ pub const NOT_YET: [(&str, &str); 5] = [
         "Fig. 4c",
         "bursting of the fin about its set points (`manta fin burst --set-point flat` or \
          `curved`, `--medium air` or `water`, computes it, but the default fin's curved set \
-         point alone takes about 25 min at mesh 2.4 and each burst 11 min (curved, in water) \
+         point alone takes about 25 min at mesh 2.4 and each burst 10 min (curved, in water) \
          to half an hour (flat, in air, an earlier build) on this engine: run it on its own; \
          the actuator's bursts of Fig. 2c–e are here)",
     ),
