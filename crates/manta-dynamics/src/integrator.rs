@@ -28,8 +28,10 @@ pub trait DynamicProblem: Problem {
     }
 
     /// The potential `Π(u, λ)` alone, where the problem has a cheaper way to it than its
-    /// residual (the energy audit needs it two or three times a step). Default: `None`, the
-    /// potential comes with the residual.
+    /// residual (the energy audit needs it two or three times a step, the energy-consistent
+    /// scheme at every iteration). It must be the residual's `Π` to round-off: the
+    /// energy-consistent scheme's step equation uses it beside the residual. Default: `None`,
+    /// the potential comes with the residual.
     fn potential_of(&self, _u: &[f64], _lambda: f64) -> Option<Result<f64, ProblemError>> {
         None
     }
@@ -90,11 +92,12 @@ pub struct DynamicOptions {
     /// superlinearly instead of at its linear rate. 0 or 1: plain modified Newton (the first
     /// step of a sequence is the factorisation's own).
     pub broyden_memory: usize,
-    /// With adaptive steps of the alpha family, a step's iteration also ends when its
-    /// estimated remaining displacement error is at most this fraction of the adaptive
-    /// tolerance ([`crate::settle`]) and its imbalance does at most 1e-6 of the step's work;
-    /// 0: only the force test (`newton_tolerance`) ends it. The energy-consistent scheme
-    /// always iterates to the force test: its energy identity holds at the solution only.
+    /// With adaptive steps of the alpha family, a step's iteration also ends when it has
+    /// settled (module `settle`): its estimated remaining displacement error is at most this
+    /// fraction of the adaptive tolerance, its last correction reduced the step residual, and
+    /// its imbalance does at most 1e-6 of the step's work. 0: the iteration ends as without
+    /// it (the force test `newton_tolerance`, negligible or stagnating corrections). The
+    /// energy-consistent scheme never settles: its energy identity holds at the solution only.
     pub newton_settle: f64,
 }
 
@@ -366,14 +369,23 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
     /// `Π(u, λ(t))` by the problem's own way to it if it has one (no forces), else with its
     /// residual; `None` for a problem without a potential.
     fn potential_if_any(&mut self, u: &[f64], t: f64) -> Result<Option<f64>, StepFailure> {
+        match self.own_potential(u, t)? {
+            Some(pi) => Ok(Some(pi)),
+            None => Ok(self.eval(u, t)?.1),
+        }
+    }
+
+    /// `Π(u, λ(t))` by the problem's own way to it ([`DynamicProblem::potential_of`]);
+    /// `None` where it has none (the caller takes the residual's).
+    fn own_potential(&mut self, u: &[f64], t: f64) -> Result<Option<f64>, StepFailure> {
         let lambda = self.loading.apply(self.problem, t);
-        let pi = match self.problem.potential_of(u, lambda) {
-            Some(pi) => pi.map_err(|e| StepFailure {
-                residual: f64::NAN,
-                reason: format!("potential: {e}"),
-            })?,
-            None => return Ok(self.eval(u, t)?.1),
+        let Some(pi) = self.problem.potential_of(u, lambda) else {
+            return Ok(None);
         };
+        let pi = pi.map_err(|e| StepFailure {
+            residual: f64::NAN,
+            reason: format!("potential: {e}"),
+        })?;
         if !pi.is_finite() {
             return Err(StepFailure {
                 residual: f64::NAN,
@@ -655,8 +667,10 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
             // stagnation of fresh corrections at round-off level (energy differences of the
             // discrete gradient, positions much larger than displacements) counts as converged
             let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
-            let settled_balance =
-                settled && balanced_along(&increment, &rr, [&ma, &cv, &fv, &r], &self.fixed);
+            // a fresh correction is never taken back: settling also asks that it helped
+            let settled_balance = settled
+                && res < last_res
+                && balanced_along(&increment, &rr, [&ma, &cv, &fv, &r], &self.fixed);
             if tiny
                 || settled_balance
                 || stagnated
@@ -823,8 +837,11 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let (r1, _, lambda1) = self.eval(&u, t + h)?;
-                let pi1 = self.potential(&u, t + h)?;
+                let (r1, with_residual, lambda1) = self.eval(&u, t + h)?;
+                let pi1 = self
+                    .own_potential(&u, t + h)?
+                    .or(with_residual)
+                    .unwrap_or(0.0);
                 // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
                 let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
                 let mut cvm = vec![0.0; n];
@@ -994,8 +1011,11 @@ where
     };
     let mut u = ctx.masked(u0.to_vec());
     let mut v = ctx.masked(v0.to_vec());
-    let (r0, _, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
-    let pi0 = ctx.potential_if_any(&u, t0).map_err(|f| to_err(f, t0))?;
+    let (r0, with_residual, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
+    let pi0 = ctx
+        .own_potential(&u, t0)
+        .map_err(|f| to_err(f, t0))?
+        .or(with_residual);
     let mut a = ctx
         .acceleration(&msolver, &r0, &u, &v, lambda0)
         .map_err(|f| to_err(f, t0))?;

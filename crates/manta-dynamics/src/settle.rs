@@ -12,9 +12,10 @@
 //! bound over-estimates its error: the test stays on the safe side.
 //!
 //! A small displacement error is not a small force error where steps are short (the inertia
-//! `M / (β h²)` multiplies it): the integrator also asks that the settled iterate's imbalance
-//! leave at most 1e-6 of the step's work out of its energy identity (`balanced_along`), and
-//! the energy-consistent scheme, whose identity holds at the solution only, does not settle.
+//! `M / (β h²)` multiplies it): the integrator also asks that the last correction reduced the
+//! step residual and that the settled iterate's imbalance leave at most 1e-6 of the step's
+//! work out of its energy identity (`balanced_along`); the energy-consistent scheme, whose
+//! identity holds at the solution only, does not settle.
 
 /// The settled test of one step's iteration (module docs).
 #[derive(Clone, Copy, Debug)]
