@@ -571,6 +571,12 @@ impl Walker<'_> {
             .last()
             .is_some_and(|p| (p.lambda - failed_at) * sign > 0.0);
         let passed = progressed && matches!(result.termination, Termination::ObserverStopped);
+        log::debug!(
+            "stable path: snap-back trace from {failed_at:.5} {} after {} steps ({} iterations)",
+            if passed { "passed" } else { "did not pass" },
+            seg.len(),
+            result.total_iterations
+        );
         if passed {
             self.path.snap_backs_traced += 1;
             self.path.points.extend(seg);

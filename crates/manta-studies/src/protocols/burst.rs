@@ -5,11 +5,11 @@
 //!
 //! The pulse's peak is usually referred to the *inversion pressure* of the pulsed domes about
 //! the set point: the pressure maximum before the first event of the quasi-static inflation of
-//! their inlets ([`inversion_events`]) at which one of them inverts. Not the first critical
+//! their inlets ([`first_inversion_events`]) at which one of them inverts. Not the first critical
 //! point of the inlets' pressure path: about a curved set point that can be a locked dome
 //! snapping back instead, and a pulse scaled by it inverts none of the pulsed domes.
 
-use super::inflation::{inversion_events, InflationOptions};
+use super::inflation::{first_inversion_events, InflationOptions};
 use super::medium::Surroundings;
 use super::schedule::{
     lowest_frequency, run_schedule, InletSchedule, ScheduleOptions, ScheduleRun, Watch,
@@ -27,7 +27,7 @@ pub fn inversion_pressure(
     targets: &[usize],
     opts: &InflationOptions,
 ) -> Result<(Option<f64>, Vec<String>), StudyError> {
-    let events = inversion_events(sheet, inlets, u, opts)?;
+    let events = first_inversion_events(sheet, inlets, u, targets, opts)?;
     sheet.pressurise(&[])?;
     let mut notes = Vec::new();
     for e in &events {

@@ -222,7 +222,15 @@ fn vent(
     let mut last_u = u.to_vec();
     let mut end = String::from("already at zero pressure");
     if p > 0.0 {
-        let opts = with_secant(StablePathOptions::new(0.0, -step));
+        // A dome that snaps back under a venting regulator jumps at that pressure. Its unstable
+        // branch runs back over the whole S of its p-V curve (up past the snap-through peak,
+        // down the as-made branch), which an arc-length trace does not pass within its budget:
+        // on a three-dome fin all 9 traces of the vent failed after 30 steps each, 39 % of
+        // the run. So the vent jumps at once.
+        let opts = StablePathOptions {
+            snap_back: None,
+            ..with_secant(StablePathOptions::new(0.0, -step))
+        };
         let res = follow_stable_path(&mut sheet.model, u, p, &opts, &mut |_| {
             StepDecision::Continue
         });
@@ -337,7 +345,8 @@ impl ChamberVolumes {
 }
 
 /// When the rise stops: every actuated dome inverted and the pressure back above its last
-/// peak by the hold fraction, or the pressure bound.
+/// peak by the hold fraction, or the pressure bound; with `first_of`, also at the first point
+/// where one of those domes inverted (the end of the first event that inverts one of them).
 struct RiseStop<'a> {
     frames: &'a crate::sheet::DomeFrames,
     actuated: &'a [usize],
@@ -345,14 +354,35 @@ struct RiseStop<'a> {
     max_pressure: f64,
     peak: f64,
     all_inverted_peak: Option<f64>,
+    first_of: Option<&'a [usize]>,
+    /// The domes inverted at the last point seen.
+    previous: Option<Vec<bool>>,
+    /// Stopped by `first_of`.
+    first_inverted: bool,
 }
 
 impl RiseStop<'_> {
+    /// Why the rise stopped where the observer stopped it.
+    fn reason(&self) -> &'static str {
+        if self.first_inverted {
+            "one of the watched domes inverted"
+        } else {
+            "every actuated dome inverted and held"
+        }
+    }
+
     fn decide(&mut self, u: &[f64], pressure: f64) -> StepDecision {
         if pressure >= self.max_pressure {
             return StepDecision::Stop;
         }
         let inverted = self.frames.inverted(u);
+        let previous = self.previous.replace(inverted.clone());
+        if let (Some(targets), Some(before)) = (self.first_of, previous) {
+            if targets.iter().any(|&d| !before[d] && inverted[d]) {
+                self.first_inverted = true;
+                return StepDecision::Stop;
+            }
+        }
         if !self.actuated.iter().all(|&d| inverted[d]) {
             self.peak = self.peak.max(pressure);
             self.all_inverted_peak = None;
@@ -369,11 +399,13 @@ impl RiseStop<'_> {
 
 /// The rise under volume control from `u0` (zero pressure); then, if it stopped short
 /// (a limit point in the volume), the stable path of pressure control from its last point.
+/// With `first_of` it also stops once one of those domes has inverted.
 #[allow(clippy::too_many_arguments)]
 fn rise(
     sheet: &mut Sheet,
     cavities: &[usize],
     actuated: &[usize],
+    first_of: Option<&[usize]>,
     u0: &[f64],
     opts: &InflationOptions,
     iterations: &mut usize,
@@ -418,6 +450,9 @@ fn rise(
         max_pressure: opts.max_pressure_kpa,
         peak: 0.0,
         all_inverted_peak: None,
+        first_of,
+        previous: None,
+        first_inverted: false,
     };
     let mut points: Vec<PressurePoint> = vec![point(sheet, cavities, u0, 0.0, Some(0), false)];
     let mut end = String::from("not started");
@@ -437,7 +472,7 @@ fn rise(
             .map(|p| point(sheet, cavities, &p.u, p.lambda, p.negative_pivots, false))
             .collect();
         end = match &res.termination {
-            Termination::ObserverStopped => "every actuated dome inverted and held".to_string(),
+            Termination::ObserverStopped => stop.reason().to_string(),
             other => format!("volume control: {other:?}"),
         };
         if matches!(res.termination, Termination::ObserverStopped) {
@@ -474,7 +509,7 @@ fn rise(
             jump,
         ));
     }
-    end = describe(&res.end, "every actuated dome inverted and held");
+    end = describe(&res.end, stop.reason());
     (points, end)
 }
 
@@ -502,12 +537,15 @@ fn pressurised(
     Ok((actuated, cavities))
 }
 
-/// The inversion events of the rise of [`inflate_and_vent`] alone (no vent), for a caller
-/// that needs only where domes snap; the inlets are left pressurised.
-pub fn inversion_events(
+/// The inversion events of the rise of [`inflate_and_vent`] alone (no vent), up to the first
+/// event that inverts one of `targets` (the rise stops there: the events after it cost most
+/// of the rise and nobody reads them), for a caller that needs only where domes snap; the
+/// inlets are left pressurised.
+pub fn first_inversion_events(
     sheet: &mut Sheet,
     inlets: &[usize],
     u0: &[f64],
+    targets: &[usize],
     opts: &InflationOptions,
 ) -> Result<Vec<InversionEvent>, StudyError> {
     let (actuated, cavities) = pressurised(sheet, inlets, opts)?;
@@ -516,6 +554,7 @@ pub fn inversion_events(
         sheet,
         &cavities,
         &actuated,
+        Some(targets),
         u0,
         opts,
         &mut iterations,
@@ -539,6 +578,7 @@ pub fn inflate_and_vent(
         sheet,
         &cavities,
         &actuated,
+        None,
         u0,
         opts,
         &mut iterations,

@@ -12,8 +12,8 @@ pub use burst::{
     inversion_pressure, peak_to_peak, pulse_burst, ringing_frequency, Burst, BurstOptions, Pulse,
 };
 pub use inflation::{
-    inflate_and_vent, inversion_events, Inflation, InflationOptions, InversionEvent, PressurePoint,
-    RiseControl, VentedState,
+    first_inversion_events, inflate_and_vent, Inflation, InflationOptions, InversionEvent,
+    PressurePoint, RiseControl, VentedState,
 };
 pub use limit::{first_critical_pressure, FirstCritical};
 pub use medium::{Liquid, Medium, Surroundings, WATER_DENSITY};
