@@ -1,10 +1,13 @@
 //! The rise of the inflation protocol stopped at the first inversion of watched domes gives
-//! the same events up to there as the whole rise, and no more: a 1 x 2 strip of a 5.0 mm and a
-//! 6.5 mm paper dome on one inlet (root clamped), coarse mesh.
+//! the same events up to there as the whole rise, and no more, under volume and under pressure
+//! control: a 1 x 2 strip of a 5.0 mm and a 6.5 mm paper dome on one inlet (root clamped),
+//! coarse mesh.
 
 use manta_geometry::{DomeSpec, SheetDesign};
 use manta_model::Material;
-use manta_studies::protocols::{first_inversion_events, inflate_and_vent, InflationOptions};
+use manta_studies::protocols::{
+    first_inversion_events, inflate_and_vent, InflationOptions, RiseControl,
+};
 use manta_studies::sheet::{Sheet, SheetSetup};
 
 fn strip() -> Sheet {
@@ -26,16 +29,19 @@ fn strip() -> Sheet {
     .unwrap()
 }
 
-#[test]
-fn the_rise_stopped_at_a_watched_inversion_has_the_events_of_the_whole_rise_up_to_it() {
-    let opts = InflationOptions::default();
+/// Checks the stopped rises of both domes against the whole rise under `control`.
+fn stopped_rises_agree_with_the_whole_rise(control: RiseControl) {
+    let opts = InflationOptions {
+        control,
+        ..InflationOptions::default()
+    };
     let mut sheet = strip();
     let u0 = vec![0.0; 3 * sheet.model.num_nodes()];
     let whole = inflate_and_vent(&mut sheet, &[0], &u0, &opts)
         .unwrap()
         .events;
     println!(
-        "whole rise: {:?}",
+        "{control:?}, whole rise: {:?}",
         whole
             .iter()
             .map(|e| (e.pressure_kpa, e.inverted.clone(), e.reverted.clone()))
@@ -66,4 +72,14 @@ fn the_rise_stopped_at_a_watched_inversion_has_the_events_of_the_whole_rise_up_t
             );
         }
     }
+}
+
+#[test]
+fn under_volume_control_the_stopped_rise_has_the_events_of_the_whole_rise_up_to_it() {
+    stopped_rises_agree_with_the_whole_rise(RiseControl::Volume);
+}
+
+#[test]
+fn under_pressure_control_the_stopped_rise_has_the_events_of_the_whole_rise_up_to_it() {
+    stopped_rises_agree_with_the_whole_rise(RiseControl::Pressure);
 }

@@ -357,43 +357,46 @@ struct RiseStop<'a> {
     first_of: Option<&'a [usize]>,
     /// The domes inverted at the last point seen.
     previous: Option<Vec<bool>>,
-    /// Stopped by `first_of`.
-    first_inverted: bool,
+    /// Why [`RiseStop::decide`] stopped the rise, once it has.
+    stopped: Option<&'static str>,
 }
 
 impl RiseStop<'_> {
     /// Why the rise stopped where the observer stopped it.
     fn reason(&self) -> &'static str {
-        if self.first_inverted {
-            "one of the watched domes inverted"
-        } else {
-            "every actuated dome inverted and held"
-        }
+        self.stopped.unwrap_or("not stopped")
     }
 
     fn decide(&mut self, u: &[f64], pressure: f64) -> StepDecision {
+        match self.stop_reason(u, pressure) {
+            Some(why) => {
+                self.stopped = Some(why);
+                StepDecision::Stop
+            }
+            None => StepDecision::Continue,
+        }
+    }
+
+    /// Why the rise stops at `(u, pressure)`, or `None` to go on.
+    fn stop_reason(&mut self, u: &[f64], pressure: f64) -> Option<&'static str> {
         if pressure >= self.max_pressure {
-            return StepDecision::Stop;
+            return Some("the highest pressure reached");
         }
         let inverted = self.frames.inverted(u);
         let previous = self.previous.replace(inverted.clone());
         if let (Some(targets), Some(before)) = (self.first_of, previous) {
             if targets.iter().any(|&d| !before[d] && inverted[d]) {
-                self.first_inverted = true;
-                return StepDecision::Stop;
+                return Some("one of the watched domes inverted");
             }
         }
         if !self.actuated.iter().all(|&d| inverted[d]) {
             self.peak = self.peak.max(pressure);
             self.all_inverted_peak = None;
-            return StepDecision::Continue;
+            return None;
         }
         let peak = *self.all_inverted_peak.get_or_insert(self.peak);
-        if pressure >= peak * (1.0 + self.hold_fraction) {
-            StepDecision::Stop
-        } else {
-            StepDecision::Continue
-        }
+        (pressure >= peak * (1.0 + self.hold_fraction))
+            .then_some("every actuated dome inverted and held")
     }
 }
 
@@ -452,7 +455,7 @@ fn rise(
         all_inverted_peak: None,
         first_of,
         previous: None,
-        first_inverted: false,
+        stopped: None,
     };
     let mut points: Vec<PressurePoint> = vec![point(sheet, cavities, u0, 0.0, Some(0), false)];
     let mut end = String::from("not started");
@@ -486,6 +489,9 @@ fn rise(
     let Some(last) = points.last().cloned() else {
         return (points, end);
     };
+    // under pressure control from the start the start point is not shown to the observer
+    stop.previous
+        .get_or_insert_with(|| sheet.frames.inverted(&last.u));
     let path_opts = StablePathOptions {
         snap_back: None,
         ..with_secant(StablePathOptions::new(opts.max_pressure_kpa, opts.step_kpa))
