@@ -25,6 +25,57 @@ pub enum CavityControl {
     },
 }
 
+impl CavityControl {
+    /// The wall pressure (gauge, MPa) at volume `v` and load factor `lambda`; `v_ref` is the
+    /// reference state's volume (the sealed volume of a gas without its own).
+    pub fn pressure(&self, v: f64, lambda: f64, v_ref: f64) -> f64 {
+        match *self {
+            CavityControl::Pressure {
+                reference_pressure,
+                scaled,
+            } => {
+                if scaled {
+                    lambda * reference_pressure
+                } else {
+                    reference_pressure
+                }
+            }
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ambient_pressure,
+            } => sealed_pressure * sealed_volume.unwrap_or(v_ref) / v - ambient_pressure,
+        }
+    }
+
+    /// The potential of the gas at volume `v` under wall pressure `pressure` (the walls carry
+    /// the forces `-p ∇V` only): `-p (V - V_ref)` at a prescribed pressure,
+    /// `-p_s V_s ln V + p_a V` for a sealed isothermal gas.
+    pub fn potential(&self, v: f64, pressure: f64, v_ref: f64) -> f64 {
+        match *self {
+            CavityControl::Pressure { .. } => -pressure * (v - v_ref),
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ambient_pressure,
+            } => -sealed_pressure * sealed_volume.unwrap_or(v_ref) * v.ln() + ambient_pressure * v,
+        }
+    }
+
+    /// `-dp/dV = p_s V_s / V^2` of a sealed gas (the coefficient of its rank-one stiffness
+    /// `∇V ∇Vᵀ`); `None` at a prescribed pressure.
+    pub fn gas_stiffness(&self, v: f64, v_ref: f64) -> Option<f64> {
+        match *self {
+            CavityControl::IsothermalGas {
+                sealed_pressure,
+                sealed_volume,
+                ..
+            } => Some(sealed_pressure * sealed_volume.unwrap_or(v_ref) / (v * v)),
+            CavityControl::Pressure { .. } => None,
+        }
+    }
+}
+
 /// A cavity: the surface triangles (node triples, oriented with the normal pointing OUT of the gas)
 /// and its control.
 #[derive(Clone, Debug)]

@@ -582,37 +582,18 @@ impl ShellModel {
     /// Volume and wall pressure of every cavity.
     pub fn cavity_states(&self, u: &[f64], lambda: f64) -> Vec<CavityState> {
         let x = self.positions(u, lambda);
-        self.cavities
-            .iter()
+        (0..self.cavities.len())
             .map(|c| self.cavity_state(c, &x, lambda))
             .collect()
     }
 
-    fn cavity_state(&self, cavity: &Cavity, x: &[[f64; 3]], lambda: f64) -> CavityState {
-        let v = volume(x, &cavity.triangles);
-        let pressure = match cavity.control {
-            CavityControl::Pressure {
-                reference_pressure,
-                scaled,
-            } => {
-                if scaled {
-                    lambda * reference_pressure
-                } else {
-                    reference_pressure
-                }
-            }
-            CavityControl::IsothermalGas {
-                sealed_pressure,
-                sealed_volume,
-                ambient_pressure,
-            } => {
-                let vs = sealed_volume.unwrap_or(volume(&self.mesh.nodes, &cavity.triangles));
-                sealed_pressure * vs / v - ambient_pressure
-            }
-        };
+    fn cavity_state(&self, c: usize, x: &[[f64; 3]], lambda: f64) -> CavityState {
+        let v = volume(x, &self.cavities[c].triangles);
         CavityState {
             volume: v,
-            pressure,
+            pressure: self.cavities[c]
+                .control
+                .pressure(v, lambda, self.reference_volumes[c]),
         }
     }
 
@@ -720,9 +701,7 @@ impl ShellModel {
         v: &[f64],
     ) -> Result<Vec<f64>, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = self
-            .cavities
-            .iter()
+        let states: Vec<CavityState> = (0..self.cavities.len())
             .map(|c| self.cavity_state(c, &x, lambda))
             .collect();
         let mut out = vec![0.0; v.len()];
@@ -769,17 +748,9 @@ impl ShellModel {
     }
 
     fn gas_rank_one_coefficient(&self, c: usize, state: &CavityState) -> Option<f64> {
-        match self.cavities[c].control {
-            CavityControl::IsothermalGas {
-                sealed_pressure,
-                sealed_volume,
-                ..
-            } => {
-                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                Some(sealed_pressure * vs / (state.volume * state.volume))
-            }
-            CavityControl::Pressure { .. } => None,
-        }
+        self.cavities[c]
+            .control
+            .gas_stiffness(state.volume, self.reference_volumes[c])
     }
 
     /// One assembly kernel call: shell element, cavity wall triangle or moment row end.
@@ -939,9 +910,7 @@ impl ShellModel {
         x: &[[f64; 3]],
         lambda: f64,
     ) -> Result<Vec<CavityState>, ProblemError> {
-        let states: Vec<CavityState> = self
-            .cavities
-            .iter()
+        let states: Vec<CavityState> = (0..self.cavities.len())
             .map(|c| self.cavity_state(c, x, lambda))
             .collect();
         if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
@@ -956,17 +925,9 @@ impl ShellModel {
     /// `-p ∇V` only): `-p (V - V_ref)` at a prescribed pressure, `-p_s V_s ln V + p_a V` for a
     /// sealed isothermal gas.
     fn cavity_potential(&self, c: usize, s: &CavityState) -> f64 {
-        match self.cavities[c].control {
-            CavityControl::Pressure { .. } => -s.pressure * (s.volume - self.reference_volumes[c]),
-            CavityControl::IsothermalGas {
-                sealed_pressure,
-                sealed_volume,
-                ambient_pressure,
-            } => {
-                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                -sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume
-            }
-        }
+        self.cavities[c]
+            .control
+            .potential(s.volume, s.pressure, self.reference_volumes[c])
     }
 
     /// The total potential `Π(u, λ)` alone, the value [`Problem::residual`] returns, without

@@ -389,29 +389,11 @@ impl SolidModel {
 
     fn cavity_state(&self, c: usize, x: &[[f64; 3]], lambda: f64) -> CavityState {
         let v = set_volume(x, &self.pressure_faces[c]);
-        let pressure = match self.pressures[c].control {
-            CavityControl::Pressure {
-                reference_pressure,
-                scaled,
-            } => {
-                if scaled {
-                    lambda * reference_pressure
-                } else {
-                    reference_pressure
-                }
-            }
-            CavityControl::IsothermalGas {
-                sealed_pressure,
-                sealed_volume,
-                ambient_pressure,
-            } => {
-                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                sealed_pressure * vs / v - ambient_pressure
-            }
-        };
         CavityState {
             volume: v,
-            pressure,
+            pressure: self.pressures[c]
+                .control
+                .pressure(v, lambda, self.reference_volumes[c]),
         }
     }
 
@@ -544,17 +526,9 @@ impl SolidModel {
     }
 
     fn gas_rank_one_coefficient(&self, c: usize, state: &CavityState) -> Option<f64> {
-        match self.pressures[c].control {
-            CavityControl::IsothermalGas {
-                sealed_pressure,
-                sealed_volume,
-                ..
-            } => {
-                let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                Some(sealed_pressure * vs / (state.volume * state.volume))
-            }
-            CavityControl::Pressure { .. } => None,
-        }
+        self.pressures[c]
+            .control
+            .gas_stiffness(state.volume, self.reference_volumes[c])
     }
 
     /// One assembly kernel call: a tetrahedron or a pressure face.
@@ -627,19 +601,9 @@ impl SolidModel {
         }
         for (c, set) in self.pressures.iter().enumerate() {
             let s = states[c];
-            match set.control {
-                CavityControl::Pressure { .. } => {
-                    energy -= s.pressure * (s.volume - self.reference_volumes[c])
-                }
-                CavityControl::IsothermalGas {
-                    sealed_pressure,
-                    sealed_volume,
-                    ambient_pressure,
-                } => {
-                    let vs = sealed_volume.unwrap_or(self.reference_volumes[c]);
-                    energy += -sealed_pressure * vs * s.volume.ln() + ambient_pressure * s.volume;
-                }
-            }
+            energy += set
+                .control
+                .potential(s.volume, s.pressure, self.reference_volumes[c]);
             if let Some(coef) = self.gas_rank_one_coefficient(c, &s) {
                 let mut g = vec![0.0; r.len()];
                 add_set_gradient(&x, &self.pressure_faces[c], 1.0, &mut g);
