@@ -1,6 +1,7 @@
 //! End-to-end tests of `manta dome` and `manta run` (the built binary).
 
-use std::path::{Path, PathBuf};
+use manta_testkit::ScratchDir;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn manta(args: &[&str]) -> Output {
@@ -10,12 +11,9 @@ fn manta(args: &[&str]) -> Output {
         .expect("run manta")
 }
 
-/// A fresh, empty directory under the system temp dir.
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("manta-cli-dome-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh, empty directory under the system temp dir, removed when the test is done.
+fn temp_dir(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("cli-dome-{tag}"))
 }
 
 fn stderr(o: &Output) -> String {

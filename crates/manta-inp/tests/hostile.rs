@@ -4,6 +4,7 @@
 //! a wrong answer.
 
 use manta_inp::{parse_file, parse_str, run::run_deck};
+use manta_testkit::ScratchDir;
 
 /// 3 x 3 nodes on [0, 2]^2, 8 S3 triangles in ELSET PLATE, clamped at x = 0, a tip load.
 /// Lines: 1 *HEADING, 2 title, 3 *NODE, 4-12 nodes 1-9, 13 *ELEMENT, 14-21 elements 1-8,
@@ -208,8 +209,7 @@ fn huge_generate_is_refused_without_allocating() {
 
 #[test]
 fn oversized_include_is_refused() {
-    let dir = std::env::temp_dir().join(format!("manta_inp_hostile_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("inp-hostile");
     // a sparse file: no disk space, a size beyond the bound
     let big = std::fs::File::create(dir.join("big.inc")).unwrap();
     big.set_len(600 << 20).unwrap();

@@ -2,6 +2,7 @@
 //! rows, the reaction balance, *FREQUENCY about a loaded state and *DYNAMIC free vibration.
 
 use manta_inp::{parse_file, parse_str, run::run_deck};
+use manta_testkit::ScratchDir;
 
 fn plate(step: &str) -> String {
     // 5 x 5 nodes on [0, 4]^2, S4 elements, clamped at x = 0
@@ -32,8 +33,7 @@ fn plate(step: &str) -> String {
 
 #[test]
 fn include_split_quads_and_reaction_balance() {
-    let dir = std::env::temp_dir().join(format!("manta_inp_steps_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("inp-steps");
     std::fs::write(dir.join("mesh.inc"), plate("")).unwrap();
     std::fs::write(
         dir.join("main.inp"),

@@ -180,20 +180,11 @@ pub fn write_json_pretty<T: serde::Serialize + ?Sized>(
 
 #[cfg(test)]
 pub(crate) mod test_util {
-    use std::path::PathBuf;
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use manta_testkit::ScratchDir;
 
-    /// A fresh, empty directory under the system temp dir.
-    pub fn temp_dir(tag: &str) -> PathBuf {
-        static N: AtomicUsize = AtomicUsize::new(0);
-        let n = N.fetch_add(1, Ordering::SeqCst);
-        let d = std::env::temp_dir().join(format!(
-            "manta-output-test-{}-{tag}-{n}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh, empty directory under the system temp dir, removed when the test is done.
+    pub fn temp_dir(tag: &str) -> ScratchDir {
+        ScratchDir::new(&format!("output-test-{tag}"))
     }
 }
 

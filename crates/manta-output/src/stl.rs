@@ -52,8 +52,7 @@ mod tests {
 
     #[test]
     fn one_triangle_is_134_bytes_with_its_normal() {
-        let dir = std::env::temp_dir().join(format!("manta-stl-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = manta_testkit::ScratchDir::new("stl");
         let path = dir.join("t.stl");
         write_stl(
             &path,

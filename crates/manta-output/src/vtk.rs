@@ -488,7 +488,8 @@ mod tests {
 
     #[test]
     fn pvd_series_valid_after_each_add() {
-        let dir = temp_dir("pvd").join("nested");
+        let base = temp_dir("pvd");
+        let dir = base.join("nested");
         let mut s = PvdSeries::new(&dir, "inflate").unwrap();
         let pvd_path = dir.join("inflate.pvd");
         let empty = std::fs::read_to_string(&pvd_path).unwrap();

@@ -3,6 +3,7 @@
 //! vent), and the criterion of the all-active state computed from its P1 and P2.
 
 use manta_studies::fin::{criterion, run, write_fin, FinDesign, FinOptions};
+use manta_testkit::ScratchDir;
 
 fn narrow_fin() -> FinDesign {
     FinDesign {
@@ -79,7 +80,7 @@ fn activating_the_row_inverts_its_domes_and_f_follows_from_p1_p2() {
     assert!(active.tip_mm.abs() > 1.0, "{}", active.tip_mm);
     let (f, fd) = criterion(d.robot_span(), active.p1_mm, active.p2_mm);
     assert_eq!((r.f_literal, r.f_distance), (Some(f), Some(fd)));
-    let dir = std::env::temp_dir().join(format!("manta-fin-test-{}", std::process::id()));
+    let dir = ScratchDir::new("fin-test");
     let files = write_fin(&r, &dir).unwrap();
     for name in [
         "states.csv",

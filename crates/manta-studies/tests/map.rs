@@ -1,15 +1,12 @@
 //! `dome::map`: a small map finishes, writes its files, and resumes without recomputing.
 
-use std::path::PathBuf;
+use manta_testkit::ScratchDir;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use manta_studies::dome::map::{parse_values, run_map, MapSpec, MAP_COLUMNS};
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("manta-map-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("map-test-{tag}"))
 }
 
 #[test]

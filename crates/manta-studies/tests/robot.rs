@@ -6,6 +6,7 @@ mod common;
 
 use manta_studies::fin::{run, FinOptions};
 use manta_studies::robot::{robot_pairs, write_robot, RobotOptions};
+use manta_testkit::ScratchDir;
 
 #[test]
 fn a_one_dome_robot_has_four_pairs_and_one_ratio() {
@@ -36,8 +37,7 @@ fn a_one_dome_robot_has_four_pairs_and_one_ratio() {
         Some(Some(1.0))
     );
 
-    let dir = std::env::temp_dir().join(format!("manta-robot-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("robot-test");
     write_robot(&robot, &dir).unwrap();
     let csv = std::fs::read_to_string(dir.join("robot.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");

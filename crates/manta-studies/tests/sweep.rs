@@ -6,7 +6,8 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use manta_testkit::ScratchDir;
+use std::path::Path;
 
 use manta_studies::sweep::{
     merge_dirs, optimum, run_sweep, write_sweep, DesignStatus, OptimumBy, Shard, SweepParam,
@@ -14,11 +15,8 @@ use manta_studies::sweep::{
 };
 use manta_studies::StudyError;
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("manta-sweep-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("sweep-test-{tag}"))
 }
 
 fn spec() -> SweepSpec {
@@ -94,12 +92,12 @@ fn a_sweep_keeps_its_designs_resumes_and_its_shards_merge_to_the_whole() {
         "{refused:?}"
     );
 
-    let parts: Vec<PathBuf> = (0..2).map(|i| temp_dir(&format!("shard{i}"))).collect();
+    let parts: Vec<ScratchDir> = (0..2).map(|i| temp_dir(&format!("shard{i}"))).collect();
     for (i, dir) in parts.iter().enumerate() {
         let part = run(&spec, dir, Shard { index: i, count: 2 });
         assert_eq!((part.records.len(), part.other_shards), (1, 1));
     }
-    let dirs: Vec<&Path> = parts.iter().map(PathBuf::as_path).collect();
+    let dirs: Vec<&Path> = parts.iter().map(ScratchDir::path).collect();
     let (merged_spec, merged) = merge_dirs(&dirs).unwrap();
     assert_eq!(merged_spec, spec);
     assert_eq!(merged.records.len(), 2);

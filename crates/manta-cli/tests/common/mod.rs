@@ -1,7 +1,8 @@
 //! Helpers shared by the hardening tests: run the built binary, fresh temp dirs, error checks.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use manta_testkit::ScratchDir;
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
@@ -45,12 +46,9 @@ pub fn wait_within(child: Child, limit: Duration) -> Option<Output> {
     }
 }
 
-/// A fresh, empty directory under the system temp dir.
-pub fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("manta-cli-hard-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh, empty directory under the system temp dir, removed when the test is done.
+pub fn temp_dir(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("cli-hard-{tag}"))
 }
 
 pub fn stderr(o: &Output) -> String {

@@ -574,9 +574,7 @@ mod tests {
     /// read back, not rerun; another cell on the same directory is refused.
     #[test]
     fn a_failed_mesh_is_resumed_and_the_finished_ones_are_kept() {
-        let out = std::env::temp_dir().join(format!("manta-convergence-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&out);
-        std::fs::create_dir_all(&out).unwrap();
+        let out = manta_testkit::ScratchDir::new("convergence");
         let base = DomeCell::default();
         let opts = ConvergenceOptions {
             meshes: vec![2.0, 1.6, 1.2],

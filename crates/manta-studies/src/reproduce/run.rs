@@ -227,9 +227,7 @@ mod tests {
 
     #[test]
     fn finished_sections_are_read_back_failed_and_changed_ones_are_computed() {
-        let dir = std::env::temp_dir().join(format!("manta-reproduce-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = manta_testkit::ScratchDir::new("reproduce");
         let (a, b) = (Cell::new(0), Cell::new(0));
         // first run: a finishes, b fails (its partial files are left under b.partial only)
         let mut out = empty();
