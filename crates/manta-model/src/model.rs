@@ -581,9 +581,13 @@ impl ShellModel {
 
     /// Volume and wall pressure of every cavity.
     pub fn cavity_states(&self, u: &[f64], lambda: f64) -> Vec<CavityState> {
-        let x = self.positions(u, lambda);
+        self.states_at(&self.positions(u, lambda), lambda)
+    }
+
+    /// Volume and wall pressure of every cavity at the positions `x`.
+    fn states_at(&self, x: &[[f64; 3]], lambda: f64) -> Vec<CavityState> {
         (0..self.cavities.len())
-            .map(|c| self.cavity_state(c, &x, lambda))
+            .map(|c| self.cavity_state(c, x, lambda))
             .collect()
     }
 
@@ -701,9 +705,7 @@ impl ShellModel {
         v: &[f64],
     ) -> Result<Vec<f64>, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = (0..self.cavities.len())
-            .map(|c| self.cavity_state(c, &x, lambda))
-            .collect();
+        let states = self.states_at(&x, lambda);
         let mut out = vec![0.0; v.len()];
         self.assembler.assemble(&mut out, None, |e, local| {
             // only elements touching a non-zero entry of v contribute (v is often sparse:
@@ -910,9 +912,7 @@ impl ShellModel {
         x: &[[f64; 3]],
         lambda: f64,
     ) -> Result<Vec<CavityState>, ProblemError> {
-        let states: Vec<CavityState> = (0..self.cavities.len())
-            .map(|c| self.cavity_state(c, x, lambda))
-            .collect();
+        let states = self.states_at(x, lambda);
         if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
             return Err(ProblemError::msg(format!(
                 "cavity {bad} volume is not finite"

@@ -381,9 +381,13 @@ impl SolidModel {
 
     /// Volume and pressure of every pressure set.
     pub fn cavity_states(&self, u: &[f64], lambda: f64) -> Vec<CavityState> {
-        let x = self.positions(u, lambda);
+        self.states_at(&self.positions(u, lambda), lambda)
+    }
+
+    /// Volume and pressure of every pressure set at the positions `x`.
+    fn states_at(&self, x: &[[f64; 3]], lambda: f64) -> Vec<CavityState> {
         (0..self.pressures.len())
-            .map(|c| self.cavity_state(c, &x, lambda))
+            .map(|c| self.cavity_state(c, x, lambda))
             .collect()
     }
 
@@ -481,9 +485,7 @@ impl SolidModel {
         v: &[f64],
     ) -> Result<Vec<f64>, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = (0..self.pressures.len())
-            .map(|c| self.cavity_state(c, &x, lambda))
-            .collect();
+        let states = self.states_at(&x, lambda);
         let mut out = vec![0.0; v.len()];
         self.assembler.assemble(&mut out, None, |e, local| {
             // only elements touching a non-zero entry of v contribute
@@ -582,9 +584,7 @@ impl SolidModel {
         low_rank: &mut Vec<LowRankTerm>,
     ) -> Result<f64, ProblemError> {
         let x = self.positions(u, lambda);
-        let states: Vec<CavityState> = (0..self.pressures.len())
-            .map(|c| self.cavity_state(c, &x, lambda))
-            .collect();
+        let states = self.states_at(&x, lambda);
         if let Some(bad) = states.iter().position(|s| !s.volume.is_finite()) {
             return Err(ProblemError::msg(format!(
                 "pressure set {bad} volume is not finite"
