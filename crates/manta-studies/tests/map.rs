@@ -62,6 +62,9 @@ fn small_map_finishes_and_resumes() {
             "failed"
         ]
         .contains(&p.classification.as_str()));
+        // a traced path says whether it reached the final depth; an untraced point does not
+        let traced = !matches!(p.classification.as_str(), "invalid" | "failed");
+        assert_eq!(p.path_completed.is_some(), traced, "{p:?}");
     }
     // sorted by (h, t)
     let keys: Vec<(f64, f64)> = r
@@ -110,6 +113,7 @@ fn infeasible_points_are_recorded_as_invalid() {
     assert_eq!(r.computed, 1);
     assert_eq!(r.points[0].classification, "invalid", "{:?}", r.points[0]);
     assert!(!r.points[0].termination.is_empty());
+    assert_eq!(r.points[0].path_completed, None);
     assert!(dir.join("map.png").exists());
     // a parameter shared by every point aborts the map instead
     let mut bad = MapSpec::new(vec![2.0], vec![0.5]);

@@ -33,7 +33,7 @@ use crate::StudyError;
 pub const DEFAULT_MAP_MESH_SIZE: f64 = 1.2;
 
 /// Columns of `map.csv` / `map_sorted.csv`.
-pub const MAP_COLUMNS: [&str; 10] = [
+pub const MAP_COLUMNS: [&str; 11] = [
     "height_mm",
     "thickness_mm",
     "radius_mm",
@@ -43,6 +43,7 @@ pub const MAP_COLUMNS: [&str; 10] = [
     "peak_force_N",
     "zero_crossings",
     "termination",
+    "path_completed",
     "wall_s",
 ];
 
@@ -162,6 +163,9 @@ pub struct MapPoint {
     pub zero_crossings_mm: Vec<f64>,
     /// Why the indentation path ended (`completed`), or the error message.
     pub termination: String,
+    /// Whether the indentation path reached the final depth (`None`: no path was traced,
+    /// the point is `invalid` or `failed`).
+    pub path_completed: Option<bool>,
     pub wall_s: f64,
 }
 
@@ -169,8 +173,7 @@ impl MapPoint {
     /// A classified point whose indentation path did not reach the final depth (its class
     /// rests on the part of the path that was traced).
     pub fn ended_early(&self) -> bool {
-        !self.termination.starts_with("completed")
-            && !matches!(self.classification.as_str(), "invalid" | "failed")
+        self.path_completed == Some(false)
     }
 
     fn matches(&self, c: &DomeCell) -> bool {
@@ -196,6 +199,9 @@ impl MapPoint {
                 .join(";"),
             // one line per row: the file is read back line by line on resume
             self.termination.replace(['\n', '\r'], " "),
+            self.path_completed
+                .map(|c| c.to_string())
+                .unwrap_or_default(),
             format_f64(self.wall_s),
         ]
     }
@@ -216,6 +222,7 @@ impl MapPoint {
         };
         let peak = row[6].trim();
         let zeros = row[7].trim();
+        let completed = row[9].trim();
         Ok(MapPoint {
             height_mm: num(0)?,
             thickness_mm: num(1)?,
@@ -237,7 +244,18 @@ impl MapPoint {
                     .collect::<Result<_, _>>()?
             },
             termination: row[8].clone(),
-            wall_s: num(9)?,
+            path_completed: match completed {
+                "" => None,
+                c => Some(c.parse().map_err(|_| {
+                    StudyError::Invalid(format!(
+                        "{}: data row {line}: {} = '{c}' is not true, false or empty (delete \
+                         the file or use another output directory)",
+                        path.display(),
+                        MAP_COLUMNS[9]
+                    ))
+                })?),
+            },
+            wall_s: num(10)?,
         })
     }
 }
@@ -308,6 +326,7 @@ fn classify_point(cell: &DomeCell) -> MapPoint {
         peak_force_n: None,
         zero_crossings_mm: Vec::new(),
         termination: String::new(),
+        path_completed: None,
         wall_s: 0.0,
     };
     if let Err(e) = cell.validate(false) {
@@ -325,6 +344,7 @@ fn classify_point(cell: &DomeCell) -> MapPoint {
             p.peak_force_n = r.features.peak.map(|(_, f)| f);
             p.zero_crossings_mm = r.features.zero_crossings.clone();
             p.termination = r.termination.clone();
+            p.path_completed = Some(r.path_end.completed());
         }
         Ok(Err(e)) => {
             p.classification = if is_point_error(&e) {
@@ -667,6 +687,7 @@ mod tests {
             peak_force_n: Some(1.25),
             zero_crossings_mm: vec![7.5, 12.25],
             termination: "completed".into(),
+            path_completed: Some(true),
             wall_s: 3.5,
         };
         let back = MapPoint::from_row(&p.to_row(), Path::new("x"), 1).unwrap();
@@ -674,11 +695,54 @@ mod tests {
         let q = MapPoint {
             peak_force_n: None,
             zero_crossings_mm: vec![],
-            ..p
+            ..p.clone()
         };
         assert_eq!(
             MapPoint::from_row(&q.to_row(), Path::new("x"), 1).unwrap(),
             q
+        );
+        // the typed end, not the text, says whether the path ended early
+        for (completed, early) in [(Some(true), false), (Some(false), true), (None, false)] {
+            let r = MapPoint {
+                termination: "completed as text".into(),
+                path_completed: completed,
+                ..p.clone()
+            };
+            let back = MapPoint::from_row(&r.to_row(), Path::new("x"), 1).unwrap();
+            assert_eq!(back, r);
+            assert_eq!(back.ended_early(), early, "{completed:?}");
+        }
+    }
+
+    #[test]
+    fn a_bad_path_completed_cell_names_the_column_and_value() {
+        let mut row = MapPoint::from_row(
+            &[
+                "6.5",
+                "0.75",
+                "8",
+                "22",
+                "7.1",
+                "bistable",
+                "",
+                "",
+                "completed",
+                "true",
+                "1",
+            ]
+            .map(String::from),
+            Path::new("x"),
+            1,
+        )
+        .unwrap()
+        .to_row();
+        row[9] = "maybe".into();
+        let e = MapPoint::from_row(&row, Path::new("map.csv"), 4)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("data row 4") && e.contains("path_completed = 'maybe'"),
+            "{e}"
         );
     }
 }
