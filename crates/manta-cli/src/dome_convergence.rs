@@ -173,7 +173,8 @@ fn print_table(s: &ConvergenceSummary, out: &Path) {
         s.tolerance_percent
     );
     println!(
-        "files: {0}/convergence.csv, convergence.json, convergence.png, mesh_<size>/",
+        "files: {0}/convergence.csv, convergence_meta.json, convergence.json, convergence.png, \
+         mesh_<size>/",
         out.display()
     );
 }

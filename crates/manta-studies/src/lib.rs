@@ -10,6 +10,7 @@ pub mod fin;
 pub mod parallel;
 pub mod protocols;
 pub mod reproduce;
+pub mod resumable;
 pub mod robot;
 pub mod row;
 pub mod sheet;

@@ -99,7 +99,10 @@ fn small_map_finishes_and_resumes() {
     let mut other = spec.clone();
     other.base.mesh_size = 1.4;
     let e = run_map(&other, &dir, &|_, _| {}, 1).unwrap_err();
-    assert!(e.to_string().contains("other cell parameters"), "{e}");
+    assert!(
+        e.to_string().contains("holds a map of other parameters"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -17,11 +17,12 @@
 
 use std::path::Path;
 
-use manta_output::{write_json_pretty, CsvAppender, LinePlot, OutputError, Series, SeriesStyle};
+use manta_output::{write_json_pretty, LinePlot, OutputError, Series, SeriesStyle};
 use serde::{Deserialize, Serialize};
 
 use super::report::DomeSummary;
 use super::DomeCell;
+use crate::resumable::{GridFiles, GridRecord, GridStore};
 use crate::StudyError;
 
 /// Default convergence tolerance on the relative change over the last two meshes.
@@ -29,6 +30,8 @@ pub const DEFAULT_TOLERANCE: f64 = 0.01;
 
 /// The finished meshes of a study, one row each.
 pub const CSV_FILE: &str = "convergence.csv";
+/// The study key of the directory (see [`study_key`]).
+pub const META_FILE: &str = "convergence_meta.json";
 
 /// Columns of `convergence.csv`.
 pub const COLUMNS: [&str; 13] = [
@@ -352,26 +355,20 @@ where
     E: From<StudyError> + From<OutputError>,
 {
     let key = study_key(base, opts.pneumatic);
-    let csv_path = out.join(CSV_FILE);
-    let (mut csv, existing) = CsvAppender::create_or_resume(&csv_path, &COLUMNS)?;
-    let mut done: Vec<ConvergenceRow> = Vec::new();
-    for f in &existing {
-        if f[0] != key {
-            return Err(StudyError::Invalid(format!(
-                "{} holds a study of other parameters ({}); this one is ({key}): use another --out",
-                csv_path.display(),
-                manta_output::shorten(&f[0])
-            ))
-            .into());
-        }
-        done.push(parse_row(f, &csv_path)?);
-    }
+    let files = GridFiles {
+        dir: out,
+        meta: META_FILE,
+        csv: CSV_FILE,
+        what: "convergence study",
+    };
+    let read = |f: &[String], path: &Path, _| MeshRow::read(&key, f, path);
+    let mut store = GridStore::open(&files, &key, &COLUMNS, read)?;
     let mut code = 0;
     let mut rows = Vec::with_capacity(opts.meshes.len());
     for cell in opts.cells(base) {
         let m = cell.mesh_size;
-        if let Some(r) = done.iter().find(|r| r.mesh_size_mm == m) {
-            rows.push(r.clone());
+        if let Some(r) = store.found(&[m]) {
+            rows.push(r.row.clone());
             progress(MeshProgress::Finished(m));
             continue;
         }
@@ -382,7 +379,10 @@ where
         };
         code = code.max(mesh.code);
         let row = ConvergenceRow::from_summary(m, &mesh.summary);
-        csv.append(&csv_row(&key, &row))?;
+        store.append(&MeshRow {
+            key: key.clone(),
+            row: row.clone(),
+        })?;
         rows.push(row);
         progress(MeshProgress::Finished(m));
     }
@@ -458,6 +458,40 @@ fn opt_number(text: &str, column: &str, path: &Path) -> Result<Option<f64>, Stud
             path.display()
         ))
     })
+}
+
+/// A row of `convergence.csv`: the study it belongs to and its mesh.
+#[derive(Clone, Debug)]
+struct MeshRow {
+    key: String,
+    row: ConvergenceRow,
+}
+
+impl MeshRow {
+    /// The row of fields `f` of `path`, which must belong to the study `key`.
+    fn read(key: &str, f: &[String], path: &Path) -> Result<Self, StudyError> {
+        if f[0] != key {
+            return Err(StudyError::Invalid(format!(
+                "{} holds a study of other parameters ({}); this one is ({key}): use another --out",
+                path.display(),
+                manta_output::shorten(&f[0])
+            )));
+        }
+        Ok(MeshRow {
+            key: key.to_string(),
+            row: parse_row(f, path)?,
+        })
+    }
+}
+
+impl GridRecord for MeshRow {
+    fn point(&self) -> Vec<f64> {
+        vec![self.row.mesh_size_mm]
+    }
+
+    fn to_row(&self) -> Vec<String> {
+        csv_row(&self.key, &self.row)
+    }
 }
 
 /// The `convergence.csv` fields of `r` (see [`COLUMNS`]).
@@ -618,7 +652,8 @@ mod tests {
             .err()
             .unwrap();
         assert!(
-            e.to_string().contains("holds a study of other parameters"),
+            e.to_string()
+                .contains("holds a convergence study of other parameters"),
             "{e}"
         );
         let _ = std::fs::remove_dir_all(&out);

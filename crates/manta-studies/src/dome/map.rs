@@ -17,16 +17,14 @@
 use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use manta_output::{format_f64, CsvAppender, IsoLine, MapCell, MapPlot};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::cell::DomeCell;
 use super::indentation::{self, IndentationOptions};
+use crate::resumable::{run_grid, GridFiles, GridRecord, GridStore};
 use crate::StudyError;
 
 /// Default dome element size of maps (mm): coarser than the 0.8 mm of a single-cell study.
@@ -57,7 +55,7 @@ pub const MAP_CLASSES: [(&str, (u8, u8, u8)); 6] = [
     ("failed", (213, 94, 0)),
 ];
 
-/// Points of two grid coordinates closer than this (mm) are the same point.
+/// Grid values closer than this (mm) are the same value.
 const MATCH_TOL: f64 = 1e-9;
 
 /// The grid of a map: every `(height, thickness)` pair at fixed radius and cell size; the other
@@ -107,6 +105,17 @@ impl MapSpec {
             }
         }
         out
+    }
+
+    /// The cell of the grid point `[height, thickness, radius, cell]` (see [`grid_point`]).
+    fn cell_at(&self, p: &[f64]) -> DomeCell {
+        DomeCell {
+            height: p[0],
+            thickness: p[1],
+            radius: p[2],
+            cell: p[3],
+            ..self.base.clone()
+        }
     }
 
     /// Checks the grid values (non-empty, finite, > 0). Feasibility of each point's geometry is
@@ -176,36 +185,6 @@ impl MapPoint {
         self.path_completed == Some(false)
     }
 
-    fn matches(&self, c: &DomeCell) -> bool {
-        (self.height_mm - c.height).abs() <= MATCH_TOL
-            && (self.thickness_mm - c.thickness).abs() <= MATCH_TOL
-            && (self.radius_mm - c.radius).abs() <= MATCH_TOL
-            && (self.cell_mm - c.cell).abs() <= MATCH_TOL
-    }
-
-    fn to_row(&self) -> Vec<String> {
-        vec![
-            format_f64(self.height_mm),
-            format_f64(self.thickness_mm),
-            format_f64(self.radius_mm),
-            format_f64(self.cell_mm),
-            format_f64(self.lambda),
-            self.classification.clone(),
-            self.peak_force_n.map(format_f64).unwrap_or_default(),
-            self.zero_crossings_mm
-                .iter()
-                .map(|d| format_f64(*d))
-                .collect::<Vec<_>>()
-                .join(";"),
-            // one line per row: the file is read back line by line on resume
-            self.termination.replace(['\n', '\r'], " "),
-            self.path_completed
-                .map(|c| c.to_string())
-                .unwrap_or_default(),
-            format_f64(self.wall_s),
-        ]
-    }
-
     fn from_row(row: &[String], path: &Path, line: usize) -> Result<Self, StudyError> {
         let bad = |col: &str, v: &str| {
             StudyError::Invalid(format!(
@@ -257,6 +236,45 @@ impl MapPoint {
             },
             wall_s: num(10)?,
         })
+    }
+}
+
+/// The grid coordinates of a map cell: `[height, thickness, radius, cell]` (mm).
+fn grid_point(c: &DomeCell) -> Vec<f64> {
+    vec![c.height, c.thickness, c.radius, c.cell]
+}
+
+impl GridRecord for MapPoint {
+    fn point(&self) -> Vec<f64> {
+        vec![
+            self.height_mm,
+            self.thickness_mm,
+            self.radius_mm,
+            self.cell_mm,
+        ]
+    }
+
+    fn to_row(&self) -> Vec<String> {
+        vec![
+            format_f64(self.height_mm),
+            format_f64(self.thickness_mm),
+            format_f64(self.radius_mm),
+            format_f64(self.cell_mm),
+            format_f64(self.lambda),
+            self.classification.clone(),
+            self.peak_force_n.map(format_f64).unwrap_or_default(),
+            self.zero_crossings_mm
+                .iter()
+                .map(|d| format_f64(*d))
+                .collect::<Vec<_>>()
+                .join(";"),
+            // one line per row: the file is read back line by line on resume
+            self.termination.replace(['\n', '\r'], " "),
+            self.path_completed
+                .map(|c| c.to_string())
+                .unwrap_or_default(),
+            format_f64(self.wall_s),
+        ]
     }
 }
 
@@ -386,83 +404,25 @@ pub fn run_map(
         }
     }
     std::fs::create_dir_all(out_dir)?;
-
-    let meta = MapMeta::of(&spec.base);
-    let meta_path = out_dir.join("map_meta.json");
-    let csv_path = out_dir.join("map.csv");
-    if meta_path.exists() {
-        let text = std::fs::read_to_string(&meta_path)?;
-        let found: MapMeta = serde_json::from_str(&text)
-            .map_err(|e| StudyError::Invalid(format!("{}: {e}", meta_path.display())))?;
-        if found != meta {
-            return Err(StudyError::Invalid(format!(
-                "{} holds a map computed with other cell parameters ({}) than requested ({}); \
-                 use another output directory",
-                out_dir.display(),
-                serde_json::to_string(&found).unwrap_or_default(),
-                serde_json::to_string(&meta).unwrap_or_default()
-            )));
-        }
-    } else if csv_path.exists() && std::fs::metadata(&csv_path)?.len() > 0 {
-        return Err(StudyError::Invalid(format!(
-            "{} exists but {} does not: cannot tell which cell parameters its rows were \
-             computed with; use another output directory",
-            csv_path.display(),
-            meta_path.display()
-        )));
-    }
-    manta_output::write_json_pretty(&meta_path, &meta)?;
-
-    let (appender, existing) = CsvAppender::create_or_resume(&csv_path, &MAP_COLUMNS)?;
-    let existing: Vec<MapPoint> = existing
-        .iter()
-        .enumerate()
-        .map(|(i, r)| MapPoint::from_row(r, &csv_path, i + 1))
-        .collect::<Result<_, _>>()?;
-
-    let mut done_points: Vec<MapPoint> = Vec::new();
-    let mut todo: Vec<DomeCell> = Vec::new();
-    for c in &cells {
-        // the last row of a point wins (a point may have been recomputed)
-        match existing.iter().rev().find(|p| p.matches(c)) {
-            Some(p) => done_points.push(p.clone()),
-            None => todo.push(c.clone()),
-        }
-    }
-    let resumed = done_points.len();
-    let total = cells.len();
-    let done = AtomicUsize::new(resumed);
-    progress(resumed, total);
-
-    let appender = Mutex::new(appender);
-    let threads = if threads == 0 {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    } else {
-        threads
+    let files = GridFiles {
+        dir: out_dir,
+        meta: "map_meta.json",
+        csv: "map.csv",
+        what: "map",
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| StudyError::solve("map (thread pool)", e.to_string()))?;
-    let computed: Vec<MapPoint> = pool.install(|| {
-        todo.par_iter()
-            .map(|c| {
-                let p = classify_point(c);
-                {
-                    let mut a = appender.lock().unwrap_or_else(|e| e.into_inner());
-                    a.append(&p.to_row())?;
-                }
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                progress(n, total);
-                Ok(p)
-            })
-            .collect::<Result<Vec<_>, StudyError>>()
-    })?;
-    drop(appender);
-    let n_computed = computed.len();
-    done_points.extend(computed);
+    let meta = MapMeta::of(&spec.base);
+    let mut store = GridStore::open(&files, &meta, &MAP_COLUMNS, MapPoint::from_row)?;
+    let points: Vec<Vec<f64>> = cells.iter().map(grid_point).collect();
+    let compute = |p: &[f64]| classify_point(&spec.cell_at(p));
+    let run = run_grid(
+        &mut store,
+        &points,
+        threads,
+        compute,
+        &mut |done, total, _| progress(done, total),
+    )?;
+    let (n_computed, resumed) = (run.computed, run.resumed);
+    let mut done_points = run.records;
     done_points.sort_by(|a, b| {
         a.height_mm
             .total_cmp(&b.height_mm)
@@ -485,7 +445,7 @@ pub fn run_map(
         resumed,
         counts,
         wall_s: start.elapsed().as_secs_f64(),
-        files: vec![csv_path, sorted_path, png, svg, meta_path],
+        files: vec![files.csv_path(), sorted_path, png, svg, files.meta_path()],
     })
 }
 

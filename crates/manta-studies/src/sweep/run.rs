@@ -1,19 +1,17 @@
 //! Running a sweep into a result directory that keeps every finished design, and joining the
 //! directories of its shards.
 
-use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::time::Instant;
 
-use manta_output::CsvAppender;
 use serde::{Deserialize, Serialize};
 
 use super::grid::{design_at, grid_points, Shard, SweepParam};
 use super::record::{DesignRecord, DesignStatus, RECORD_COLUMNS};
 use crate::fin::{self, FinDesign, FinOptions};
-use crate::parallel::{run_jobs, thread_count};
 use crate::protocols::InflationOptions;
+use crate::resumable::{run_grid, GridFiles, GridRecord, GridStore, PointIndex};
 use crate::StudyError;
 
 /// Most swept fields (the map is drawn over two).
@@ -163,61 +161,35 @@ fn compute(spec: &SweepSpec, values: &[f64]) -> DesignRecord {
     }
 }
 
-/// Records `spec` in `dir`, or refuses a directory that holds another sweep.
-fn claim(dir: &Path, spec: &SweepSpec) -> Result<(), StudyError> {
-    let path = dir.join(META_FILE);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => {
-            let same = serde_json::from_str::<SweepSpec>(&text).is_ok_and(|s| s == *spec);
-            if same {
-                Ok(())
-            } else {
-                Err(StudyError::Invalid(format!(
-                    "{} holds a sweep of other parameters ({META_FILE}); give another \
-                     output directory or the same parameters",
-                    dir.display()
-                )))
-            }
-        }
-        Err(_) if dir.join(CSV_FILE).exists() => Err(StudyError::Invalid(format!(
-            "{} holds {CSV_FILE} without {META_FILE}: cannot tell which sweep its rows \
-             belong to; give another output directory",
-            dir.display()
-        ))),
-        Err(_) => Ok(manta_output::write_json_pretty(&path, spec)?),
+/// Where the sweep of `dir` lives.
+fn files(dir: &Path) -> GridFiles<'_> {
+    GridFiles {
+        dir,
+        meta: META_FILE,
+        csv: CSV_FILE,
+        what: "sweep",
     }
 }
 
-/// Records by their grid point (the bits of its values; the last record of a point wins).
-struct ByPoint<'a>(HashMap<Vec<u64>, &'a DesignRecord>);
-
-fn key(point: &[f64]) -> Vec<u64> {
-    // -0 and 0 are the same point
-    point.iter().map(|v| (v + 0.0).to_bits()).collect()
-}
-
-impl<'a> ByPoint<'a> {
-    fn new(records: &'a [DesignRecord]) -> Self {
-        ByPoint(records.iter().map(|r| (key(&r.values), r)).collect())
-    }
-
-    fn get(&self, point: &[f64]) -> Option<&'a DesignRecord> {
-        self.0.get(&key(point)).copied()
-    }
-}
-
-fn read_rows(
+/// The record of one data row of `path` (`line` counts data rows from 1).
+fn record_of_row(
     spec: &SweepSpec,
+    row: &[String],
     path: &Path,
-    rows: &[Vec<String>],
-) -> Result<Vec<DesignRecord>, StudyError> {
-    rows.iter()
-        .enumerate()
-        .map(|(k, row)| {
-            DesignRecord::from_row(row, spec.params.len())
-                .map_err(|e| StudyError::Invalid(format!("{} line {}: {e}", path.display(), k + 2)))
-        })
-        .collect()
+    line: usize,
+) -> Result<DesignRecord, StudyError> {
+    DesignRecord::from_row(row, spec.params.len())
+        .map_err(|e| StudyError::Invalid(format!("{} line {}: {e}", path.display(), line + 1)))
+}
+
+impl GridRecord for DesignRecord {
+    fn point(&self) -> Vec<f64> {
+        self.values.clone()
+    }
+
+    fn to_row(&self) -> Vec<String> {
+        DesignRecord::to_row(self)
+    }
 }
 
 /// Runs the designs of `shard` not yet in `dir/sweep.csv`, `jobs` at a time (0: one per
@@ -232,62 +204,38 @@ pub fn run_sweep(
 ) -> Result<SweepRun, StudyError> {
     let start = Instant::now();
     spec.validate()?;
-    claim(dir, spec)?;
     let columns = spec.columns();
     let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
-    let csv = dir.join(CSV_FILE);
-    let (mut appender, rows) = CsvAppender::create_or_resume(&csv, &column_refs)?;
-    let existing = read_rows(spec, &csv, &rows)?;
-    let found = ByPoint::new(&existing);
+    let read = |row: &[String], path: &Path, line| record_of_row(spec, row, path, line);
+    let mut store = GridStore::open(&files(dir), spec, &column_refs, read)?;
     let all = spec.points();
-    let mine: Vec<&Vec<f64>> = all
+    let mine: Vec<Vec<f64>> = all
         .iter()
         .enumerate()
         .filter(|(k, _)| shard.holds(*k))
-        .map(|(_, p)| p)
+        .map(|(_, p)| p.clone())
         .collect();
-    let todo: Vec<&Vec<f64>> = mine
-        .iter()
-        .copied()
-        .filter(|p| found.get(p).is_none())
-        .collect();
-    let resumed = mine.len() - todo.len();
     let is_failed = |r: &DesignRecord| r.status != DesignStatus::Ok;
     let mut failed = mine
         .iter()
-        .filter_map(|p| found.get(p))
+        .filter_map(|p| store.found(p))
         .filter(|r| is_failed(r))
         .count();
-    let mut done = resumed;
-    progress(done, failed, mine.len());
-    let computed = run_jobs(
-        todo.len(),
-        thread_count(jobs, todo.len()),
-        || Ok::<(), StudyError>(()),
-        |_, k| compute(spec, todo[k]),
-        &mut |_, record: &DesignRecord| {
-            appender.append(&record.to_row())?;
-            done += 1;
-            failed += usize::from(is_failed(record));
-            progress(done, failed, mine.len());
-            Ok(())
+    let compute = |p: &[f64]| compute(spec, p);
+    let run = run_grid(
+        &mut store,
+        &mine,
+        jobs,
+        compute,
+        &mut |done, total, record| {
+            failed += usize::from(record.is_some_and(is_failed));
+            progress(done, failed, total)
         },
     )?;
-    let fresh = ByPoint::new(&computed);
-    let records = mine
-        .iter()
-        .map(|p| {
-            fresh
-                .get(p)
-                .or_else(|| found.get(p))
-                .cloned()
-                .expect("every design of the shard is computed or found")
-        })
-        .collect();
     Ok(SweepRun {
-        records,
-        computed: computed.len(),
-        resumed,
+        records: run.records,
+        computed: run.computed,
+        resumed: run.resumed,
         other_shards: all.len() - mine.len(),
         wall_s: start.elapsed().as_secs_f64(),
     })
@@ -321,10 +269,12 @@ pub fn merge_dirs(dirs: &[&Path]) -> Result<(SweepSpec, SweepRun), StudyError> {
         let columns = this.columns();
         let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
         let rows = manta_output::read_rows(&csv, &column_refs)?;
-        found.extend(read_rows(&this, &csv, &rows)?);
+        for (k, row) in rows.iter().enumerate() {
+            found.push(record_of_row(&this, row, &csv, k + 1)?);
+        }
     }
     let spec = spec.ok_or_else(|| StudyError::Invalid("no directory to merge".into()))?;
-    let by_point = ByPoint::new(&found);
+    let by_point = PointIndex::new(&found);
     let records: Vec<DesignRecord> = spec
         .points()
         .iter()
