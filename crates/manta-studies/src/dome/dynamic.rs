@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use manta_dynamics::{
     integrate, natural_frequencies, AdaptiveOptions, DynamicOptions, EnergyRecord, History,
-    LoadFactorLoading, Mass, ModeOptions, Observation, Rayleigh, Scheme,
+    LoadFactorLoading, Mass, ModeOptions, Observation, Rayleigh, Scheme, StepRecord,
 };
 use manta_geometry::DesignMesh;
 use manta_model::ShellModel;
@@ -273,12 +273,68 @@ pub fn ringing(t: &[f64], x: &[f64], level: f64) -> (Option<f64>, Option<f64>) {
     (freq, zeta.filter(|z| z.is_finite()))
 }
 
+/// The dome cell as the dynamic test sees it: its pressure model, mesh, watched apex and
+/// dome height (mm).
+struct PulseSubject {
+    model: ShellModel,
+    mesh: DesignMesh,
+    apex: usize,
+    height: f64,
+}
+
+/// What the time integration needs before it starts: mass, lowest mode and peak pressure.
+struct PulseSetup {
+    mass: Mass,
+    /// Lowest flat-state frequency (Hz) and its period (s).
+    f1: f64,
+    period: f64,
+    /// Static inversion pressure (kPa) when the peak is derived from it.
+    static_p: Option<f64>,
+    peak: f64,
+}
+
+/// Time-stepping settings of the run: scheme, damping and step control.
+struct PulsePlan {
+    quasi: bool,
+    scheme: Scheme,
+    rayleigh: Rayleigh,
+    base: DynamicOptions,
+}
+
+/// Sums over the phases of a run: step counts, energies and the last state.
+struct PhaseTotals {
+    steps: usize,
+    rejected: usize,
+    cuts: usize,
+    newton_iterations: usize,
+    viscous_dissipated: f64,
+    /// Energy balance offsets carried from one phase to the next.
+    offset: EnergyRecord,
+    max_balance: f64,
+    scale: f64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    time: f64,
+    failure: Option<String>,
+    /// When the rise's apex first passed `h` (s), and when venting began (s).
+    snap_cross: Option<f64>,
+    vent_start: Option<f64>,
+}
+
+/// The history and the animation frames of a run, recorded by the integrator's observer.
+struct Recorder {
+    history: Vec<Sample>,
+    frames: Vec<(f64, Vec<f64>)>,
+    frame_dt: f64,
+    last_frame: f64,
+}
+
 /// Runs the dynamic test on `cell`.
 pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResult, StudyError> {
     opts.validate()?;
     let start = Instant::now();
     let mesh = cell.mesh(true)?;
-    let mut model = cell.pneumatic_model(&mesh, None)?;
+    let model = cell.pneumatic_model(&mesh, None)?;
     if cell.density <= 0.0 {
         return Err(StudyError::invalid(
             "density",
@@ -286,178 +342,337 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
             "> 0 tonne/mm^3 for dynamics",
         ));
     }
-    let n = model.num_dofs();
     let apex = mesh.apex_nodes[0];
-    let h = cell.height;
-    let mass = match opts.mass {
-        MassKind::Lumped => Mass::Lumped(model.lumped_mass()),
-        MassKind::Consistent => Mass::Consistent(model.consistent_mass()),
+    let mut subject = PulseSubject {
+        model,
+        mesh,
+        apex,
+        height: cell.height,
     };
-    let modes = natural_frequencies(
-        &mut model,
-        &mass,
-        &vec![0.0; n],
-        0.0,
-        1,
-        &ModeOptions::default(),
-    )
-    .map_err(|e| StudyError::solve("modes", e.to_string()))?;
-    let f1 = modes[0].frequency_hz;
-    let period = 1.0 / f1;
-
-    let static_p = match opts.pulse_pressure_kpa {
-        Some(_) => None,
-        None => static_inversion_pressure(cell, &mut model, apex, 2000.0)?,
-    };
-    let peak = match (opts.pulse_pressure_kpa, static_p) {
-        (Some(p), _) => p,
-        (None, Some(p)) => opts.pulse_factor * p,
-        (None, None) => {
-            return Err(StudyError::solve(
-                "inversion",
-                "no limit point on the pressure path up to 2000 kPa: give --pulse-pressure",
-            ))
+    let setup = PulseSetup::new(cell, &mut subject, opts)?;
+    let plan = PulsePlan::new(opts, &setup)?;
+    let mut recorder = Recorder::new(opts, &setup, &plan);
+    let totals = integrate_phases(&mut subject, &setup, &plan, opts, &mut recorder)?;
+    if recorder.frames.last().map(|f| f.0) != Some(totals.time) {
+        recorder.frames.push((totals.time, totals.u.clone()));
+    }
+    let final_apex = settled_apex(&mut subject, &totals.u);
+    let features = SnapFeatures::of(
+        &recorder.history,
+        &subject,
+        &setup,
+        &plan,
+        &totals,
+        opts,
+        final_apex,
+    );
+    let wall = start.elapsed().as_secs_f64();
+    Ok(DynamicDomeResult {
+        protocol: opts.protocol,
+        final_state: if final_apex > subject.height {
+            "inverted"
+        } else {
+            "ground"
         }
-    };
+        .to_string(),
+        final_apex_displacement_mm: final_apex,
+        static_inversion_pressure_kpa: setup.static_p,
+        peak_pressure_kpa: setup.peak,
+        snap_time_s: features.snap_time,
+        snap_duration_s: features.snap_duration,
+        snap_pressure_kpa: features.snap_pressure,
+        snap_back_pressure_kpa: features.snap_back,
+        peak_apex_velocity_mm_s: features.peak_velocity,
+        ringing_frequency_hz: features.ring_frequency,
+        ringing_damping_ratio: features.ring_damping,
+        first_frequency_hz: setup.f1,
+        rayleigh: plan.rayleigh,
+        viscous_tau_s: opts.viscous_tau_s,
+        viscous_dissipated_mj: totals.viscous_dissipated,
+        scheme: plan.scheme.name(),
+        energy_balance_error: totals.max_balance / totals.scale.max(f64::MIN_POSITIVE),
+        external_work_mj: totals.offset.external_work,
+        dissipated_mj: totals.offset.dissipated,
+        steps: totals.steps,
+        rejected_steps: totals.rejected,
+        step_cuts: totals.cuts,
+        newton_iterations: totals.newton_iterations,
+        dofs: subject.model.num_dofs(),
+        wall_s: wall,
+        steps_per_second: totals.steps as f64 / wall.max(1e-9),
+        failure: totals.failure,
+        history: recorder.history,
+        frames: recorder.frames,
+        mesh: subject.mesh,
+    })
+}
 
-    let quasi = opts.protocol == Protocol::QuasiStatic;
-    let omega1 = 2.0 * std::f64::consts::PI * f1;
-    let (scheme, rayleigh) = if quasi {
-        (
-            Scheme::GeneralizedAlpha { rho_inf: 0.0 },
-            Rayleigh {
-                alpha: 2.0 * opts.quasi_static_zeta * omega1,
-                beta: 0.0,
-            },
-        )
-    } else {
-        (
-            opts.scheme,
-            Rayleigh::from_ratio(opts.damping_ratio, f1, 10.0 * f1)
-                .map_err(|e| StudyError::Invalid(e.to_string()))?,
-        )
-    };
-    let adaptive = opts.adaptive_tolerance_mm.map(|tol| AdaptiveOptions {
-        tolerance: tol,
-        min_step: 1e-6 * period,
-        max_step: if quasi { 2.0 * period } else { 0.5 * period },
-        ..AdaptiveOptions::default()
-    });
-    let base = DynamicOptions {
-        scheme,
-        rayleigh,
-        viscous_tau: opts.viscous_tau_s,
-        step: opts.step_fraction * period,
-        adaptive,
-        min_step: 1e-7 * period,
-        max_steps: opts.max_steps,
-        ..DynamicOptions::default()
-    };
+impl PulseSetup {
+    /// The mass matrix, the lowest flat-state mode and the peak pressure (given, or
+    /// `pulse_factor` times the static inversion pressure).
+    fn new(
+        cell: &DomeCell,
+        subject: &mut PulseSubject,
+        opts: &DynamicDomeOptions,
+    ) -> Result<Self, StudyError> {
+        let model = &mut subject.model;
+        let n = model.num_dofs();
+        let mass = match opts.mass {
+            MassKind::Lumped => Mass::Lumped(model.lumped_mass()),
+            MassKind::Consistent => Mass::Consistent(model.consistent_mass()),
+        };
+        let modes =
+            natural_frequencies(model, &mass, &vec![0.0; n], 0.0, 1, &ModeOptions::default())
+                .map_err(|e| StudyError::solve("modes", e.to_string()))?;
+        let f1 = modes[0].frequency_hz;
+        let static_p = match opts.pulse_pressure_kpa {
+            Some(_) => None,
+            None => static_inversion_pressure(cell, model, subject.apex, 2000.0)?,
+        };
+        let peak = match (opts.pulse_pressure_kpa, static_p) {
+            (Some(p), _) => p,
+            (None, Some(p)) => opts.pulse_factor * p,
+            (None, None) => {
+                return Err(StudyError::solve(
+                    "inversion",
+                    "no limit point on the pressure path up to 2000 kPa: give --pulse-pressure",
+                ))
+            }
+        };
+        Ok(PulseSetup {
+            mass,
+            f1,
+            period: 1.0 / f1,
+            static_p,
+            peak,
+        })
+    }
+}
 
-    let mut history: Vec<Sample> = Vec::new();
-    let mut frames: Vec<(f64, Vec<f64>)> = Vec::new();
-    let frame_dt = std::cell::Cell::new(0.0f64);
-    let mut totals = (0usize, 0usize, 0usize, 0usize);
-    let mut viscous_dissipated = 0.0;
-    let mut failure = None;
-    // balance offsets carried from one phase to the next
-    let mut offset = EnergyRecord::default();
-    let mut max_balance = 0.0f64;
-    let mut scale = 0.0f64;
-    let mut u = vec![0.0; n];
-    let mut v = vec![0.0; n];
-    let mut t0 = 0.0;
-    let mut snap_cross: Option<f64> = None;
-
-    // phases: (history, end time, stop rule)
-    let phases: Vec<(History, f64, bool)> = if quasi {
-        let ramp = opts.quasi_static_periods * period;
-        vec![(
-            History::Table {
-                points: vec![(0.0, 0.0), (ramp, peak), (2.0 * ramp, 0.0)],
-            },
-            2.0 * ramp + 5.0 * period,
-            false,
-        )]
-    } else {
-        vec![
+impl PulsePlan {
+    /// Quasi-static: generalized-alpha with `rho_inf = 0` and mass-proportional damping
+    /// `quasi_static_zeta` times critical at `f1`; pulse: the chosen scheme with Rayleigh
+    /// damping `damping_ratio` at `f1` and `10 f1`. Steps scale with the lowest period.
+    fn new(opts: &DynamicDomeOptions, setup: &PulseSetup) -> Result<Self, StudyError> {
+        let quasi = opts.protocol == Protocol::QuasiStatic;
+        let (f1, period) = (setup.f1, setup.period);
+        let omega1 = 2.0 * std::f64::consts::PI * f1;
+        let (scheme, rayleigh) = if quasi {
             (
-                History::Ramp {
-                    start: 0.0,
-                    duration: opts.rise_s,
-                    from: 0.0,
-                    to: peak,
+                Scheme::GeneralizedAlpha { rho_inf: 0.0 },
+                Rayleigh {
+                    alpha: 2.0 * opts.quasi_static_zeta * omega1,
+                    beta: 0.0,
                 },
-                opts.rise_s + opts.max_hold_s,
-                true,
-            ),
-            (History::Constant { value: 0.0 }, 0.0, false), // vent: filled in below
-        ]
-    };
-    let total_end_guess = if quasi {
-        phases[0].1
-    } else {
-        opts.rise_s + opts.max_hold_s + opts.vent_s + opts.ring_periods * period
-    };
-    frame_dt.set(total_end_guess / opts.frames.max(1) as f64);
-    let mut last_frame = f64::NEG_INFINITY;
-    let mut vent_start = None;
+            )
+        } else {
+            (
+                opts.scheme,
+                Rayleigh::from_ratio(opts.damping_ratio, f1, 10.0 * f1)
+                    .map_err(|e| StudyError::Invalid(e.to_string()))?,
+            )
+        };
+        let adaptive = opts.adaptive_tolerance_mm.map(|tol| AdaptiveOptions {
+            tolerance: tol,
+            min_step: 1e-6 * period,
+            max_step: if quasi { 2.0 * period } else { 0.5 * period },
+            ..AdaptiveOptions::default()
+        });
+        let base = DynamicOptions {
+            scheme,
+            rayleigh,
+            viscous_tau: opts.viscous_tau_s,
+            step: opts.step_fraction * period,
+            adaptive,
+            min_step: 1e-7 * period,
+            max_steps: opts.max_steps,
+            ..DynamicOptions::default()
+        };
+        Ok(PulsePlan {
+            quasi,
+            scheme,
+            rayleigh,
+            base,
+        })
+    }
 
-    for (k, (hist, end, stop_after_snap)) in phases.into_iter().enumerate() {
-        let (hist, end) = if !quasi && k == 1 {
-            vent_start = Some(t0);
+    /// The pressure histories of the phases with their end times and whether the phase stops
+    /// once the snap has settled. Quasi-static: one slow ramp up and down; pulse: the rise and
+    /// hold, then the vent and ring-down (its history is set when the rise ends).
+    fn phases(&self, opts: &DynamicDomeOptions, setup: &PulseSetup) -> Vec<(History, f64, bool)> {
+        if self.quasi {
+            let ramp = opts.quasi_static_periods * setup.period;
+            vec![(
+                History::Table {
+                    points: vec![(0.0, 0.0), (ramp, setup.peak), (2.0 * ramp, 0.0)],
+                },
+                2.0 * ramp + 5.0 * setup.period,
+                false,
+            )]
+        } else {
+            vec![
+                (
+                    History::Ramp {
+                        start: 0.0,
+                        duration: opts.rise_s,
+                        from: 0.0,
+                        to: setup.peak,
+                    },
+                    opts.rise_s + opts.max_hold_s,
+                    true,
+                ),
+                (History::Constant { value: 0.0 }, 0.0, false), // vent: filled in below
+            ]
+        }
+    }
+
+    /// A guess of the run's end time (s), for spacing the animation frames.
+    fn end_guess(&self, opts: &DynamicDomeOptions, setup: &PulseSetup) -> f64 {
+        if self.quasi {
+            let ramp = opts.quasi_static_periods * setup.period;
+            2.0 * ramp + 5.0 * setup.period
+        } else {
+            opts.rise_s + opts.max_hold_s + opts.vent_s + opts.ring_periods * setup.period
+        }
+    }
+}
+
+impl Recorder {
+    fn new(opts: &DynamicDomeOptions, setup: &PulseSetup, plan: &PulsePlan) -> Self {
+        Recorder {
+            history: Vec::new(),
+            frames: Vec::new(),
+            frame_dt: plan.end_guess(opts, setup) / opts.frames.max(1) as f64,
+            last_frame: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Records a step's sample (energies continued from the earlier phases by `offset`) and,
+    /// every `frame_dt`, its state; returns the apex displacement (mm, downward).
+    fn record(&mut self, s: &StepRecord<'_>, apex: usize, offset: &EnergyRecord) -> f64 {
+        let e = EnergyRecord {
+            time: s.time,
+            kinetic: s.energy.kinetic,
+            strain: s.energy.strain,
+            external_work: offset.external_work + s.energy.external_work,
+            dissipated: offset.dissipated + s.energy.dissipated,
+            balance: offset.balance + s.energy.balance,
+        };
+        let apex_d = -s.u[3 * apex + 2];
+        self.history.push(Sample {
+            time_s: s.time,
+            pressure_kpa: s.lambda,
+            apex_displacement_mm: apex_d,
+            apex_velocity_mm_s: -s.v[3 * apex + 2],
+            dt_s: s.dt,
+            energy: e,
+        });
+        if s.time - self.last_frame >= self.frame_dt * (1.0 - 1e-9) {
+            self.frames.push((s.time, s.u.to_vec()));
+            self.last_frame = s.time;
+        }
+        apex_d
+    }
+}
+
+impl PhaseTotals {
+    fn new(n: usize) -> Self {
+        PhaseTotals {
+            steps: 0,
+            rejected: 0,
+            cuts: 0,
+            newton_iterations: 0,
+            viscous_dissipated: 0.0,
+            offset: EnergyRecord::default(),
+            max_balance: 0.0,
+            scale: 0.0,
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            time: 0.0,
+            failure: None,
+            snap_cross: None,
+            vent_start: None,
+        }
+    }
+
+    /// Adds a finished phase: its counts, its energies (the balance offsets of the next phase)
+    /// and its last state.
+    fn add(&mut self, res: manta_dynamics::DynamicResult) {
+        self.steps += res.steps;
+        self.rejected += res.rejected;
+        self.cuts += res.cuts;
+        self.newton_iterations += res.newton_iterations;
+        self.viscous_dissipated += res.viscous_dissipated;
+        let offset = self.offset;
+        self.max_balance = self
+            .max_balance
+            .max(offset.balance.abs() + res.audit.max_balance);
+        self.scale = self
+            .scale
+            .max(res.audit.scale().max(offset.external_work.abs()));
+        self.offset = EnergyRecord {
+            external_work: offset.external_work + res.audit.current.external_work,
+            dissipated: offset.dissipated + res.audit.current.dissipated,
+            balance: offset.balance + res.audit.current.balance,
+            ..offset
+        };
+        self.u = res.u;
+        self.v = res.v;
+        self.time = res.time;
+        if let Some(f) = res.failure {
+            self.failure = Some(f.to_string());
+        }
+    }
+}
+
+/// Integrates the phases one after another from rest, each from the last state of the one
+/// before; a phase that stops the snap (the rise) ends `settle_periods` periods after the
+/// apex first passed `h`. A failed phase ends the run (its last converged state is kept).
+fn integrate_phases(
+    subject: &mut PulseSubject,
+    setup: &PulseSetup,
+    plan: &PulsePlan,
+    opts: &DynamicDomeOptions,
+    recorder: &mut Recorder,
+) -> Result<PhaseTotals, StudyError> {
+    let (apex, h) = (subject.apex, subject.height);
+    let mut totals = PhaseTotals::new(subject.model.num_dofs());
+    for (k, (hist, end, stop_after_snap)) in plan.phases(opts, setup).into_iter().enumerate() {
+        let (hist, end) = if !plan.quasi && k == 1 {
+            totals.vent_start = Some(totals.time);
             (
                 History::Ramp {
-                    start: t0,
+                    start: totals.time,
                     duration: opts.vent_s,
-                    from: peak,
+                    from: setup.peak,
                     to: 0.0,
                 },
-                t0 + opts.vent_s + opts.ring_periods * period,
+                totals.time + opts.vent_s + opts.ring_periods * setup.period,
             )
         } else {
             (hist, end)
         };
         let phase_opts = DynamicOptions {
             end_time: end,
-            ..base
+            ..plan.base
         };
         let mut crossed_at: Option<f64> = None;
-        let settle = opts.settle_periods * period;
+        let settle = opts.settle_periods * setup.period;
         let loading = LoadFactorLoading(hist.clone());
+        let offset = totals.offset;
         let res = integrate(
-            &mut model,
+            &mut subject.model,
             &loading,
-            &mass,
-            &u,
-            &v,
-            t0,
+            &setup.mass,
+            &totals.u,
+            &totals.v,
+            totals.time,
             &phase_opts,
             &mut |s| {
-                if s.step == 0 && !history.is_empty() {
+                if s.step == 0 && !recorder.history.is_empty() {
                     return Observation::Continue;
                 }
-                let e = EnergyRecord {
-                    time: s.time,
-                    kinetic: s.energy.kinetic,
-                    strain: s.energy.strain,
-                    external_work: offset.external_work + s.energy.external_work,
-                    dissipated: offset.dissipated + s.energy.dissipated,
-                    balance: offset.balance + s.energy.balance,
-                };
-                let apex_d = -s.u[3 * apex + 2];
-                history.push(Sample {
-                    time_s: s.time,
-                    pressure_kpa: s.lambda,
-                    apex_displacement_mm: apex_d,
-                    apex_velocity_mm_s: -s.v[3 * apex + 2],
-                    dt_s: s.dt,
-                    energy: e,
-                });
-                if s.time - last_frame >= frame_dt.get() * (1.0 - 1e-9) {
-                    frames.push((s.time, s.u.to_vec()));
-                    last_frame = s.time;
-                }
+                let apex_d = recorder.record(s, apex, &offset);
                 if apex_d > h && crossed_at.is_none() {
                     crossed_at = Some(s.time);
                 }
@@ -469,126 +684,110 @@ pub fn run(cell: &DomeCell, opts: &DynamicDomeOptions) -> Result<DynamicDomeResu
         )
         .map_err(|e| StudyError::solve("dynamics", e.to_string()))?;
         if k == 0 {
-            snap_cross = crossed_at;
+            totals.snap_cross = crossed_at;
         }
-        totals.0 += res.steps;
-        totals.1 += res.rejected;
-        totals.2 += res.cuts;
-        totals.3 += res.newton_iterations;
-        viscous_dissipated += res.viscous_dissipated;
-        max_balance = max_balance.max(offset.balance.abs() + res.audit.max_balance);
-        scale = scale.max(res.audit.scale().max(offset.external_work.abs()));
-        offset = EnergyRecord {
-            external_work: offset.external_work + res.audit.current.external_work,
-            dissipated: offset.dissipated + res.audit.current.dissipated,
-            balance: offset.balance + res.audit.current.balance,
-            ..offset
-        };
-        u = res.u;
-        v = res.v;
-        t0 = res.time;
-        if let Some(f) = res.failure {
-            failure = Some(f.to_string());
+        totals.add(res);
+        if totals.failure.is_some() {
             break;
         }
     }
-    if frames.last().map(|f| f.0) != Some(t0) {
-        frames.push((t0, u.clone()));
-    }
+    Ok(totals)
+}
 
-    // final state: static equilibrium at zero pressure from the end of the run
-    let mut uf = u.clone();
+/// The apex displacement (mm, downward) of the static equilibrium at zero pressure that
+/// Newton reaches from the end of the run (of the run's last state if Newton fails).
+fn settled_apex(subject: &mut PulseSubject, u: &[f64]) -> f64 {
+    let mut uf = u.to_vec();
     let mut lam = 0.0;
     let nopts = NewtonOptions {
         max_iter: 50,
         ..NewtonOptions::default()
     };
-    let settled = newton_solve(&mut model, &mut uf, &mut lam, None, &nopts).is_ok();
-    let final_apex = if settled {
-        -uf[3 * apex + 2]
+    let settled = newton_solve(&mut subject.model, &mut uf, &mut lam, None, &nopts).is_ok();
+    let apex_z = 3 * subject.apex + 2;
+    if settled {
+        -uf[apex_z]
     } else {
-        -u[3 * apex + 2]
-    };
-    let final_state = if final_apex > h { "inverted" } else { "ground" }.to_string();
+        -u[apex_z]
+    }
+}
 
-    let times: Vec<f64> = history.iter().map(|s| s.time_s).collect();
-    let apex_d: Vec<f64> = history.iter().map(|s| s.apex_displacement_mm).collect();
-    let snap_duration = {
-        let a = crossings(&times, &apex_d, 0.5 * h).first().copied();
-        let b = crossings(&times, &apex_d, 1.5 * h).first().copied();
-        match (a, b) {
-            (Some(a), Some(b)) if b > a => Some(b - a),
-            _ => None,
-        }
-    };
-    let snap_time = crossings(&times, &apex_d, h)
-        .first()
-        .copied()
-        .or(snap_cross);
-    let pressure_at = |tq: f64| {
-        history
+/// What the history says about the snap and the ring-down.
+struct SnapFeatures {
+    snap_time: Option<f64>,
+    snap_duration: Option<f64>,
+    snap_pressure: Option<f64>,
+    snap_back: Option<f64>,
+    peak_velocity: f64,
+    ring_frequency: Option<f64>,
+    ring_damping: Option<f64>,
+}
+
+impl SnapFeatures {
+    /// Snap time (the apex passes `h`), duration (from `h/2` to `3h/2`) and pressure; the
+    /// quasi-static snap-back pressure (the second passage of `h`); the ring-down about the
+    /// final apex displacement after venting (or over the last 5 periods).
+    fn of(
+        history: &[Sample],
+        subject: &PulseSubject,
+        setup: &PulseSetup,
+        plan: &PulsePlan,
+        totals: &PhaseTotals,
+        opts: &DynamicDomeOptions,
+        final_apex: f64,
+    ) -> Self {
+        let h = subject.height;
+        let times: Vec<f64> = history.iter().map(|s| s.time_s).collect();
+        let apex_d: Vec<f64> = history.iter().map(|s| s.apex_displacement_mm).collect();
+        let snap_duration = {
+            let a = crossings(&times, &apex_d, 0.5 * h).first().copied();
+            let b = crossings(&times, &apex_d, 1.5 * h).first().copied();
+            match (a, b) {
+                (Some(a), Some(b)) if b > a => Some(b - a),
+                _ => None,
+            }
+        };
+        let snap_time = crossings(&times, &apex_d, h)
+            .first()
+            .copied()
+            .or(totals.snap_cross);
+        let pressure_at = |tq: f64| {
+            history
+                .iter()
+                .find(|s| s.time_s >= tq)
+                .map(|s| s.pressure_kpa)
+        };
+        let snap_back = if plan.quasi {
+            let c = crossings(&times, &apex_d, h);
+            c.get(1).copied().and_then(pressure_at)
+        } else {
+            None
+        };
+        let ring_from = match totals.vent_start {
+            Some(tv) => tv + opts.vent_s,
+            None => times.last().copied().unwrap_or(0.0) - 5.0 * setup.period,
+        };
+        let (tr, xr): (Vec<f64>, Vec<f64>) = history
             .iter()
-            .find(|s| s.time_s >= tq)
-            .map(|s| s.pressure_kpa)
-    };
-    let snap_pressure = snap_time.and_then(pressure_at);
-    let snap_back = if quasi {
-        let c = crossings(&times, &apex_d, h);
-        c.get(1).copied().and_then(pressure_at)
-    } else {
-        None
-    };
-    // ring-down after venting
-    let ring_from = match vent_start {
-        Some(tv) => tv + opts.vent_s,
-        None => times.last().copied().unwrap_or(0.0) - 5.0 * period,
-    };
-    let (tr, xr): (Vec<f64>, Vec<f64>) = history
-        .iter()
-        .filter(|s| s.time_s >= ring_from)
-        .map(|s| (s.time_s, s.apex_displacement_mm))
-        .unzip();
-    let (ring_f, ring_z) = if quasi {
-        (None, None)
-    } else {
-        ringing(&tr, &xr, final_apex)
-    };
-    let peak_v = history
-        .iter()
-        .map(|s| s.apex_velocity_mm_s.abs())
-        .fold(0.0, f64::max);
-    let wall = start.elapsed().as_secs_f64();
-    Ok(DynamicDomeResult {
-        protocol: opts.protocol,
-        final_state,
-        final_apex_displacement_mm: final_apex,
-        static_inversion_pressure_kpa: static_p,
-        peak_pressure_kpa: peak,
-        snap_time_s: snap_time,
-        snap_duration_s: snap_duration,
-        snap_pressure_kpa: snap_pressure,
-        snap_back_pressure_kpa: snap_back,
-        peak_apex_velocity_mm_s: peak_v,
-        ringing_frequency_hz: ring_f,
-        ringing_damping_ratio: ring_z,
-        first_frequency_hz: f1,
-        rayleigh,
-        viscous_tau_s: opts.viscous_tau_s,
-        viscous_dissipated_mj: viscous_dissipated,
-        scheme: scheme.name(),
-        energy_balance_error: max_balance / scale.max(f64::MIN_POSITIVE),
-        external_work_mj: offset.external_work,
-        dissipated_mj: offset.dissipated,
-        steps: totals.0,
-        rejected_steps: totals.1,
-        step_cuts: totals.2,
-        newton_iterations: totals.3,
-        dofs: n,
-        wall_s: wall,
-        steps_per_second: totals.0 as f64 / wall.max(1e-9),
-        failure,
-        history,
-        frames,
-        mesh,
-    })
+            .filter(|s| s.time_s >= ring_from)
+            .map(|s| (s.time_s, s.apex_displacement_mm))
+            .unzip();
+        let (ring_frequency, ring_damping) = if plan.quasi {
+            (None, None)
+        } else {
+            ringing(&tr, &xr, final_apex)
+        };
+        SnapFeatures {
+            snap_time,
+            snap_duration,
+            snap_pressure: snap_time.and_then(pressure_at),
+            snap_back,
+            peak_velocity: history
+                .iter()
+                .map(|s| s.apex_velocity_mm_s.abs())
+                .fold(0.0, f64::max),
+            ring_frequency,
+            ring_damping,
+        }
+    }
 }

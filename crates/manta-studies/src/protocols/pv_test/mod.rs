@@ -39,7 +39,7 @@ use std::time::Instant;
 
 use manta_geometry::DesignMesh;
 use manta_model::ShellModel;
-use manta_solvers::{CriticalKind, PathOptions, PathResult, Problem};
+use manta_solvers::{ArcLengthKind, CriticalKind, PathControl, PathOptions, PathResult, Problem};
 use serde::Serialize;
 
 pub use notes::{Certificate, PvPoint, StageNote, VentedState};
@@ -158,6 +158,16 @@ pub struct PneumaticResult {
 pub fn cap_volume(r: f64, h: f64) -> f64 {
     let rho = (r * r + h * h) / (2.0 * h);
     std::f64::consts::PI * h * h * (3.0 * rho - h) / 3.0
+}
+
+/// Cylindrical arc-length control of initial step `ds`, between `min` and `max` times it.
+fn cylindrical<'c>(ds: f64, min: f64, max: f64) -> PathControl<'c, ShellModel> {
+    PathControl::ArcLength {
+        initial_step: ds,
+        min_step: min * ds,
+        max_step: max * ds,
+        kind: ArcLengthKind::Cylindrical,
+    }
 }
 
 /// One pneumatic test while its stages run: the subject and what the stages have recorded.

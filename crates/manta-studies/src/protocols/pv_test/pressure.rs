@@ -2,11 +2,11 @@
 //! snap just past it.
 
 use manta_solvers::{
-    linear_response, minimize_energy, trace_path, ArcLengthKind, CriticalKind, CriticalPoint,
-    MinimizeOptions, PathControl, PathOptions, PathResult, StepDecision,
+    linear_response, minimize_energy, trace_path, CriticalKind, CriticalPoint, MinimizeOptions,
+    PathOptions, PathResult, StepDecision,
 };
 
-use super::{PvPoint, PvRun, StageNote};
+use super::{cylindrical, PvPoint, PvRun, StageNote};
 
 /// What the pressure stage found.
 pub(super) struct PressureStage {
@@ -76,12 +76,7 @@ impl PvRun<'_> {
         let a1 = u_lin[3 * self.subject.apex + 2].abs().max(1e-300);
         let norm = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
         let ds = norm * (self.subject.height / self.opts.steps_per_height) / a1;
-        let control = PathControl::ArcLength {
-            initial_step: ds,
-            min_step: 1e-4 * ds,
-            max_step: 2.0 * ds,
-            kind: ArcLengthKind::Cylindrical,
-        };
+        let control = cylindrical(ds, 1e-4, 2.0);
         let popts = PathOptions {
             stop_on_critical: true,
             lambda_max: self.opts.max_pressure_kpa,

@@ -109,7 +109,12 @@ impl PvRun<'_> {
                 vent.final_state = Some(VentedState::Ground);
                 vent.final_u = Some(vec![0.0; u_last.len()]);
             }
-            _ => self.settle_after_failed_vent(&res, vent),
+            // the stable state the cell settles in at p = 0 from the last converged vent state
+            _ => {
+                if let Some(p) = res.points.last() {
+                    self.release(p.u.clone(), Release::FailedVent, vent);
+                }
+            }
         }
     }
 
@@ -131,41 +136,6 @@ impl PvRun<'_> {
             &popts,
             &mut |_| StepDecision::Continue,
         )
-    }
-
-    /// After a vent that failed on the way down: the stable state the cell settles in at
-    /// `p = 0` from the last converged vent state (energy minimisation: a minimum, never a
-    /// saddle).
-    fn settle_after_failed_vent(&mut self, res: &PathResult, vent: &mut VentStage) {
-        let Some(p) = res.points.last() else { return };
-        let mut u = p.u.clone();
-        match minimize_energy(
-            &mut self.subject.model,
-            &mut u,
-            0.0,
-            &MinimizeOptions::default(),
-        ) {
-            Ok(r) => {
-                self.iterations += r.iterations;
-                let d = self.apex_down(&u);
-                vent.final_state = Some(if self.subject.height - d < 0.0 {
-                    VentedState::Inverted
-                } else {
-                    VentedState::Ground
-                });
-                self.stages.push(StageNote::new(
-                    "vent",
-                    "completed",
-                    "fallback: energy minimisation at p = 0 from the last vent state",
-                ));
-                vent.final_u = Some(u);
-            }
-            Err(e) => self.stages.push(StageNote::new(
-                "vent",
-                "failed",
-                format!("fallback energy minimisation at p = 0: {e}"),
-            )),
-        }
     }
 
     /// A vent verdict needs a stable, inverted state to vent from; otherwise "ground" would
@@ -299,6 +269,8 @@ impl PvRun<'_> {
 /// Where a release at `p = 0` starts.
 #[derive(Clone, Copy)]
 enum Release {
+    /// The last converged state of a vent that failed on the way down.
+    FailedVent,
     /// The state the dome snapped to under pressure.
     Snapped,
     /// The dome mirrored through its base plane.
@@ -308,6 +280,9 @@ enum Release {
 impl Release {
     fn message(self, iterations: usize, d: f64, inverted: bool) -> String {
         match self {
+            Release::FailedVent => {
+                "fallback: energy minimisation at p = 0 from the last vent state".into()
+            }
             Release::Snapped => format!(
                 "snapped state vented to p = 0 (energy minimisation, {iterations} iterations): \
                  apex displacement {d:.3} mm"
@@ -326,6 +301,7 @@ impl Release {
 
     fn failure(self, e: &impl std::fmt::Display) -> String {
         match self {
+            Release::FailedVent => format!("fallback energy minimisation at p = 0: {e}"),
             Release::Snapped => format!("energy minimisation at p = 0 from the snapped state: {e}"),
             Release::Mirrored => {
                 format!("energy minimisation from the mirrored dome at p = 0: {e}")

@@ -3,11 +3,11 @@
 
 use manta_model::{cavity, ShellModel, VolumeControl};
 use manta_solvers::{
-    trace_path, ArcLengthKind, ConstraintFactory, CustomStep, PathControl, PathOptions, PathPoint,
-    PathResult, Problem, StepConstraint, StepDecision, Termination,
+    trace_path, ConstraintFactory, CustomStep, PathControl, PathOptions, PathPoint, PathResult,
+    Problem, StepConstraint, StepDecision, Termination,
 };
 
-use super::{PvPoint, PvRun, StageNote};
+use super::{cylindrical, PvPoint, PvRun, StageNote};
 
 /// What the volume factory needs to evaluate the cavity volume of a state.
 #[derive(Clone)]
@@ -203,12 +203,7 @@ impl PvRun<'_> {
                 .sqrt()
                 .max(1e-9 * self.subject.height);
         let dir = if b.lambda < a.lambda { -1.0 } else { 1.0 };
-        let control = PathControl::ArcLength {
-            initial_step: ds,
-            min_step: 1e-3 * ds,
-            max_step: 4.0 * ds,
-            kind: ArcLengthKind::Cylindrical,
-        };
+        let control = cylindrical(ds, 1e-3, 4.0);
         let aopts = PathOptions {
             stop_on_critical: false,
             locate_critical: false,
