@@ -53,6 +53,8 @@
 //!   for displacement control) at the midpoint is outside the range of the step (±10 %): the
 //!   control variable must be monotone along an accepted step.
 
+use std::ops::ControlFlow;
+
 use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
 use crate::constraint::{DofControl, HyperplaneConstraint, LoadControl, StepConstraint};
 use crate::critical::{analyze_critical, CriticalKind, CriticalPoint, Detection};
@@ -497,106 +499,53 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
     problem: &mut P,
     start_u: &[f64],
     start_lambda: f64,
-    mut control: PathControl<'c, P>,
+    control: PathControl<'c, P>,
     opts: &PathOptions,
     observer: &mut dyn FnMut(&PathPoint) -> StepDecision,
 ) -> PathResult {
-    let mut res = PathResult {
-        points: Vec::new(),
-        critical_points: Vec::new(),
-        termination: Termination::MaxSteps,
-        total_iterations: 0,
-        step_cuts: 0,
-        warnings: Vec::new(),
-    };
-    let n = problem.num_dofs();
-    if start_u.len() != n {
-        res.termination = Termination::NotConverged {
-            step: 0,
-            lambda: start_lambda,
-            residual_norm: f64::NAN,
-            reason: format!(
-                "the start state has {} entries but the problem has {n} dofs",
-                start_u.len()
-            ),
-        };
-        return res;
+    match Tracer::start(problem, start_u, start_lambda, control, opts, observer) {
+        Ok(tracer) => tracer.run(),
+        Err(termination) => PathResult {
+            termination,
+            ..empty_result()
+        },
     }
-    let mut newton = opts.newton;
-    newton.compute_inertia = true;
-    let mut tangent = match Tangent::new(problem.pattern()) {
-        Ok(t) => t,
-        Err(e) => {
-            res.termination = Termination::NotConverged {
-                step: 0,
-                lambda: start_lambda,
-                residual_norm: f64::NAN,
-                reason: linalg_text(&e),
-            };
-            return res;
-        }
-    };
-    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
+}
 
-    // ---- start point
-    let mut last = match newton_core(
-        problem,
-        &mut tangent,
-        start_u,
-        start_lambda,
-        start_u,
-        start_lambda,
-        None,
-        &newton,
-        Some(0),
-    ) {
-        Ok(o) => State::from_outcome(o),
-        Err(e) => {
-            res.termination = not_converged(0, &e);
-            return res;
-        }
-    };
-    res.total_iterations += last.iterations;
-    let mut branch = 0usize;
-    let min_eigen = |tangent: &Tangent, res: &mut PathResult| -> Option<f64> {
-        if !opts.compute_min_eigen || !tangent.is_factorized() {
-            return None;
-        }
-        match full_tangent_eigen(tangent, None, fixed.as_deref(), 1, opts.eigen_iterations) {
-            Ok(e) => e.values.first().copied(),
-            Err(err) => {
-                res.warnings
-                    .push(format!("eigenvalue estimate failed: {}", linalg_text(&err)));
-                None
-            }
-        }
-    };
-    let p0 = PathPoint {
-        step: 0,
-        u: last.u.clone(),
-        lambda: last.lambda,
-        negative_pivots: last.negative,
-        iterations: last.iterations,
-        arc_length_step: 0.0,
-        energy: last.energy,
-        min_eigen_estimate: min_eigen(&tangent, &mut res),
-        branch,
-    };
-    res.points.push(p0);
-    let mut folds = FoldWatch::default();
-    let watch_folds = |folds: &mut FoldWatch, tangent: &Tangent, state: &State| {
-        if let Some(settings) = &opts.anticipate_folds {
-            let definite = state.negative == Some(0);
-            folds.observe(tangent, definite, fixed.as_deref(), settings.iterations);
-        }
-    };
-    watch_folds(&mut folds, &tangent, &last);
-    if observer(&res.points[0]) == StepDecision::Stop {
-        res.termination = Termination::ObserverStopped;
-        return res;
-    }
+/// The running trace of [`trace_path`]: the problem and its settings, the last converged state,
+/// the step size and the result gathered so far.
+struct Tracer<'t, 'o, 'c, P: Problem + ?Sized> {
+    problem: &'t mut P,
+    control: PathControl<'c, P>,
+    opts: &'t PathOptions,
+    observer: &'t mut (dyn FnMut(&PathPoint) -> StepDecision + 'o),
+    /// Corrector settings of every step (`opts.newton` with the inertia always computed).
+    newton: NewtonOptions,
+    tangent: Tangent,
+    fixed: Option<Vec<bool>>,
+    num_dofs: usize,
+    res: PathResult,
+    /// Last converged state.
+    last: State,
+    /// Increment `(Δu, Δλ)` that led to `last` (None before the first step).
+    prev: Option<(Vec<f64>, f64)>,
+    branch: usize,
+    folds: FoldWatch,
+    /// Number of the current step (0 = start point).
+    step: usize,
+    /// Step size (arc length, or multiple of the nominal step), and its bounds.
+    h: f64,
+    h_min: f64,
+    h_max: f64,
+}
 
-    let (mut h, h_min, h_max) = match &control {
+/// The initial step size and its bounds `(h, h_min, h_max)`: the arc lengths of arc-length
+/// control, else multiples `[2^-max_cuts, max_step_growth]` of the nominal step starting at 1.
+fn initial_step_sizes<P: Problem + ?Sized>(
+    control: &PathControl<'_, P>,
+    opts: &PathOptions,
+) -> (f64, f64, f64) {
+    match control {
         PathControl::ArcLength {
             initial_step,
             min_step,
@@ -612,286 +561,540 @@ pub fn trace_path<'c, P: Problem + ?Sized>(
             0.5f64.powi(opts.max_cuts as i32),
             opts.max_step_growth.max(1.0),
         ),
-    };
-    let mut prev: Option<(Vec<f64>, f64)> = None;
-    let lam_tol = |b: f64| 1e-12 * b.abs().max(1.0);
-    let mut step = 0usize;
-    while step < opts.max_steps {
-        step += 1;
-        // ---- one step with cuts
-        let mut cuts = 0usize;
-        let mut size_used;
-        let regular_h = h;
-        let fold_plan = planned_step(problem, &tangent, &control, opts, &folds, &last, h);
-        if let (Some(target), PathControl::Load { step: dl }) = (fold_plan.target(), &control) {
-            h = (target - last.lambda) / *dl;
-        }
-        let newton = match (fold_plan, &opts.anticipate_folds) {
-            (FoldPlan::Decide(_), Some(s)) => NewtonOptions {
-                max_factorizations: newton.max_factorizations.min(s.decide_factorizations),
-                ..newton
-            },
-            _ => newton,
+    }
+}
+
+/// A corrected step with, for the non-arc-length controls, its predictor and the quantity
+/// that must be monotone along it (for the jump check).
+type CorrectedStep = Result<(NewtonOutcome, Option<(Vec<f64>, Monotone)>), SolveError>;
+
+/// Round-off margin of the load-factor bound `b`.
+fn lambda_tolerance(b: f64) -> f64 {
+    1e-12 * b.abs().max(1.0)
+}
+
+fn empty_result() -> PathResult {
+    PathResult {
+        points: Vec::new(),
+        critical_points: Vec::new(),
+        termination: Termination::MaxSteps,
+        total_iterations: 0,
+        step_cuts: 0,
+        warnings: Vec::new(),
+    }
+}
+
+impl<'t, 'o, 'c, P: Problem + ?Sized> Tracer<'t, 'o, 'c, P> {
+    /// Checks the start state and corrects it to equilibrium at fixed `λ`; on failure the
+    /// end of the (empty) trace.
+    fn start(
+        problem: &'t mut P,
+        start_u: &[f64],
+        start_lambda: f64,
+        control: PathControl<'c, P>,
+        opts: &'t PathOptions,
+        observer: &'t mut (dyn FnMut(&PathPoint) -> StepDecision + 'o),
+    ) -> Result<Self, Termination> {
+        let n = problem.num_dofs();
+        let failed = |reason: String| Termination::NotConverged {
+            step: 0,
+            lambda: start_lambda,
+            residual_norm: f64::NAN,
+            reason,
         };
-        let outcome = loop {
-            size_used = h;
-            let attempt = match &mut control {
-                PathControl::Load { step: dl } => {
-                    let target = (last.lambda + h * *dl).clamp(opts.lambda_min, opts.lambda_max);
-                    size_used = target - last.lambda;
-                    let mut c = LoadControl { target };
-                    constrained_step(problem, &mut tangent, &last, &mut c, &newton, step)
-                        .map(|(o, up)| (o, Some((up, Monotone::Lambda))))
-                }
-                PathControl::Dof { dof, step: d } => {
-                    size_used = h * *d;
-                    let target = last.u.get(*dof).copied().unwrap_or(f64::NAN) + h * *d;
-                    let dof = *dof;
-                    let mut c = DofControl { dof, target };
-                    constrained_step(problem, &mut tangent, &last, &mut c, &newton, step)
-                        .map(|(o, up)| (o, Some((up, Monotone::Dof(dof)))))
-                }
-                PathControl::Custom(factory) => {
-                    let mut c = factory(&CustomStep {
-                        step,
-                        scale: h,
-                        u0: &last.u,
-                        lambda0: last.lambda,
-                    });
-                    constrained_step(problem, &mut tangent, &last, c.as_mut(), &newton, step)
-                        .map(|(o, up)| (o, Some((up, Monotone::Nothing))))
-                }
-                PathControl::ArcLength { kind, .. } => arc_length_step(
-                    problem,
-                    &mut tangent,
-                    &last,
-                    prev.as_ref(),
-                    *kind,
-                    h,
-                    opts.initial_direction,
-                    &newton,
-                    step,
-                )
-                .map(|o| (o, None)),
-            };
-            let attempt = match attempt {
-                Ok((o, Some((up, mono)))) if opts.check_jumps => {
-                    match jump_check(
-                        problem,
-                        &mut tangent,
-                        &last,
-                        &o,
-                        &up,
-                        mono,
-                        opts,
-                        step,
-                        &mut res,
-                    ) {
-                        None => Ok(o),
-                        Some(reason) => Err(SolveError::NotConverged {
-                            step: Some(step),
-                            iteration: o.report.iterations,
-                            lambda: o.lambda,
-                            residual_norm: o.report.residual_norm,
-                            reason,
-                        }),
-                    }
-                }
-                Ok((o, _)) => Ok(o),
-                Err(e) => Err(e),
-            };
-            match attempt {
-                Ok(o) => break Ok(o),
-                Err(e) => {
-                    tangent.invalidate();
-                    if let SolveError::NotConverged { iteration, .. } = &e {
-                        res.total_iterations += iteration;
-                    }
-                    let decided = matches!(fold_plan, FoldPlan::Decide(_));
-                    if decided || cuts >= opts.max_cuts || h <= h_min * (1.0 + 1e-12) {
-                        if decided {
-                            log::debug!(
-                                "path: the branch ends after λ = {:.6e} (the step past its \
-                                 predicted fold failed)",
-                                last.lambda
-                            );
-                        }
-                        break Err(e);
-                    }
-                    cuts += 1;
-                    res.step_cuts += 1;
-                    h = (0.5 * h).max(h_min);
-                }
-            }
+        if start_u.len() != n {
+            return Err(failed(format!(
+                "the start state has {} entries but the problem has {n} dofs",
+                start_u.len()
+            )));
+        }
+        let mut newton = opts.newton;
+        newton.compute_inertia = true;
+        let mut tangent = match Tangent::new(problem.pattern()) {
+            Ok(t) => t,
+            Err(e) => return Err(failed(linalg_text(&e))),
         };
-        let o = match outcome {
-            Ok(o) => o,
-            Err(e) => {
-                res.termination = not_converged(step, &e);
-                let probe_ok = matches!(control, PathControl::Load { .. } | PathControl::Custom(_));
-                if probe_ok && opts.probe_limit_points {
-                    if let Some(idx) = probe_limit(
-                        problem,
-                        &mut tangent,
-                        &last,
-                        prev.as_ref(),
-                        opts,
-                        step,
-                        &mut res,
-                    ) {
-                        res.termination = Termination::CriticalPoint { index: idx };
-                    }
-                }
-                return res;
-            }
+        let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
+        let last = match newton_core(
+            problem,
+            &mut tangent,
+            start_u,
+            start_lambda,
+            start_u,
+            start_lambda,
+            None,
+            &newton,
+            Some(0),
+        ) {
+            Ok(o) => State::from_outcome(o),
+            Err(e) => return Err(not_converged(0, &e)),
         };
-        let new = State::from_outcome(o);
-        res.total_iterations += new.iterations;
-        let point = PathPoint {
-            step,
-            u: new.u.clone(),
-            lambda: new.lambda,
-            negative_pivots: new.negative,
-            iterations: new.iterations,
-            arc_length_step: size_used,
-            energy: new.energy,
-            min_eigen_estimate: min_eigen(&tangent, &mut res),
-            branch,
+        let mut res = empty_result();
+        res.total_iterations += last.iterations;
+        let (h, h_min, h_max) = initial_step_sizes(&control, opts);
+        Ok(Self {
+            problem,
+            control,
+            opts,
+            observer,
+            newton,
+            tangent,
+            fixed,
+            num_dofs: n,
+            res,
+            last,
+            prev: None,
+            branch: 0,
+            folds: FoldWatch::default(),
+            step: 0,
+            h,
+            h_min,
+            h_max,
+        })
+    }
+
+    /// Records the start point, then takes steps until one of the stops.
+    fn run(mut self) -> PathResult {
+        let termination = match self.trace() {
+            ControlFlow::Break(end) => end,
+            ControlFlow::Continue(()) => Termination::MaxSteps,
         };
-        res.points.push(point);
-        watch_folds(&mut folds, &tangent, &new);
-        let idx = res.points.len() - 1;
-        if fold_plan != FoldPlan::Regular {
-            h = regular_h;
+        self.res.termination = termination;
+        self.res
+    }
+
+    fn trace(&mut self) -> ControlFlow<Termination> {
+        let start = self.last.clone();
+        self.record(&start, 0.0);
+        self.watch_folds(&start);
+        if (self.observer)(&self.res.points[0]) == StepDecision::Stop {
+            return ControlFlow::Break(Termination::ObserverStopped);
         }
-        // adapt the step size
-        if opts.adaptive {
-            let f = (opts.desired_iterations.max(1) as f64 / new.effort.max(1) as f64)
-                .sqrt()
-                .clamp(0.5, 2.0);
-            h = (h * f).clamp(h_min, h_max);
+        while self.step < self.opts.max_steps {
+            self.step += 1;
+            self.take_step()?;
         }
-        // ---- critical point between idx-1 and idx
-        let mut crit_index = None;
-        if let (Some(a), Some(b)) = (last.negative, new.negative) {
-            if a != b && res.points[idx - 1].branch == branch {
-                let cp = analyze_critical(
-                    problem,
-                    &mut tangent,
-                    &last,
-                    &new,
-                    (idx - 1, idx),
-                    Detection::InertiaChange,
-                    opts,
-                    &mut res,
-                );
-                tangent.invalidate();
-                res.critical_points.push(cp);
-                crit_index = Some(res.critical_points.len() - 1);
-            }
+        ControlFlow::Continue(())
+    }
+
+    /// Eigenvalue of the factorised tangent nearest zero (with `compute_min_eigen` only); a
+    /// failed estimate is a warning.
+    fn min_eigen(&mut self) -> Option<f64> {
+        if !self.opts.compute_min_eigen || !self.tangent.is_factorized() {
+            return None;
         }
-        let decision = observer(&res.points[idx]);
-        let increment_last = increment(&last, &new);
-        let last_du_norm = norm(&increment_last.0);
-        prev = Some(increment_last);
-        last = new;
-        if decision == StepDecision::Stop {
-            res.termination = Termination::ObserverStopped;
-            return res;
-        }
-        if let Some(ci) = crit_index {
-            if opts.stop_on_critical {
-                res.termination = Termination::CriticalPoint { index: ci };
-                return res;
-            }
-        }
-        if last.lambda >= opts.lambda_max - lam_tol(opts.lambda_max)
-            || last.lambda <= opts.lambda_min + lam_tol(opts.lambda_min)
-        {
-            res.termination = Termination::LambdaBound;
-            return res;
-        }
-        // ---- branch switching
-        if let Some(ci) = crit_index {
-            let cp = &res.critical_points[ci];
-            if opts.branch_switch && cp.kind == CriticalKind::Bifurcation && step < opts.max_steps {
-                if let (Some(phi), Some(base)) = (cp.null_vectors.first(), cp.nearest_state()) {
-                    let phin = norm(phi);
-                    if phin > 0.0 && phin.is_finite() {
-                        let imax = (0..n)
-                            .max_by(|&i, &j| phi[i].abs().total_cmp(&phi[j].abs()))
-                            .unwrap_or(0);
-                        let sgn = if phi[imax] < 0.0 { -1.0 } else { 1.0 };
-                        let t: Vec<f64> = phi.iter().map(|x| sgn * x / phin).collect();
-                        let scale = if last_du_norm > 0.0 {
-                            last_du_norm
-                        } else {
-                            norm(&base.0).max(1.0)
-                        };
-                        let eta = opts.branch_switch_scale * scale;
-                        let (bu, bl) = (base.0.clone(), base.1);
-                        let mut c = HyperplaneConstraint {
-                            offset: dot(&t, &bu) + eta,
-                            normal_u: t.clone(),
-                            normal_lambda: 0.0,
-                        };
-                        let up: Vec<f64> = bu.iter().zip(&t).map(|(a, d)| a + eta * d).collect();
-                        step += 1;
-                        tangent.invalidate();
-                        match newton_core(
-                            problem,
-                            &mut tangent,
-                            &bu,
-                            bl,
-                            &up,
-                            bl,
-                            Some(&mut c),
-                            &newton,
-                            Some(step),
-                        ) {
-                            Ok(o) => {
-                                let new = State::from_outcome(o);
-                                res.total_iterations += new.iterations;
-                                branch += 1;
-                                let point = PathPoint {
-                                    step,
-                                    u: new.u.clone(),
-                                    lambda: new.lambda,
-                                    negative_pivots: new.negative,
-                                    iterations: new.iterations,
-                                    arc_length_step: eta,
-                                    energy: new.energy,
-                                    min_eigen_estimate: min_eigen(&tangent, &mut res),
-                                    branch,
-                                };
-                                res.points.push(point);
-                                let last_idx = res.points.len() - 1;
-                                let decision = observer(&res.points[last_idx]);
-                                prev = Some((
-                                    new.u.iter().zip(&bu).map(|(x, y)| x - y).collect(),
-                                    new.lambda - bl,
-                                ));
-                                last = new;
-                                if decision == StepDecision::Stop {
-                                    res.termination = Termination::ObserverStopped;
-                                    return res;
-                                }
-                            }
-                            Err(e) => {
-                                tangent.invalidate();
-                                res.warnings.push(format!(
-                                    "branch switching at critical point {ci} failed, continuing \
-                                     on the original branch: {e}"
-                                ));
-                            }
-                        }
-                    }
-                }
+        let fixed = self.fixed.as_deref();
+        match full_tangent_eigen(&self.tangent, None, fixed, 1, self.opts.eigen_iterations) {
+            Ok(e) => e.values.first().copied(),
+            Err(err) => {
+                self.res
+                    .warnings
+                    .push(format!("eigenvalue estimate failed: {}", linalg_text(&err)));
+                None
             }
         }
     }
-    res.termination = Termination::MaxSteps;
-    res
+
+    /// Appends the converged `state` as a path point of the current step and branch, reached
+    /// with step size `size`; returns its index.
+    fn record(&mut self, state: &State, size: f64) -> usize {
+        let point = PathPoint {
+            step: self.step,
+            u: state.u.clone(),
+            lambda: state.lambda,
+            negative_pivots: state.negative,
+            iterations: state.iterations,
+            arc_length_step: size,
+            energy: state.energy,
+            min_eigen_estimate: self.min_eigen(),
+            branch: self.branch,
+        };
+        self.res.points.push(point);
+        self.res.points.len() - 1
+    }
+
+    /// Feeds the smallest eigenvalue of the tangent at `state` to the fold watch (with fold
+    /// anticipation only).
+    fn watch_folds(&mut self, state: &State) {
+        if let Some(settings) = &self.opts.anticipate_folds {
+            let definite = state.negative == Some(0);
+            let fixed = self.fixed.as_deref();
+            self.folds
+                .observe(&self.tangent, definite, fixed, settings.iterations);
+        }
+    }
+
+    /// One step of the path: the fold plan, the corrector with step cuts, then the new point,
+    /// the next step size, the critical point passed, the stops and the branch switch.
+    fn take_step(&mut self) -> ControlFlow<Termination> {
+        let regular_h = self.h;
+        let fold_plan = planned_step(
+            self.problem,
+            &self.tangent,
+            &self.control,
+            self.opts,
+            &self.folds,
+            &self.last,
+            self.h,
+        );
+        if let (Some(target), PathControl::Load { step: dl }) = (fold_plan.target(), &self.control)
+        {
+            self.h = (target - self.last.lambda) / *dl;
+        }
+        let newton = match (fold_plan, &self.opts.anticipate_folds) {
+            (FoldPlan::Decide(_), Some(s)) => NewtonOptions {
+                max_factorizations: self.newton.max_factorizations.min(s.decide_factorizations),
+                ..self.newton
+            },
+            _ => self.newton,
+        };
+        let (o, size_used) = match self.correct_with_cuts(fold_plan, &newton) {
+            Ok(converged) => converged,
+            Err(e) => return ControlFlow::Break(self.failed_step(&e)),
+        };
+        let new = State::from_outcome(o);
+        self.res.total_iterations += new.iterations;
+        let idx = self.record(&new, size_used);
+        self.watch_folds(&new);
+        if fold_plan != FoldPlan::Regular {
+            self.h = regular_h;
+        }
+        self.adapt_step_size(new.effort);
+        let crit_index = self.detect_critical(&new, idx);
+        let decision = (self.observer)(&self.res.points[idx]);
+        let increment_last = increment(&self.last, &new);
+        let last_du_norm = norm(&increment_last.0);
+        self.prev = Some(increment_last);
+        self.last = new;
+        self.check_stops(decision, crit_index)?;
+        if let Some(ci) = crit_index {
+            self.switch_branch(ci, last_du_norm, &newton)?;
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Multiplies the step size by `√(desired_iterations / effort)` clamped to `[0.5, 2]`,
+    /// within `[h_min, h_max]` (with `adaptive` only).
+    fn adapt_step_size(&mut self, effort: usize) {
+        if self.opts.adaptive {
+            let f = (self.opts.desired_iterations.max(1) as f64 / effort.max(1) as f64)
+                .sqrt()
+                .clamp(0.5, 2.0);
+            self.h = (self.h * f).clamp(self.h_min, self.h_max);
+        }
+    }
+
+    /// The stops after a converged point, in order: the observer's decision, a critical point
+    /// with `stop_on_critical`, the load-factor bounds.
+    fn check_stops(
+        &self,
+        decision: StepDecision,
+        crit_index: Option<usize>,
+    ) -> ControlFlow<Termination> {
+        if decision == StepDecision::Stop {
+            return ControlFlow::Break(Termination::ObserverStopped);
+        }
+        if let Some(ci) = crit_index {
+            if self.opts.stop_on_critical {
+                return ControlFlow::Break(Termination::CriticalPoint { index: ci });
+            }
+        }
+        let (lambda, opts) = (self.last.lambda, self.opts);
+        if lambda >= opts.lambda_max - lambda_tolerance(opts.lambda_max)
+            || lambda <= opts.lambda_min + lambda_tolerance(opts.lambda_min)
+        {
+            return ControlFlow::Break(Termination::LambdaBound);
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// The corrector of the current step, halving the step size after each failed attempt
+    /// (up to `max_cuts`, not below `h_min`; a step deciding a predicted fold is not cut).
+    /// Returns the converged outcome and the step size used.
+    fn correct_with_cuts(
+        &mut self,
+        fold_plan: FoldPlan,
+        newton: &NewtonOptions,
+    ) -> Result<(NewtonOutcome, f64), SolveError> {
+        let mut cuts = 0usize;
+        loop {
+            let (attempt, size_used) = self.attempt(newton);
+            let e = match attempt {
+                Ok(o) => return Ok((o, size_used)),
+                Err(e) => e,
+            };
+            self.tangent.invalidate();
+            if let SolveError::NotConverged { iteration, .. } = &e {
+                self.res.total_iterations += iteration;
+            }
+            let decided = matches!(fold_plan, FoldPlan::Decide(_));
+            if decided || cuts >= self.opts.max_cuts || self.h <= self.h_min * (1.0 + 1e-12) {
+                if decided {
+                    log::debug!(
+                        "path: the branch ends after λ = {:.6e} (the step past its predicted \
+                         fold failed)",
+                        self.last.lambda
+                    );
+                }
+                return Err(e);
+            }
+            cuts += 1;
+            self.res.step_cuts += 1;
+            self.h = (0.5 * self.h).max(self.h_min);
+        }
+    }
+
+    /// One attempt at the current step size: predictor and corrector of the control, then
+    /// (with `check_jumps`, non-arc-length control) the snap-through jump check. Returns the
+    /// outcome and the step size used.
+    fn attempt(&mut self, newton: &NewtonOptions) -> (Result<NewtonOutcome, SolveError>, f64) {
+        let (corrected, size_used) = self.predict_and_correct(newton);
+        let checked = match corrected {
+            Ok((o, Some((up, mono)))) if self.opts.check_jumps => {
+                match jump_check(
+                    self.problem,
+                    &mut self.tangent,
+                    &self.last,
+                    &o,
+                    &up,
+                    mono,
+                    self.opts,
+                    self.step,
+                    &mut self.res,
+                ) {
+                    None => Ok(o),
+                    Some(reason) => Err(SolveError::NotConverged {
+                        step: Some(self.step),
+                        iteration: o.report.iterations,
+                        lambda: o.lambda,
+                        residual_norm: o.report.residual_norm,
+                        reason,
+                    }),
+                }
+            }
+            Ok((o, _)) => Ok(o),
+            Err(e) => Err(e),
+        };
+        (checked, size_used)
+    }
+
+    /// The step of the control at size `h`: its outcome with, for the non-arc-length
+    /// controls, the predictor and the quantity that must be monotone along the step (for the
+    /// jump check); and the step size used (`Δλ`, `Δu[dof]`, the scale or the arc length).
+    fn predict_and_correct(&mut self, newton: &NewtonOptions) -> (CorrectedStep, f64) {
+        let (h, step, last) = (self.h, self.step, &self.last);
+        let mut size_used = h;
+        let attempt = match &mut self.control {
+            PathControl::Load { step: dl } => {
+                let opts = self.opts;
+                let target = (last.lambda + h * *dl).clamp(opts.lambda_min, opts.lambda_max);
+                size_used = target - last.lambda;
+                let mut c = LoadControl { target };
+                constrained_step(self.problem, &mut self.tangent, last, &mut c, newton, step)
+                    .map(|(o, up)| (o, Some((up, Monotone::Lambda))))
+            }
+            PathControl::Dof { dof, step: d } => {
+                size_used = h * *d;
+                let target = last.u.get(*dof).copied().unwrap_or(f64::NAN) + h * *d;
+                let dof = *dof;
+                let mut c = DofControl { dof, target };
+                constrained_step(self.problem, &mut self.tangent, last, &mut c, newton, step)
+                    .map(|(o, up)| (o, Some((up, Monotone::Dof(dof)))))
+            }
+            PathControl::Custom(factory) => {
+                let mut c = factory(&CustomStep {
+                    step,
+                    scale: h,
+                    u0: &last.u,
+                    lambda0: last.lambda,
+                });
+                constrained_step(
+                    self.problem,
+                    &mut self.tangent,
+                    last,
+                    c.as_mut(),
+                    newton,
+                    step,
+                )
+                .map(|(o, up)| (o, Some((up, Monotone::Nothing))))
+            }
+            PathControl::ArcLength { kind, .. } => arc_length_step(
+                self.problem,
+                &mut self.tangent,
+                last,
+                self.prev.as_ref(),
+                *kind,
+                h,
+                self.opts.initial_direction,
+                newton,
+                step,
+            )
+            .map(|o| (o, None)),
+        };
+        (attempt, size_used)
+    }
+
+    /// The end of a trace whose step failed at the smallest size: not converged, or (load and
+    /// custom control, `probe_limit_points`) the critical point an arc-length probe found.
+    fn failed_step(&mut self, e: &SolveError) -> Termination {
+        let mut end = not_converged(self.step, e);
+        let probe_ok = matches!(
+            self.control,
+            PathControl::Load { .. } | PathControl::Custom(_)
+        );
+        if probe_ok && self.opts.probe_limit_points {
+            if let Some(idx) = probe_limit(
+                self.problem,
+                &mut self.tangent,
+                &self.last,
+                self.prev.as_ref(),
+                self.opts,
+                self.step,
+                &mut self.res,
+            ) {
+                end = Termination::CriticalPoint { index: idx };
+            }
+        }
+        end
+    }
+
+    /// A critical point between the last point and `new` (point `idx`): a change of the
+    /// negative count within one branch, located and classified. Returns its index.
+    fn detect_critical(&mut self, new: &State, idx: usize) -> Option<usize> {
+        let (Some(a), Some(b)) = (self.last.negative, new.negative) else {
+            return None;
+        };
+        if a == b || self.res.points[idx - 1].branch != self.branch {
+            return None;
+        }
+        let cp = analyze_critical(
+            self.problem,
+            &mut self.tangent,
+            &self.last,
+            new,
+            (idx - 1, idx),
+            Detection::InertiaChange,
+            self.opts,
+            &mut self.res,
+        );
+        self.tangent.invalidate();
+        self.res.critical_points.push(cp);
+        Some(self.res.critical_points.len() - 1)
+    }
+
+    /// Branch switching at critical point `ci` (a bifurcation, with `branch_switch`): the
+    /// equilibrium on the hyperplane `φ·(u - u_c) = η` starts a new branch (see the module
+    /// docs). A failed switch is a warning and the trace goes on along the original branch.
+    fn switch_branch(
+        &mut self,
+        ci: usize,
+        last_du_norm: f64,
+        newton: &NewtonOptions,
+    ) -> ControlFlow<Termination> {
+        let cp = &self.res.critical_points[ci];
+        let wanted = self.opts.branch_switch && cp.kind == CriticalKind::Bifurcation;
+        if !wanted || self.step >= self.opts.max_steps {
+            return ControlFlow::Continue(());
+        }
+        let Some(BranchStart {
+            direction: t,
+            eta,
+            u_c: bu,
+            lambda_c: bl,
+        }) = branch_start(cp, last_du_norm, self.opts, self.num_dofs)
+        else {
+            return ControlFlow::Continue(());
+        };
+        let mut c = HyperplaneConstraint {
+            offset: dot(&t, &bu) + eta,
+            normal_u: t.clone(),
+            normal_lambda: 0.0,
+        };
+        let up: Vec<f64> = bu.iter().zip(&t).map(|(a, d)| a + eta * d).collect();
+        self.step += 1;
+        self.tangent.invalidate();
+        let switched = newton_core(
+            self.problem,
+            &mut self.tangent,
+            &bu,
+            bl,
+            &up,
+            bl,
+            Some(&mut c),
+            newton,
+            Some(self.step),
+        );
+        match switched {
+            Ok(o) => {
+                let new = State::from_outcome(o);
+                self.res.total_iterations += new.iterations;
+                self.branch += 1;
+                let idx = self.record(&new, eta);
+                let decision = (self.observer)(&self.res.points[idx]);
+                self.prev = Some((
+                    new.u.iter().zip(&bu).map(|(x, y)| x - y).collect(),
+                    new.lambda - bl,
+                ));
+                self.last = new;
+                if decision == StepDecision::Stop {
+                    return ControlFlow::Break(Termination::ObserverStopped);
+                }
+            }
+            Err(e) => {
+                self.tangent.invalidate();
+                self.res.warnings.push(format!(
+                    "branch switching at critical point {ci} failed, continuing on the \
+                     original branch: {e}"
+                ));
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Where a branch switch starts from (see the module docs, branch switching).
+struct BranchStart {
+    /// Unit null vector `φ/‖φ‖`, signed so that its largest-magnitude component is positive.
+    direction: Vec<f64>,
+    /// Amplitude `η = branch_switch_scale · ‖Δu_last‖` (`‖u_c‖`, at least 1, without a last
+    /// increment).
+    eta: f64,
+    /// The bracket equilibrium `(u_c, λ_c)` nearest singularity.
+    u_c: Vec<f64>,
+    lambda_c: f64,
+}
+
+/// The start of the bifurcated branch at `cp`; None without a usable null vector or state.
+fn branch_start(
+    cp: &CriticalPoint,
+    last_du_norm: f64,
+    opts: &PathOptions,
+    n: usize,
+) -> Option<BranchStart> {
+    let (Some(phi), Some(base)) = (cp.null_vectors.first(), cp.nearest_state()) else {
+        return None;
+    };
+    let phin = norm(phi);
+    if !(phin > 0.0 && phin.is_finite()) {
+        return None;
+    }
+    let imax = (0..n)
+        .max_by(|&i, &j| phi[i].abs().total_cmp(&phi[j].abs()))
+        .unwrap_or(0);
+    let sgn = if phi[imax] < 0.0 { -1.0 } else { 1.0 };
+    let t: Vec<f64> = phi.iter().map(|x| sgn * x / phin).collect();
+    let scale = if last_du_norm > 0.0 {
+        last_du_norm
+    } else {
+        norm(&base.0).max(1.0)
+    };
+    let eta = opts.branch_switch_scale * scale;
+    Some(BranchStart {
+        direction: t,
+        eta,
+        u_c: base.0,
+        lambda_c: base.1,
+    })
 }
 
 /// After a failed load/custom step: cylindrical arc-length probes of growing
