@@ -43,8 +43,8 @@
 use manta_linalg::Inertia;
 
 use crate::constraint::{ConstraintValue, StepConstraint};
-use crate::error::SolveError;
-use crate::line_search::{line_search, LineSearchOptions};
+use crate::error::{linalg_text, SolveError};
+use crate::line_search::{line_search, LineSearchOptions, LineSearchResult};
 use crate::problem::{dot, free_norm, norm, Problem, Tangent};
 use crate::secant::BroydenInverse;
 
@@ -230,6 +230,25 @@ struct Eval {
     energy: Option<f64>,
 }
 
+fn not_converged(
+    step: Option<usize>,
+    iteration: usize,
+    lambda: f64,
+    residual_norm: f64,
+    reason: String,
+) -> SolveError {
+    SolveError::NotConverged {
+        step,
+        iteration,
+        lambda,
+        residual_norm,
+        reason,
+    }
+}
+
+/// The (bordered) Newton iteration from `(u_init, λ_init)`, with the constraint's reference
+/// state `(u0, λ0)`; the tangent passed in may hold a factorisation to reuse and is left as
+/// [`NewtonOutcome`] says.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn newton_core<P: Problem + ?Sized>(
     problem: &mut P,
@@ -238,199 +257,325 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
     lambda0: f64,
     u_init: &[f64],
     lambda_init: f64,
-    mut constraint: Option<&mut dyn StepConstraint<P>>,
+    constraint: Option<&mut dyn StepConstraint<P>>,
     opts: &NewtonOptions,
     step: Option<usize>,
 ) -> Result<NewtonOutcome, SolveError> {
     let n = problem.num_dofs();
     let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
-    let fixed = fixed.as_deref();
     let force_scale = problem.force_scale();
-    let mut u = u_init.to_vec();
-    let mut lambda = lambda_init;
-    let fail = |iteration: usize, lambda: f64, residual_norm: f64, reason: String| {
-        SolveError::NotConverged {
-            step,
-            iteration,
-            lambda,
-            residual_norm,
-            reason,
-        }
-    };
-
+    let u = u_init.to_vec();
+    let lambda = lambda_init;
     let mut r = vec![0.0; n];
     let mut q = vec![0.0; n];
-    let mut energy = problem.residual(&u, lambda, &mut r, &mut q)?;
+    let energy = problem.residual(&u, lambda, &mut r, &mut q)?;
     if let Some(i) = r.iter().chain(q.iter()).position(|v| !v.is_finite()) {
-        return Err(fail(
+        return Err(not_converged(
+            step,
             0,
             lambda,
             f64::NAN,
             format!("the residual or load vector is not finite at the initial guess (entry {i})"),
         ));
     }
-    let mut rnorm = free_norm(&r, fixed);
-    let r0norm = rnorm;
-    let mut history = vec![rnorm];
-    // whether the correction that led to each history entry used a fresh tangent
-    let mut fresh_history = vec![false];
-    let mut energy_history = Vec::new();
-    let mut e1: Option<f64> = None;
-    let mut energy_ok = true; // no correction yet
-    let mut line_search_used = false;
-    // The last correction changed the state only at round-off level: the residual is at the
-    // floor set by cancellation of large internal forces and cannot drop further.
-    let mut roundoff_floor = false;
-    let mut a = vec![0.0; n];
-    let mut b = vec![0.0; n];
-    let mut du = vec![0.0; n];
-    let mut factorizations = 0usize;
-    // The held factorisation did not contract the last correction enough: refresh it.
-    let mut refresh = false;
+    let rnorm = free_norm(&r, fixed.as_deref());
     let secant_memory = if opts.tangent_reuse.is_some() {
         opts.secant_memory
     } else {
         0
     };
-    let mut secant = BroydenInverse::new(secant_memory);
+    let solve = NewtonSolve {
+        problem,
+        tangent,
+        constraint,
+        u0,
+        lambda0,
+        opts,
+        step,
+        fixed,
+        force_scale,
+        u,
+        lambda,
+        r,
+        q,
+        energy,
+        rnorm,
+        r0norm: rnorm,
+        history: vec![rnorm],
+        fresh_history: vec![false],
+        energy_history: Vec::new(),
+        e1: None,
+        energy_ok: true, // no correction yet
+        line_search_used: false,
+        roundoff_floor: false,
+        a: vec![0.0; n],
+        b: vec![0.0; n],
+        du: vec![0.0; n],
+        factorizations: 0,
+        refresh: false,
+        secant: BroydenInverse::new(secant_memory),
+    };
+    solve.iterate()
+}
 
-    for iter in 0..=opts.max_iter {
-        let lq = lambda.abs() * norm(&q);
-        let force_tol = opts.rtol * force_scale.max(lq).max(1e-300);
+/// A running Newton solve of [`newton_core`]: the problem, the current iterate and the
+/// history the convergence tests look back on.
+struct NewtonSolve<'a, 'c, P: Problem + ?Sized> {
+    problem: &'a mut P,
+    tangent: &'a mut Tangent,
+    constraint: Option<&'a mut (dyn StepConstraint<P> + 'c)>,
+    u0: &'a [f64],
+    lambda0: f64,
+    opts: &'a NewtonOptions,
+    step: Option<usize>,
+    fixed: Option<Vec<bool>>,
+    force_scale: f64,
+    u: Vec<f64>,
+    lambda: f64,
+    r: Vec<f64>,
+    q: Vec<f64>,
+    energy: Option<f64>,
+    /// `‖r_free‖` at the iterate, and at the initial guess.
+    rnorm: f64,
+    r0norm: f64,
+    history: Vec<f64>,
+    /// Whether the correction that led to each history entry used a fresh tangent.
+    fresh_history: Vec<bool>,
+    energy_history: Vec<f64>,
+    /// `|δu_1 · r_0|` of the first accepted correction.
+    e1: Option<f64>,
+    energy_ok: bool,
+    line_search_used: bool,
+    /// The last correction changed the state only at round-off level: the residual is at the
+    /// floor set by cancellation of large internal forces and cannot drop further.
+    roundoff_floor: bool,
+    /// `a = -M⁻¹ r`, `b = M⁻¹ q` and the correction `δu = a + δλ b`.
+    a: Vec<f64>,
+    b: Vec<f64>,
+    du: Vec<f64>,
+    factorizations: usize,
+    /// The held factorisation did not contract the last correction enough: refresh it.
+    refresh: bool,
+    secant: BroydenInverse,
+}
+
+/// The convergence tests at an iterate (see the module docs).
+struct Tests {
+    /// Force tolerance `rtol · max(force_scale, ‖λ q‖, 1e-300)`.
+    force_tol: f64,
+    force_ok: bool,
+    constraint_ok: bool,
+    /// The constraint at the iterate (bordered solves only).
+    cval: Option<ConstraintValue>,
+}
+
+/// A correction `(δu, δλ)` (`δu` held in `NewtonSolve::du`).
+struct Correction {
+    dl: f64,
+    /// `δu · r` at the iterate.
+    phi0: f64,
+    /// Made with the held factorisation (not a fresh tangent).
+    reused: bool,
+}
+
+impl<P: Problem + ?Sized> NewtonSolve<'_, '_, P> {
+    /// Tests the iterate, then corrects it, until convergence or failure.
+    fn iterate(mut self) -> Result<NewtonOutcome, SolveError> {
+        let opts = self.opts;
+        for iter in 0..=opts.max_iter {
+            let tests = self.tests(iter)?;
+            if tests.force_ok && tests.constraint_ok && self.energy_ok {
+                return Ok(self.converged(iter));
+            }
+            if iter == opts.max_iter {
+                log::trace!(
+                    "newton: not converged in {iter} corrections, {} factorisations, \
+                     residuals {}",
+                    self.factorizations,
+                    exp_list(&self.history)
+                );
+                return Err(self.fail(
+                    iter,
+                    format!(
+                        "maximum number of iterations ({}) reached without convergence",
+                        opts.max_iter
+                    ),
+                ));
+            }
+            let reused = self.prepare_tangent(iter)?;
+            let correction = self.correction(iter, &tests, reused)?;
+            if let Some((ls, trial_rnorm)) = self.search(iter, &correction)? {
+                self.accept(iter, &correction, ls, trial_rnorm, &tests)?;
+            }
+        }
+        Err(self.fail(
+            opts.max_iter,
+            "maximum number of iterations reached without convergence".into(),
+        ))
+    }
+
+    /// Failure at `iteration` with the current load factor and residual norm.
+    fn fail(&self, iteration: usize, reason: String) -> SolveError {
+        not_converged(self.step, iteration, self.lambda, self.rnorm, reason)
+    }
+
+    /// The force test (tolerance, round-off, residual floor) and the constraint test.
+    fn tests(&mut self, iter: usize) -> Result<Tests, SolveError> {
+        let opts = self.opts;
+        let (rnorm, lambda) = (self.rnorm, self.lambda);
+        let lq = lambda.abs() * norm(&self.q);
+        let force_tol = opts.rtol * self.force_scale.max(lq).max(1e-300);
+        let history = &self.history;
         let k = history.len();
         let at_floor = k >= 3
-            && fresh_history[k - 1]
-            && fresh_history[k - 2]
+            && self.fresh_history[k - 1]
+            && self.fresh_history[k - 2]
             && history[k - 1] > 0.5 * history[k - 2]
             && history[k - 2] > 0.5 * history[k - 3]
-            && rnorm <= opts.floor_tol * force_scale.max(lq).max(1e-300);
-        let force_ok = rnorm <= force_tol || rnorm <= opts.atol || roundoff_floor || at_floor;
-        let cval: Option<ConstraintValue> = match constraint.as_deref_mut() {
-            Some(c) => Some(c.evaluate(problem, &u, lambda, u0, lambda0).map_err(|e| {
-                fail(
-                    iter,
-                    lambda,
-                    rnorm,
-                    format!("constraint evaluation failed: {e}"),
-                )
-            })?),
+            && rnorm <= opts.floor_tol * self.force_scale.max(lq).max(1e-300);
+        let force_ok = rnorm <= force_tol || rnorm <= opts.atol || self.roundoff_floor || at_floor;
+        let cval: Option<ConstraintValue> = match self.constraint.as_deref_mut() {
+            Some(c) => Some(
+                c.evaluate(self.problem, &self.u, lambda, self.u0, self.lambda0)
+                    .map_err(|e| {
+                        not_converged(
+                            self.step,
+                            iter,
+                            lambda,
+                            rnorm,
+                            format!("constraint evaluation failed: {e}"),
+                        )
+                    })?,
+            ),
             None => None,
         };
-        let cons_ok = match &cval {
+        let constraint_ok = match &cval {
             None => true,
             Some(c) => {
                 let scale = if c.d_du.is_empty() {
                     0.0
                 } else {
                     norm(&c.d_du)
-                } * norm(&u)
+                } * norm(&self.u)
                     + c.d_dlambda.abs() * lambda.abs();
                 c.value.is_finite() && c.value.abs() <= opts.constraint_tol * scale.max(1e-300)
             }
         };
-        if force_ok && cons_ok && energy_ok {
-            log::trace!(
-                "newton: converged in {iter} corrections, {factorizations} factorisations, \
-                 residuals {}",
-                exp_list(&history)
-            );
-            let mut report = NewtonReport {
-                iterations: iter,
-                factorizations,
-                residual_history: history,
-                energy_history,
-                inertia: None,
-                line_search_used,
-                lambda,
-                residual_norm: rnorm,
-                energy,
-            };
-            if opts.compute_inertia {
-                if opts.inertia_from_last_factorization
-                    && factorizations > 0
-                    && tangent.is_factorized()
-                {
-                    report.inertia = tangent.inertia().ok();
-                } else {
-                    match tangent.assemble(problem, &u, lambda) {
-                        Ok(()) => report.inertia = tangent.inertia().ok(),
-                        Err(_) => tangent.invalidate(),
-                    }
-                }
+        Ok(Tests {
+            force_tol,
+            force_ok,
+            constraint_ok,
+            cval,
+        })
+    }
+
+    /// The converged state after `iter` corrections, with the inertia of the tangent there
+    /// (or of the last one factorised, with `inertia_from_last_factorization`).
+    fn converged(self, iter: usize) -> NewtonOutcome {
+        let (opts, factorizations) = (self.opts, self.factorizations);
+        log::trace!(
+            "newton: converged in {iter} corrections, {factorizations} factorisations, \
+             residuals {}",
+            exp_list(&self.history)
+        );
+        let mut report = NewtonReport {
+            iterations: iter,
+            factorizations,
+            residual_history: self.history,
+            energy_history: self.energy_history,
+            inertia: None,
+            line_search_used: self.line_search_used,
+            lambda: self.lambda,
+            residual_norm: self.rnorm,
+            energy: self.energy,
+        };
+        let tangent = self.tangent;
+        if opts.compute_inertia {
+            if opts.inertia_from_last_factorization && factorizations > 0 && tangent.is_factorized()
+            {
+                report.inertia = tangent.inertia().ok();
             } else {
-                tangent.invalidate();
+                match tangent.assemble(self.problem, &self.u, self.lambda) {
+                    Ok(()) => report.inertia = tangent.inertia().ok(),
+                    Err(_) => tangent.invalidate(),
+                }
             }
-            return Ok(NewtonOutcome {
-                u,
-                lambda,
-                q,
-                report,
-                reused_tangent: opts.tangent_reuse.is_some(),
-            });
+        } else {
+            tangent.invalidate();
         }
-        if iter == opts.max_iter {
-            log::trace!(
-                "newton: not converged in {iter} corrections, {factorizations} factorisations, \
-                 residuals {}",
-                exp_list(&history)
-            );
-            return Err(fail(
-                iter,
-                lambda,
-                rnorm,
-                format!(
-                    "maximum number of iterations ({}) reached without convergence",
-                    opts.max_iter
-                ),
-            ));
+        NewtonOutcome {
+            u: self.u,
+            lambda: self.lambda,
+            q: self.q,
+            report,
+            reused_tangent: opts.tangent_reuse.is_some(),
         }
-        // ---- correction
-        let reused = opts.tangent_reuse.is_some() && tangent.is_factorized() && !refresh;
-        if !reused && factorizations >= opts.max_factorizations {
-            return Err(fail(
+    }
+
+    /// Whether the next correction reuses the held factorisation; otherwise assembles and
+    /// factorises a fresh tangent (dropping the secant pairs), within `max_factorizations`.
+    fn prepare_tangent(&mut self, iter: usize) -> Result<bool, SolveError> {
+        let opts = self.opts;
+        let reused = opts.tangent_reuse.is_some() && self.tangent.is_factorized() && !self.refresh;
+        if !reused && self.factorizations >= opts.max_factorizations {
+            return Err(self.fail(
                 iter,
-                lambda,
-                rnorm,
                 format!(
-                    "{factorizations} tangents factorised without convergence (the largest \
-                     number allowed)"
+                    "{} tangents factorised without convergence (the largest number allowed)",
+                    self.factorizations
                 ),
             ));
         }
         if !reused {
-            secant.clear();
-            if let Err(e) = tangent.assemble(problem, &u, lambda) {
-                return Err(fail(iter, lambda, rnorm, e.to_string()));
+            self.secant.clear();
+            if let Err(e) = self.tangent.assemble(self.problem, &self.u, self.lambda) {
+                return Err(self.fail(iter, e.to_string()));
             }
-            factorizations += 1;
+            self.factorizations += 1;
         }
+        Ok(reused)
+    }
+
+    /// The correction `δu = a + δλ b` (`a = -M⁻¹ r`, `b = M⁻¹ q`, `M⁻¹` with the secant
+    /// pairs) with `δλ` from the constraint; `δλ = 0` without one.
+    fn correction(
+        &mut self,
+        iter: usize,
+        tests: &Tests,
+        reused: bool,
+    ) -> Result<Correction, SolveError> {
+        let (step, lambda, rnorm) = (self.step, self.lambda, self.rnorm);
+        let linear_failure = |e: manta_linalg::LinalgError| {
+            not_converged(step, iter, lambda, rnorm, linalg_text(&e))
+        };
+        let tangent = &*self.tangent;
         let mut held_solve = |v: &mut [f64]| tangent.solve(v);
-        a.iter_mut().zip(&r).for_each(|(x, y)| *x = -y);
-        secant
-            .apply(&mut held_solve, &mut a)
-            .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
+        self.a.iter_mut().zip(&self.r).for_each(|(x, y)| *x = -y);
+        self.secant
+            .apply(&mut held_solve, &mut self.a)
+            .map_err(linear_failure)?;
         let mut dl = 0.0;
         // A constraint on λ alone (load control) fixes δλ = -g / (∂g/∂λ) without `K⁻¹q`,
         // which is then only needed where δλ ≠ 0 (mostly the first correction of a step).
+        let cval = &tests.cval;
         let lambda_only = cval
             .as_ref()
             .is_some_and(|cv| cv.d_du.is_empty() && cv.d_dlambda != 0.0 && cv.value == 0.0);
-        if let (false, Some(c), Some(cv)) = (lambda_only, constraint.as_deref_mut(), &cval) {
-            b.copy_from_slice(&q);
-            secant
-                .apply(&mut held_solve, &mut b)
-                .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
-            dl = match c.solve_increment(&u, lambda, u0, lambda0, &a, &b) {
+        if let (false, Some(c), Some(cv)) = (lambda_only, self.constraint.as_deref_mut(), cval) {
+            self.b.copy_from_slice(&self.q);
+            self.secant
+                .apply(&mut held_solve, &mut self.b)
+                .map_err(linear_failure)?;
+            let (a, b) = (&self.a, &self.b);
+            dl = match c.solve_increment(&self.u, lambda, self.u0, self.lambda0, a, b) {
                 Some(d) => d,
                 None => {
-                    let denom = cv.du_dot(&b) + cv.d_dlambda;
-                    let num = cv.value + cv.du_dot(&a);
+                    let denom = cv.du_dot(b) + cv.d_dlambda;
+                    let num = cv.value + cv.du_dot(a);
                     let d = -num / denom;
                     if denom == 0.0 || !d.is_finite() {
-                        return Err(fail(
+                        return Err(self.fail(
                             iter,
-                            lambda,
-                            rnorm,
                             "the step constraint is tangent to the equilibrium path (singular \
                              bordered system)"
                                 .into(),
@@ -440,25 +585,34 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
                 }
             };
             if !dl.is_finite() {
-                return Err(fail(
-                    iter,
-                    lambda,
-                    rnorm,
-                    "non-finite load correction".into(),
-                ));
+                return Err(self.fail(iter, "non-finite load correction".into()));
             }
-            for i in 0..n {
-                du[i] = a[i] + dl * b[i];
+            for i in 0..self.du.len() {
+                self.du[i] = self.a[i] + dl * self.b[i];
             }
         } else {
-            du.copy_from_slice(&a);
+            self.du.copy_from_slice(&self.a);
         }
-        let phi0 = dot(&du, &r);
-        let e_k = phi0.abs();
+        let phi0 = dot(&self.du, &self.r);
+        Ok(Correction { dl, phi0, reused })
+    }
+}
 
-        // ---- trial evaluation (full step, then line search)
+impl<P: Problem + ?Sized> NewtonSolve<'_, '_, P> {
+    /// The step length along the correction (full step, then line search) and `‖r_free‖`
+    /// there. None where the correction is discarded: a held factorisation's correction that
+    /// cannot be evaluated or does not reduce the residual (it is redone with a fresh
+    /// tangent).
+    fn search(
+        &mut self,
+        iter: usize,
+        correction: &Correction,
+    ) -> Result<Option<(LineSearchResult<Eval>, f64)>, SolveError> {
+        let opts = self.opts;
+        let (n, dl) = (self.r.len(), correction.dl);
+        let (problem, u, du, lambda) = (&mut *self.problem, &self.u, &self.du, self.lambda);
         let mut trial = |s: f64| -> Option<(f64, Eval)> {
-            let ut: Vec<f64> = u.iter().zip(&du).map(|(x, d)| x + s * d).collect();
+            let ut: Vec<f64> = u.iter().zip(du).map(|(x, d)| x + s * d).collect();
             let lt = lambda + s * dl;
             let mut rt = vec![0.0; n];
             let mut qt = vec![0.0; n];
@@ -467,7 +621,7 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
                 return None;
             }
             Some((
-                dot(&du, &rt),
+                dot(du, &rt),
                 Eval {
                     r: rt,
                     q: qt,
@@ -476,87 +630,99 @@ pub(crate) fn newton_core<P: Problem + ?Sized>(
             ))
         };
         let full = trial(1.0);
-        let Some(ls) = line_search(phi0, full, &opts.line_search, &mut trial) else {
-            if reused {
-                refresh = true;
-                continue;
+        let Some(ls) = line_search(correction.phi0, full, &opts.line_search, &mut trial) else {
+            if correction.reused {
+                self.refresh = true;
+                return Ok(None);
             }
-            return Err(fail(
+            return Err(self.fail(
                 iter,
-                lambda,
-                rnorm,
                 "the residual could not be evaluated along the Newton step (problem error or \
                  non-finite values, also after step reduction)"
                     .into(),
             ));
         };
-        let trial_rnorm = free_norm(&ls.payload.r, fixed);
-        if reused {
-            let rate = trial_rnorm / rnorm;
+        let trial_rnorm = free_norm(&ls.payload.r, self.fixed.as_deref());
+        if correction.reused {
+            let rate = trial_rnorm / self.rnorm;
             let max_rate = opts.tangent_reuse.unwrap_or(0.0);
             // A correction with the held tangent that does not reduce the residual is
             // discarded and redone with a fresh tangent; one that reduces it too slowly is
             // kept, and the next correction gets a fresh tangent.
             // (a NaN rate counts as no reduction)
-            refresh = !matches!(
+            self.refresh = !matches!(
                 rate.partial_cmp(&max_rate),
                 Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
             );
             if rate.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
-                continue;
+                return Ok(None);
             }
         } else {
-            refresh = false;
+            self.refresh = false;
         }
-        energy_history.push(e_k);
-        let e_first = *e1.get_or_insert(e_k);
-        line_search_used |= ls.used;
+        Ok(Some((ls, trial_rnorm)))
+    }
+
+    /// Moves the iterate by `s (δu, δλ)` to the line search's trial state, updates the
+    /// secant pairs and the histories, and checks for divergence.
+    fn accept(
+        &mut self,
+        iter: usize,
+        correction: &Correction,
+        ls: LineSearchResult<Eval>,
+        trial_rnorm: f64,
+        tests: &Tests,
+    ) -> Result<(), SolveError> {
+        let opts = self.opts;
+        let (dl, n) = (correction.dl, self.r.len());
+        let e_k = correction.phi0.abs();
+        self.energy_history.push(e_k);
+        let e_first = *self.e1.get_or_insert(e_k);
+        self.line_search_used |= ls.used;
         for i in 0..n {
-            u[i] += ls.s * du[i];
+            self.u[i] += ls.s * self.du[i];
         }
-        lambda += ls.s * dl;
-        let step = ls.s * norm(&du);
-        roundoff_floor = iter > 0
-            && step <= opts.increment_tol * norm(&u).max(1e-300)
-            && (ls.s * dl).abs() <= opts.increment_tol * lambda.abs().max(1e-300);
-        if !secant.is_full() {
+        self.lambda += ls.s * dl;
+        let step = ls.s * norm(&self.du);
+        self.roundoff_floor = iter > 0
+            && step <= opts.increment_tol * norm(&self.u).max(1e-300)
+            && (ls.s * dl).abs() <= opts.increment_tol * self.lambda.abs().max(1e-300);
+        if !self.secant.is_full() {
             // y = K s: the residual change with the load change's share `-q Δλ` taken out
             // (q at the midpoint, as q varies with u under follower loads)
-            let s_taken: Vec<f64> = du.iter().map(|d| ls.s * d).collect();
+            let s_taken: Vec<f64> = self.du.iter().map(|d| ls.s * d).collect();
+            let (r, q) = (&self.r, &self.q);
             let y: Vec<f64> = (0..n)
                 .map(|i| ls.payload.r[i] - r[i] + 0.5 * (q[i] + ls.payload.q[i]) * ls.s * dl)
                 .collect();
+            let tangent = &*self.tangent;
             let mut held_solve = |v: &mut [f64]| tangent.solve(v);
-            secant
-                .update(&mut held_solve, &s_taken, &y)
-                .map_err(|e| fail(iter, lambda, rnorm, crate::error::linalg_text(&e)))?;
+            let updated = self.secant.update(&mut held_solve, &s_taken, &y);
+            if let Err(e) = updated {
+                return Err(self.fail(iter, linalg_text(&e)));
+            }
         }
-        r = ls.payload.r;
-        q = ls.payload.q;
-        energy = ls.payload.energy;
-        rnorm = trial_rnorm;
-        history.push(rnorm);
-        fresh_history.push(!reused);
+        self.r = ls.payload.r;
+        self.q = ls.payload.q;
+        self.energy = ls.payload.energy;
+        self.rnorm = trial_rnorm;
+        self.history.push(trial_rnorm);
+        self.fresh_history.push(!correction.reused);
+        let rnorm = self.rnorm;
         if !rnorm.is_finite() {
-            return Err(fail(iter + 1, lambda, rnorm, "non-finite residual".into()));
+            return Err(self.fail(iter + 1, "non-finite residual".into()));
         }
-        if rnorm > opts.divergence_factor * r0norm.max(force_tol / opts.rtol.max(1e-300)) {
-            return Err(fail(
+        if rnorm > opts.divergence_factor * self.r0norm.max(tests.force_tol / opts.rtol.max(1e-300))
+        {
+            return Err(self.fail(
                 iter + 1,
-                lambda,
-                rnorm,
                 format!(
                     "divergence: the residual grew by more than a factor {:.0e}",
                     opts.divergence_factor
                 ),
             ));
         }
-        energy_ok = e_k <= opts.etol * e_first || force_ok || e_k == 0.0;
+        self.energy_ok = e_k <= opts.etol * e_first || tests.force_ok || e_k == 0.0;
+        Ok(())
     }
-    Err(fail(
-        opts.max_iter,
-        lambda,
-        rnorm,
-        "maximum number of iterations reached without convergence".into(),
-    ))
 }
