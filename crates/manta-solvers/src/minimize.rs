@@ -39,7 +39,12 @@
 //! stable state: Newton at fixed `λ` from a state past a limit point either diverges or lands
 //! on whatever equilibrium is nearest, stable or not.
 
-use manta_linalg::{inertia_low_rank_updated, solve_low_rank_updated, LdltSolver, SymmetricMatrix};
+use std::sync::Arc;
+
+use manta_linalg::{
+    inertia_low_rank_updated, solve_low_rank_updated, LdltSolver, LinalgError, LowRankTerm,
+    SparsityPattern, SymmetricMatrix,
+};
 
 use crate::error::SolveError;
 use crate::lbfgs::Lbfgs;
@@ -247,96 +252,296 @@ pub fn minimize_energy<P: Problem + ?Sized>(
             ),
         ));
     }
-    let pattern = problem.pattern();
-    let mut solver = LdltSolver::new(&pattern)?;
-    solver.set_parallel(false);
-    let mut unshifted = LdltSolver::new(&pattern)?;
-    unshifted.set_parallel(false);
-    let mut k = SymmetricMatrix::zeros(pattern.clone());
-    let diag: Vec<usize> = (0..n)
-        .map(|i| pattern.position(i, i).expect("diagonal in the pattern"))
-        .collect();
-    let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(<[bool]>::to_vec);
-    let is_free = |i: usize| fixed.as_ref().is_none_or(|f| !f[i]);
-    let tol = opts.rtol * problem.force_scale().max(1e-300);
-    let mut r = vec![0.0; n];
-    let mut q = vec![0.0; n];
-    let mut evaluate = |problem: &mut P, x: &[f64], r: &mut [f64]| -> Option<f64> {
-        match problem.residual(x, lambda, r, &mut q) {
+    Minimizer::new(problem, u, lambda, opts)?.run()
+}
+
+/// The potential `Π(·, λ)` at the fixed load factor, with its gradient `r`.
+struct Potential<'a, P: Problem + ?Sized> {
+    problem: &'a mut P,
+    lambda: f64,
+    /// Scratch load vector.
+    q: Vec<f64>,
+}
+
+impl<P: Problem + ?Sized> Potential<'_, P> {
+    /// `Π(x)`, with `r(x)` in `r`; None where the problem has no potential or either is not
+    /// finite.
+    fn at(&mut self, x: &[f64], r: &mut [f64]) -> Option<f64> {
+        match self.problem.residual(x, self.lambda, r, &mut self.q) {
             Ok(Some(e)) if e.is_finite() && r.iter().all(|v| v.is_finite()) => Some(e),
             _ => None,
         }
-    };
-    let Some(mut energy) = evaluate(problem, u, &mut r) else {
-        return Err(failure(
-            0,
-            lambda,
-            f64::NAN,
-            "the problem has no finite potential at the initial guess (energy minimisation needs one)"
-                .into(),
-        ));
-    };
-    let mut mu = 0.0_f64;
-    let mut max_mu: f64 = 0.0;
-    let mut factorizations = 0;
-    let mut negative_curvature_steps = 0;
-    let mut low_rank = Vec::new();
-    let mut trial_r = vec![0.0; n];
-    // `solver` holds the positive definite shifted tangent of an earlier iterate that took a
-    // full step: its steps are descent directions, reused while they keep contracting.
-    let mut held = false;
-    let mut pairs = Lbfgs::new(opts.memory);
-    let mut reused_in_a_row = 0;
-    // Whether the held factorisation is of the unshifted tangent (then its steps are corrected
-    // by the pairs; a shifted one damps them and keeps the plain reuse).
-    let mut held_unshifted = false;
-    for it in 0..opts.max_iter {
-        let rnorm = free_norm(&r, fixed.as_deref());
-        log::trace!(
-            "minimise: iteration {it}, residual {rnorm:.3e}, energy {energy:.9e}, held {held}, \
-             shift {mu:.3e}, factorisations {factorizations}"
-        );
-        if held && rnorm > tol {
-            let delta = pairs.direction(&r, |x| {
-                if low_rank.is_empty() {
-                    solver.solve_in_place(x)
-                } else {
-                    solve_low_rank_updated(&solver, &low_rank, x)
-                }
-            })?;
-            let step = armijo_step(u, &delta, &r, energy, opts, &mut trial_r, &mut |x, rx| {
-                evaluate(problem, x, rx)
-            });
-            held = false;
-            if let Some((s, e)) = step {
-                let contracted = free_norm(&trial_r, fixed.as_deref()) <= opts.reuse_rate * rnorm;
-                // at the round-off floor of the potential only a fresh tangent can end
-                let fell = energy - e > ENERGY_ROUND_OFF * energy.abs().max(1e-300);
-                let taken = advance(u, &delta, s, &mut r, &mut trial_r);
-                energy = e;
-                reused_in_a_row += 1;
-                held = s == 1.0
-                    && if opts.memory > 0 && held_unshifted {
-                        pairs.push(taken.0, taken.1);
-                        fell && reused_in_a_row < opts.max_reuse
-                    } else {
-                        contracted
-                    };
-            }
-            continue;
+    }
+}
+
+/// The iterate `u` with its potential and residual (and the residual of the last trial).
+struct Iterate<'a, P: Problem + ?Sized> {
+    potential: Potential<'a, P>,
+    u: &'a mut [f64],
+    energy: f64,
+    r: Vec<f64>,
+    trial_r: Vec<f64>,
+}
+
+impl<P: Problem + ?Sized> Iterate<'_, P> {
+    /// [`escape`] from the iterate along the most negative curvature of `tangent`.
+    fn escape(&mut self, tangent: &IndefiniteTangent<'_>, first_step: f64) -> bool {
+        let potential = &mut self.potential;
+        escape(
+            tangent,
+            self.u,
+            &mut self.energy,
+            &mut self.r,
+            first_step,
+            &mut |x, rx| potential.at(x, rx),
+        )
+    }
+
+    /// [`armijo_step`] from the iterate along `delta` (the trial residual in `trial_r`).
+    fn armijo(&mut self, delta: &[f64], opts: &MinimizeOptions) -> Option<(f64, f64)> {
+        let potential = &mut self.potential;
+        armijo_step(
+            self.u,
+            delta,
+            &self.r,
+            self.energy,
+            opts,
+            &mut self.trial_r,
+            &mut |x, rx| potential.at(x, rx),
+        )
+    }
+
+    /// [`advance`]s the iterate by `s δ` to the last trial state.
+    fn advance(&mut self, delta: &[f64], s: f64) -> (Vec<f64>, Vec<f64>) {
+        advance(self.u, delta, s, &mut self.r, &mut self.trial_r)
+    }
+}
+
+/// The tangent `K` (with its low-rank terms) and the factorisations of `K + μ D`.
+struct ShiftedTangent {
+    pattern: Arc<SparsityPattern>,
+    k: SymmetricMatrix,
+    low_rank: Vec<LowRankTerm>,
+    /// Positions of the diagonal entries in `k.values`.
+    diag: Vec<usize>,
+    /// The last positive definite (shifted) factorisation.
+    solver: LdltSolver,
+    /// The unshifted tangent's factorisation where it was indefinite.
+    unshifted: LdltSolver,
+}
+
+impl ShiftedTangent {
+    /// `x ← M⁻¹ x` with the factorisation held in `solver` (and the low-rank terms).
+    fn solve(&self, x: &mut [f64]) -> Result<(), LinalgError> {
+        if self.low_rank.is_empty() {
+            self.solver.solve_in_place(x)
+        } else {
+            solve_low_rank_updated(&self.solver, &self.low_rank, x)
         }
-        pairs.clear();
-        reused_in_a_row = 0;
-        k.values.iter_mut().for_each(|v| *v = 0.0);
-        low_rank.clear();
-        problem
-            .tangent(u, lambda, &mut k.values, &mut low_rank)
+    }
+
+    /// Factorises `K + shift D / scale` (`base` = values of `K`) into `solver`; the number
+    /// of its negative pivots, None if the factorisation failed.
+    fn factorize_shifted(&mut self, base: &[f64], metric: &Metric, shift: f64) -> Option<usize> {
+        let diag = &self.diag;
+        for i in 0..diag.len() {
+            self.k.values[diag[i]] = base[diag[i]] + shift * metric.d[i] / metric.scale;
+        }
+        if self.solver.factorize(&self.k.values).is_err() {
+            None
+        } else if self.low_rank.is_empty() {
+            self.solver.inertia().map(|i| i.negative)
+        } else {
+            inertia_low_rank_updated(&self.solver, &self.low_rank)
+                .ok()
+                .map(|i| i.negative)
+        }
+    }
+}
+
+/// The shift metric `D = max(|diag K|, 1e-8 scale)` (fixed DOFs: `scale`), with `scale` the
+/// mean `|diag K|` of the free DOFs.
+struct Metric {
+    d: Vec<f64>,
+    scale: f64,
+}
+
+/// The shifted Newton iteration of [`minimize_energy`].
+struct Minimizer<'a, P: Problem + ?Sized> {
+    iterate: Iterate<'a, P>,
+    tangent: ShiftedTangent,
+    opts: &'a MinimizeOptions,
+    fixed: Option<Vec<bool>>,
+    /// Force tolerance `rtol · force_scale`.
+    tol: f64,
+    /// Shift the next fresh iteration starts its ladder from.
+    mu: f64,
+    max_mu: f64,
+    factorizations: usize,
+    negative_curvature_steps: usize,
+    /// `solver` holds the positive definite shifted tangent of an earlier iterate that took a
+    /// full step: its steps are descent directions, reused while they keep contracting.
+    held: bool,
+    pairs: Lbfgs,
+    reused_in_a_row: usize,
+    /// Whether the held factorisation is of the unshifted tangent (then its steps are
+    /// corrected by the pairs; a shifted one damps them and keeps the plain reuse).
+    held_unshifted: bool,
+}
+
+impl<'a, P: Problem + ?Sized> Minimizer<'a, P> {
+    /// Sets up the solvers and evaluates the potential at the initial guess `u`.
+    fn new(
+        problem: &'a mut P,
+        u: &'a mut [f64],
+        lambda: f64,
+        opts: &'a MinimizeOptions,
+    ) -> Result<Self, SolveError> {
+        let n = u.len();
+        let pattern = problem.pattern();
+        let mut solver = LdltSolver::new(&pattern)?;
+        solver.set_parallel(false);
+        let mut unshifted = LdltSolver::new(&pattern)?;
+        unshifted.set_parallel(false);
+        let k = SymmetricMatrix::zeros(pattern.clone());
+        let diag: Vec<usize> = (0..n)
+            .map(|i| pattern.position(i, i).expect("diagonal in the pattern"))
+            .collect();
+        let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(<[bool]>::to_vec);
+        let tol = opts.rtol * problem.force_scale().max(1e-300);
+        let mut r = vec![0.0; n];
+        let q = vec![0.0; n];
+        let mut potential = Potential { problem, lambda, q };
+        let Some(energy) = potential.at(u, &mut r) else {
+            return Err(failure(
+                0,
+                lambda,
+                f64::NAN,
+                "the problem has no finite potential at the initial guess (energy minimisation needs one)"
+                    .into(),
+            ));
+        };
+        Ok(Self {
+            iterate: Iterate {
+                potential,
+                u,
+                energy,
+                r,
+                trial_r: vec![0.0; n],
+            },
+            tangent: ShiftedTangent {
+                pattern,
+                k,
+                low_rank: Vec::new(),
+                diag,
+                solver,
+                unshifted,
+            },
+            opts,
+            fixed,
+            tol,
+            mu: 0.0,
+            max_mu: 0.0,
+            factorizations: 0,
+            negative_curvature_steps: 0,
+            held: false,
+            pairs: Lbfgs::new(opts.memory),
+            reused_in_a_row: 0,
+            held_unshifted: false,
+        })
+    }
+
+    fn fail(&self, iteration: usize, residual_norm: f64, reason: String) -> SolveError {
+        failure(
+            iteration,
+            self.iterate.potential.lambda,
+            residual_norm,
+            reason,
+        )
+    }
+
+    /// Iterates, with the held factorisation while it serves, else with a fresh shifted
+    /// tangent, until a minimum or the iteration budget.
+    fn run(mut self) -> Result<MinimizeReport, SolveError> {
+        for it in 0..self.opts.max_iter {
+            let rnorm = free_norm(&self.iterate.r, self.fixed.as_deref());
+            log::trace!(
+                "minimise: iteration {it}, residual {rnorm:.3e}, energy {:.9e}, held {}, \
+                 shift {:.3e}, factorisations {}",
+                self.iterate.energy,
+                self.held,
+                self.mu,
+                self.factorizations
+            );
+            if self.held && rnorm > self.tol {
+                self.reused_step(rnorm)?;
+                continue;
+            }
+            if let Some(report) = self.fresh_iteration(it, rnorm)? {
+                return Ok(report);
+            }
+        }
+        let rnorm = free_norm(&self.iterate.r, self.fixed.as_deref());
+        Err(self.fail(
+            self.opts.max_iter,
+            rnorm,
+            format!(
+                "energy minimisation did not converge in {} iterations",
+                self.opts.max_iter
+            ),
+        ))
+    }
+
+    /// A step with the held factorisation (corrected by the L-BFGS pairs), kept held while
+    /// its steps are full ones that contract (or, corrected, lower the potential; at most
+    /// `max_reuse` in a row).
+    fn reused_step(&mut self, rnorm: f64) -> Result<(), SolveError> {
+        let opts = self.opts;
+        let tangent = &self.tangent;
+        let delta = self
+            .pairs
+            .direction(&self.iterate.r, |x| tangent.solve(x))?;
+        let step = self.iterate.armijo(&delta, opts);
+        self.held = false;
+        if let Some((s, e)) = step {
+            let fixed = self.fixed.as_deref();
+            let contracted = free_norm(&self.iterate.trial_r, fixed) <= opts.reuse_rate * rnorm;
+            // at the round-off floor of the potential only a fresh tangent can end
+            let energy = self.iterate.energy;
+            let fell = energy - e > ENERGY_ROUND_OFF * energy.abs().max(1e-300);
+            let taken = self.iterate.advance(&delta, s);
+            self.iterate.energy = e;
+            self.reused_in_a_row += 1;
+            self.held = s == 1.0
+                && if opts.memory > 0 && self.held_unshifted {
+                    self.pairs.push(taken.0, taken.1);
+                    fell && self.reused_in_a_row < opts.max_reuse
+                } else {
+                    contracted
+                };
+        }
+        Ok(())
+    }
+
+    /// Assembles the tangent at the iterate and its shift metric.
+    fn assemble(&mut self, it: usize, rnorm: f64) -> Result<Metric, SolveError> {
+        let t = &mut self.tangent;
+        t.k.values.iter_mut().for_each(|v| *v = 0.0);
+        t.low_rank.clear();
+        let it_state = &mut self.iterate;
+        let lambda = it_state.potential.lambda;
+        it_state
+            .potential
+            .problem
+            .tangent(it_state.u, lambda, &mut t.k.values, &mut t.low_rank)
             .map_err(|e| failure(it, lambda, rnorm, format!("tangent: {e}")))?;
+        let is_free = |i: usize| self.fixed.as_ref().is_none_or(|f| !f[i]);
+        let n = t.diag.len();
         let scale = {
             let (s, c) = (0..n)
                 .filter(|&i| is_free(i))
                 .fold((0.0, 0usize), |(s, c), i| {
-                    (s + k.values[diag[i]].abs(), c + 1)
+                    (s + t.k.values[t.diag[i]].abs(), c + 1)
                 });
             if c > 0 && s > 0.0 {
                 s / c as f64
@@ -349,171 +554,176 @@ pub fn minimize_energy<P: Problem + ?Sized>(
         let d: Vec<f64> = (0..n)
             .map(|i| {
                 if is_free(i) {
-                    k.values[diag[i]].abs().max(1e-8 * scale)
+                    t.k.values[t.diag[i]].abs().max(1e-8 * scale)
                 } else {
                     scale
                 }
             })
             .collect();
-        let mu0 = opts.initial_shift * scale;
-        // The smallest shift with a positive definite factorisation; at an equilibrium only the
-        // unshifted tangent tells whether it is a minimum.
-        let base = k.values.clone();
-        let mut shift = if rnorm <= tol { 0.0 } else { mu };
-        // Negative pivots of the unshifted tangent when it factorised indefinite (then its
-        // factorisation is kept in `unshifted` for the negative-curvature estimate).
+        Ok(Metric { d, scale })
+    }
+
+    /// The smallest shift of the ladder `{start, μ0, 4 μ0, 16 μ0, ...}` (`start` 0 at an
+    /// equilibrium, where only the unshifted tangent tells whether it is a minimum) whose
+    /// factorisation is positive definite. Returns it and the negative pivots of the unshifted
+    /// tangent where it factorised indefinite (its factorisation then kept in `unshifted` for
+    /// the negative-curvature estimate).
+    fn shift_ladder(
+        &mut self,
+        it: usize,
+        rnorm: f64,
+        base: &[f64],
+        metric: &Metric,
+        mu0: f64,
+    ) -> Result<(f64, usize), SolveError> {
+        let mut shift = if rnorm <= self.tol { 0.0 } else { self.mu };
         let mut negative_pivots = 0;
         loop {
-            for i in 0..n {
-                k.values[diag[i]] = base[diag[i]] + shift * d[i] / scale;
-            }
-            factorizations += 1;
-            let negative = if solver.factorize(&k.values).is_err() {
-                None
-            } else if low_rank.is_empty() {
-                solver.inertia().map(|i| i.negative)
-            } else {
-                inertia_low_rank_updated(&solver, &low_rank)
-                    .ok()
-                    .map(|i| i.negative)
-            };
+            self.factorizations += 1;
+            let negative = self.tangent.factorize_shifted(base, metric, shift);
             if negative == Some(0) {
-                break;
+                return Ok((shift, negative_pivots));
             }
             if let Some(count) = negative.filter(|_| shift == 0.0) {
                 negative_pivots = count;
-                std::mem::swap(&mut solver, &mut unshifted);
+                let t = &mut self.tangent;
+                std::mem::swap(&mut t.solver, &mut t.unshifted);
             }
             shift = if shift == 0.0 { mu0 } else { 4.0 * shift };
-            if shift > 1e12 * scale {
-                return Err(failure(
+            if shift > 1e12 * metric.scale {
+                return Err(self.fail(
                     it,
-                    lambda,
                     rnorm,
                     "no diagonal shift made the tangent positive definite".into(),
                 ));
             }
         }
-        max_mu = max_mu.max(shift / scale);
+    }
+}
+
+impl<P: Problem + ?Sized> Minimizer<'_, P> {
+    /// An iteration with a fresh tangent: the shift ladder, then the escape from a saddle,
+    /// the minimum test, or the shifted Newton step with its line search (and a search along
+    /// negative curvature where the tangent is indefinite). Returns the report at a minimum.
+    fn fresh_iteration(
+        &mut self,
+        it: usize,
+        rnorm: f64,
+    ) -> Result<Option<MinimizeReport>, SolveError> {
+        let opts = self.opts;
+        self.pairs.clear();
+        self.reused_in_a_row = 0;
+        let metric = self.assemble(it, rnorm)?;
+        let scale = metric.scale;
+        let mu0 = opts.initial_shift * scale;
+        let base = self.tangent.k.values.clone();
+        let (shift, negative_pivots) = self.shift_ladder(it, rnorm, &base, &metric, mu0)?;
+        self.max_mu = self.max_mu.max(shift / scale);
         let negative_curvature = opts.negative_curvature && negative_pivots > 0;
         let unshifted_k = SymmetricMatrix {
-            pattern: pattern.clone(),
+            pattern: self.tangent.pattern.clone(),
             values: base,
         };
         let tangent = IndefiniteTangent {
             matrix: &unshifted_k,
-            solver: &unshifted,
-            low_rank: &low_rank,
-            metric: &d,
-            fixed: fixed.as_deref(),
+            solver: &self.tangent.unshifted,
+            low_rank: &self.tangent.low_rank,
+            metric: &metric.d,
+            fixed: self.fixed.as_deref(),
             negative_pivots,
         };
-        if rnorm <= tol && shift > 0.0 {
+        if rnorm <= self.tol && shift > 0.0 {
             // An equilibrium with negative pivots: a saddle, left along its unstable mode.
-            if negative_curvature
-                && escape(&tangent, u, &mut energy, &mut r, 0.0, &mut |x, rx| {
-                    evaluate(problem, x, rx)
-                })
-            {
-                negative_curvature_steps += 1;
-                mu = shift;
-                continue;
+            if negative_curvature && self.iterate.escape(&tangent, 0.0) {
+                self.negative_curvature_steps += 1;
+                self.mu = shift;
+                return Ok(None);
             }
-            return Err(failure(
+            return Err(self.fail(
                 it,
-                lambda,
                 rnorm,
                 "converged to an equilibrium that is not a minimum (negative pivots)".into(),
             ));
         }
-        let mut delta: Vec<f64> = r.iter().map(|v| -v).collect();
-        let solved = if low_rank.is_empty() {
-            solver.solve_in_place(&mut delta)
-        } else {
-            solve_low_rank_updated(&solver, &low_rank, &mut delta)
-        };
+        let mut delta: Vec<f64> = self.iterate.r.iter().map(|v| -v).collect();
+        let solved = self.tangent.solve(&mut delta);
         // A minimum: the unshifted tangent is positive definite and either the residual is
         // within the tolerance, or the Newton step is below the round-off of the state (the
         // residual at its floor: a load far smaller than the internal forces, e.g.
-        // self-weight alone, puts that floor above rtol times the force scale). The Newton
-        // step then polishes a minimum reached by the linearly converging reused steps (kept
-        // if it lowers the residual).
+        // self-weight alone, puts that floor above rtol times the force scale).
+        let u = &*self.iterate.u;
         let below_round_off =
             solved.is_ok() && dot(&delta, &delta).sqrt() <= ROUND_OFF_STEP * dot(u, u).sqrt();
-        if shift == 0.0 && (rnorm <= tol || below_round_off) {
-            let mut rnorm = rnorm;
-            if solved.is_ok() {
-                take_if_lower(
-                    u,
-                    &delta,
-                    (&mut energy, &mut rnorm),
-                    fixed.as_deref(),
-                    |x| evaluate(problem, x, &mut trial_r).map(|e| (e, trial_r.clone())),
-                );
-            }
-            return Ok(MinimizeReport {
-                iterations: it,
-                factorizations,
-                energy,
-                residual_norm: rnorm,
-                max_relative_shift: max_mu,
-                negative_curvature_steps,
-            });
+        if shift == 0.0 && (rnorm <= self.tol || below_round_off) {
+            return Ok(Some(self.minimum(it, rnorm, &delta, solved.is_ok())));
         }
         solved?;
-        let step = armijo_step(u, &delta, &r, energy, opts, &mut trial_r, &mut |x, rx| {
-            evaluate(problem, x, rx)
-        });
+        let step = self.iterate.armijo(&delta, opts);
         let accepted = step.is_some();
         let s = match step {
             Some((s, e)) => {
-                let taken = advance(u, &delta, s, &mut r, &mut trial_r);
+                let taken = self.iterate.advance(&delta, s);
                 if shift == 0.0 {
-                    pairs.push(taken.0, taken.1);
+                    self.pairs.push(taken.0, taken.1);
                 }
-                energy = e;
+                self.iterate.energy = e;
                 s
             }
             None => 0.5f64.powi(opts.max_backtracks as i32 + 1),
         };
-        held = accepted && s == 1.0 && opts.reuse_rate > 0.0;
-        held_unshifted = shift == 0.0;
+        self.held = accepted && s == 1.0 && opts.reuse_rate > 0.0;
+        self.held_unshifted = shift == 0.0;
         let step_length = s * dot(&delta, &delta).sqrt();
-        if negative_curvature
-            && escape(
-                &tangent,
-                u,
-                &mut energy,
-                &mut r,
-                step_length,
-                &mut |x, rx| evaluate(problem, x, rx),
-            )
-        {
-            negative_curvature_steps += 1;
-            mu = shift;
-            held = false;
-            continue;
+        if negative_curvature && self.iterate.escape(&tangent, step_length) {
+            self.negative_curvature_steps += 1;
+            self.mu = shift;
+            self.held = false;
+            return Ok(None);
         }
-        mu = if accepted && s == 1.0 {
-            if shift / 4.0 < mu0 {
-                0.0
-            } else {
-                shift / 4.0
-            }
-        } else if accepted {
-            shift
-        } else {
-            4.0 * shift.max(mu0)
-        };
+        self.mu = next_shift(shift, mu0, accepted, s);
+        Ok(None)
     }
-    let rnorm = free_norm(&r, fixed.as_deref());
-    Err(failure(
-        opts.max_iter,
-        lambda,
-        rnorm,
-        format!(
-            "energy minimisation did not converge in {} iterations",
-            opts.max_iter
-        ),
-    ))
+
+    /// The report at a minimum reached at iteration `it`; the Newton step `delta` there
+    /// (if `solved`) polishes a minimum reached by the linearly converging reused steps and
+    /// is kept if it lowers the residual.
+    fn minimum(&mut self, it: usize, rnorm: f64, delta: &[f64], solved: bool) -> MinimizeReport {
+        let mut rnorm = rnorm;
+        let iterate = &mut self.iterate;
+        if solved {
+            let (potential, trial_r) = (&mut iterate.potential, &mut iterate.trial_r);
+            take_if_lower(
+                iterate.u,
+                delta,
+                (&mut iterate.energy, &mut rnorm),
+                self.fixed.as_deref(),
+                |x| potential.at(x, trial_r).map(|e| (e, trial_r.clone())),
+            );
+        }
+        MinimizeReport {
+            iterations: it,
+            factorizations: self.factorizations,
+            energy: iterate.energy,
+            residual_norm: rnorm,
+            max_relative_shift: self.max_mu,
+            negative_curvature_steps: self.negative_curvature_steps,
+        }
+    }
+}
+
+/// The shift the next fresh iteration starts from: after a full step `shift / 4` (0 below
+/// `μ0`: Newton's quadratic convergence returns near a minimum), after a shorter accepted
+/// step `shift`, after a failed search `4 max(shift, μ0)`.
+fn next_shift(shift: f64, mu0: f64, accepted: bool, s: f64) -> f64 {
+    if accepted && s == 1.0 {
+        if shift / 4.0 < mu0 {
+            0.0
+        } else {
+            shift / 4.0
+        }
+    } else if accepted {
+        shift
+    } else {
+        4.0 * shift.max(mu0)
+    }
 }
