@@ -50,7 +50,7 @@ use crate::arc_length::{ArcLengthConstraint, ArcLengthKind};
 use crate::constraint::LoadControl;
 use crate::eigen::full_tangent_eigen;
 use crate::error::{linalg_text, SolveError};
-use crate::newton::newton_core;
+use crate::newton::{newton_core, NewtonOptions, NewtonOutcome};
 use crate::path::{PathOptions, PathResult, State};
 use crate::problem::{dot, norm, Problem, Tangent};
 
@@ -184,138 +184,21 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
     let n_before = lo0.negative.unwrap_or(0);
     let n_after = hi0.negative.unwrap_or(0);
     let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(|f| f.to_vec());
-    let mut lo = lo0.clone();
-    let mut hi = hi0.clone();
-    let mut bisections = 0;
-    let mut located = false;
-    if opts.locate_critical {
-        let du: Vec<f64> = hi0.u.iter().zip(&lo0.u).map(|(a, b)| a - b).collect();
-        let dl = hi0.lambda - lo0.lambda;
-        let du_norm = norm(&du);
-        // "forward" from x_lo: along the path's incoming increment at x_lo (the previous point
-        // of the same branch), else along the chord
-        let incoming: Option<Vec<f64>> = between
-            .0
-            .checked_sub(1)
-            .and_then(|k| Some((res.points.get(k)?, res.points.get(between.0)?)))
-            .filter(|(p, q)| p.branch == q.branch && p.u.len() == lo0.u.len())
-            .map(|(p, _)| lo0.u.iter().zip(&p.u).map(|(a, b)| a - b).collect())
-            .filter(|v: &Vec<f64>| norm(v) > 0.0);
-        let forward = incoming.unwrap_or_else(|| du.clone());
-        let (mut tlo, mut thi) = (0.0f64, 1.0f64);
-        // 1: bisect; halved after each failed solve (retry nearer the stable end)
-        let mut retry_fraction = 1.0f64;
-        let mut last_error = None;
-        let mut newton = opts.newton;
-        newton.compute_inertia = true;
-        // The bracket is located by the inertia at the bisection points themselves.
-        newton.inertia_from_last_factorization = false;
-        while (du_norm > 0.0 || dl != 0.0)
-            && thi - tlo > opts.critical_tolerance
-            && bisections < opts.max_bisections
-        {
-            let t = tlo + 0.5 * retry_fraction * (thi - tlo);
-            // predictor on the chord of the current bracket (lo at tlo, hi at thi)
-            let w = (t - tlo) / (thi - tlo);
-            let up: Vec<f64> =
-                lo.u.iter()
-                    .zip(&hi.u)
-                    .map(|(a, b)| a + w * (b - a))
-                    .collect();
-            let lp = lo.lambda + w * (hi.lambda - lo.lambda);
-            bisections += 1;
-            let cylinder = if du_norm > 0.0 {
-                // cylinder ‖u - u_lo‖ = t ‖Δu‖ around the first bracket point
-                let mut c = ArcLengthConstraint::new(ArcLengthKind::Cylindrical, t * du_norm, 0.0);
-                Some(newton_core(
-                    problem,
-                    tangent,
-                    &lo0.u,
-                    lo0.lambda,
-                    &up,
-                    lp,
-                    Some(&mut c),
-                    &newton,
-                    None,
-                ))
-            } else {
-                None
-            };
-            // Near a multiple bifurcation the cylinder may have no real intersection with the
-            // path; a path that is monotone in the load factor is then bisected in λ.
-            let outcome = if let Some(Ok(o)) = cylinder {
-                Ok(o)
-            } else if dl == 0.0 {
-                match cylinder {
-                    Some(result) => result,
-                    None => break,
-                }
-            } else {
-                let mut c = LoadControl { target: lp };
-                newton_core(
-                    problem,
-                    tangent,
-                    &lo0.u,
-                    lo0.lambda,
-                    &up,
-                    lp,
-                    Some(&mut c),
-                    &newton,
-                    None,
-                )
-            };
-            // The cylinder also cuts the path behind `x_lo` (the part already traced): a
-            // root there has `(u - u_lo)·d <= 0` and is not in the bracket.
-            let outcome = match outcome {
-                Ok(o) if du_norm > 0.0 && dot(&o.u, &forward) - dot(&lo0.u, &forward) <= 0.0 => {
-                    res.total_iterations += o.report.iterations;
-                    Err(SolveError::NotConverged {
-                        step: None,
-                        iteration: o.report.iterations,
-                        lambda: o.lambda,
-                        residual_norm: 0.0,
-                        reason: "the equilibrium found lies behind the bracket start".into(),
-                    })
-                }
-                other => other,
-            };
-            match outcome {
-                Ok(o) => {
-                    let s = State::from_outcome(o);
-                    res.total_iterations += s.iterations;
-                    retry_fraction = 1.0;
-                    match s.negative {
-                        Some(k) if k == n_before => {
-                            lo = s;
-                            tlo = t;
-                        }
-                        Some(_) => {
-                            hi = s;
-                            thi = t;
-                        }
-                        None => break,
-                    }
-                }
-                Err(e) => {
-                    last_error = Some(e);
-                    retry_fraction *= 0.5;
-                    if 0.5 * retry_fraction * (thi - tlo) <= 0.5 * opts.critical_tolerance {
-                        break;
-                    }
-                }
-            }
+    let Bracket {
+        lo,
+        hi,
+        bisections,
+        located,
+    } = if opts.locate_critical {
+        locate(problem, tangent, lo0, hi0, between, opts, res)
+    } else {
+        Bracket {
+            lo: lo0.clone(),
+            hi: hi0.clone(),
+            bisections: 0,
+            located: false,
         }
-        located = thi - tlo <= opts.critical_tolerance;
-        if let (false, Some(e)) = (located, last_error) {
-            res.warnings.push(format!(
-                "critical point between points {} and {}: bisection stopped with the bracket \
-                 at {:.3e} of the step: {e}",
-                between.0,
-                between.1,
-                thi - tlo
-            ));
-        }
-    }
+    };
     let fx = fixed.as_deref();
     let e_lo = eigen_at(problem, tangent, &lo, opts, fx, &mut res.warnings);
     let e_hi = eigen_at(problem, tangent, &hi, opts, fx, &mut res.warnings);
@@ -342,32 +225,8 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
     });
     let (eig, near) = if use_hi { (e_hi, &hi) } else { (e_lo, &lo) };
     let m = n_after.abs_diff(n_before).max(1);
-    let qn = norm(&near.q);
-    let (eigenvalues, null_vectors, rho) = match eig {
-        Some(e) => {
-            let k = m.min(e.values.len());
-            let vals = e.values[..k].to_vec();
-            let vecs = e.vectors[..k].to_vec();
-            let mut s2 = 0.0;
-            let mut ok = qn > 0.0 && qn.is_finite();
-            for v in &vecs {
-                let vn = norm(v);
-                if vn > 0.0 && v.len() == near.q.len() {
-                    s2 += (dot(v, &near.q) / vn).powi(2);
-                } else {
-                    ok = false;
-                }
-            }
-            let rho = if ok { Some(s2.sqrt() / qn) } else { None };
-            (vals, vecs, rho)
-        }
-        None => (Vec::new(), Vec::new(), None),
-    };
-    let kind = match rho {
-        Some(r) if r.is_finite() && r >= opts.limit_point_threshold => CriticalKind::LimitPoint,
-        Some(r) if r.is_finite() => CriticalKind::Bifurcation,
-        _ => CriticalKind::Unknown,
-    };
+    let (nearest_pairs, rho) = null_space(eig, m, &near.q);
+    let kind = kind_of(rho, opts.limit_point_threshold);
     let eigen_crossing = matches!((mu_lo, mu_hi), (Some(a), Some(b)) if a * b < 0.0);
     let lambda_estimate = if kind == CriticalKind::LimitPoint {
         limit_point_load(
@@ -388,14 +247,275 @@ pub(crate) fn analyze_critical<P: Problem + ?Sized>(
         negative_before: n_before,
         negative_after: n_after,
         null_vector_load_projection: rho,
-        eigenvalues,
-        null_vectors,
+        eigenvalues: nearest_pairs.values,
+        null_vectors: nearest_pairs.vectors,
         bracket_lambda: (lo.lambda, hi.lambda),
         located,
         bisections,
         detected_by,
         nearest_u: near.u.clone(),
         nearest_lambda: near.lambda,
+    }
+}
+
+/// A limit point where the load projection `ρ` of the null vectors reaches `threshold`,
+/// else a bifurcation; unknown without a finite `ρ`.
+fn kind_of(rho: Option<f64>, threshold: f64) -> CriticalKind {
+    match rho {
+        Some(r) if r.is_finite() && r >= threshold => CriticalKind::LimitPoint,
+        Some(r) if r.is_finite() => CriticalKind::Bifurcation,
+        _ => CriticalKind::Unknown,
+    }
+}
+
+/// The `m` eigenpairs nearest zero of `eig` (at the bracket end nearest singularity) and the
+/// load projection `ρ = √(Σ_j (φ_j·q)² / ‖φ_j‖²) / ‖q‖` of their vectors (None if `q` or a
+/// vector is zero or not finite).
+fn null_space(eig: Option<EigenAt>, m: usize, q: &[f64]) -> (EigenAt, Option<f64>) {
+    let qn = norm(q);
+    match eig {
+        Some(e) => {
+            let k = m.min(e.values.len());
+            let vals = e.values[..k].to_vec();
+            let vecs = e.vectors[..k].to_vec();
+            let mut s2 = 0.0;
+            let mut ok = qn > 0.0 && qn.is_finite();
+            for v in &vecs {
+                let vn = norm(v);
+                if vn > 0.0 && v.len() == q.len() {
+                    s2 += (dot(v, q) / vn).powi(2);
+                } else {
+                    ok = false;
+                }
+            }
+            let rho = if ok { Some(s2.sqrt() / qn) } else { None };
+            let pairs = EigenAt {
+                values: vals,
+                vectors: vecs,
+            };
+            (pairs, rho)
+        }
+        None => {
+            let none = EigenAt {
+                values: Vec::new(),
+                vectors: Vec::new(),
+            };
+            (none, None)
+        }
+    }
+}
+
+/// The bracket of a critical point: equilibria with the old (`lo`) and the new negative
+/// count (`hi`), and how the bisection went.
+struct Bracket {
+    lo: State,
+    hi: State,
+    /// Number of bisection solves done.
+    bisections: usize,
+    /// Whether the bracket is narrower than `critical_tolerance`.
+    located: bool,
+}
+
+/// Bisection of the step between `lo0` and `hi0` on the negative count (see the module docs,
+/// location); a bisection that stops short of the tolerance after a failed solve is a
+/// warning.
+fn locate<P: Problem + ?Sized>(
+    problem: &mut P,
+    tangent: &mut Tangent,
+    lo0: &State,
+    hi0: &State,
+    between: (usize, usize),
+    opts: &PathOptions,
+    res: &mut PathResult,
+) -> Bracket {
+    let n_before = lo0.negative.unwrap_or(0);
+    let mut lo = lo0.clone();
+    let mut hi = hi0.clone();
+    let mut bisections = 0;
+    let mut solver = BisectionSolver::new(problem, tangent, lo0, hi0, between, opts, res);
+    let (du_norm, dl) = (solver.du_norm, solver.dl);
+    let (mut tlo, mut thi) = (0.0f64, 1.0f64);
+    // 1: bisect; halved after each failed solve (retry nearer the stable end)
+    let mut retry_fraction = 1.0f64;
+    let mut last_error = None;
+    while (du_norm > 0.0 || dl != 0.0)
+        && thi - tlo > opts.critical_tolerance
+        && bisections < opts.max_bisections
+    {
+        let t = tlo + 0.5 * retry_fraction * (thi - tlo);
+        // predictor on the chord of the current bracket (lo at tlo, hi at thi)
+        let w = (t - tlo) / (thi - tlo);
+        let up: Vec<f64> =
+            lo.u.iter()
+                .zip(&hi.u)
+                .map(|(a, b)| a + w * (b - a))
+                .collect();
+        let lp = lo.lambda + w * (hi.lambda - lo.lambda);
+        bisections += 1;
+        let Some(outcome) = solver.solve_at(t, &up, lp) else {
+            break;
+        };
+        match outcome {
+            Ok(o) => {
+                let s = State::from_outcome(o);
+                solver.res.total_iterations += s.iterations;
+                retry_fraction = 1.0;
+                match s.negative {
+                    Some(k) if k == n_before => {
+                        lo = s;
+                        tlo = t;
+                    }
+                    Some(_) => {
+                        hi = s;
+                        thi = t;
+                    }
+                    None => break,
+                }
+            }
+            Err(e) => {
+                last_error = Some(e);
+                retry_fraction *= 0.5;
+                if 0.5 * retry_fraction * (thi - tlo) <= 0.5 * opts.critical_tolerance {
+                    break;
+                }
+            }
+        }
+    }
+    let located = thi - tlo <= opts.critical_tolerance;
+    if let (false, Some(e)) = (located, last_error) {
+        solver.res.warnings.push(format!(
+            "critical point between points {} and {}: bisection stopped with the bracket at \
+             {:.3e} of the step: {e}",
+            between.0,
+            between.1,
+            thi - tlo
+        ));
+    }
+    Bracket {
+        lo,
+        hi,
+        bisections,
+        located,
+    }
+}
+
+/// The equilibria at bracket parameters `θ` of a bisection from `x_lo`.
+struct BisectionSolver<'a, P: Problem + ?Sized> {
+    problem: &'a mut P,
+    tangent: &'a mut Tangent,
+    lo0: &'a State,
+    res: &'a mut PathResult,
+    /// `opts.newton` with the inertia computed at the bisection points themselves.
+    newton: NewtonOptions,
+    /// `‖u_hi - u_lo‖` and `λ_hi - λ_lo` of the step.
+    du_norm: f64,
+    dl: f64,
+    /// "Forward" from `x_lo`: the path's incoming increment there, else the chord.
+    forward: Vec<f64>,
+}
+
+impl<'a, P: Problem + ?Sized> BisectionSolver<'a, P> {
+    fn new(
+        problem: &'a mut P,
+        tangent: &'a mut Tangent,
+        lo0: &'a State,
+        hi0: &State,
+        between: (usize, usize),
+        opts: &PathOptions,
+        res: &'a mut PathResult,
+    ) -> Self {
+        let du: Vec<f64> = hi0.u.iter().zip(&lo0.u).map(|(a, b)| a - b).collect();
+        let dl = hi0.lambda - lo0.lambda;
+        let du_norm = norm(&du);
+        // "forward" from x_lo: along the path's incoming increment at x_lo (the previous point
+        // of the same branch), else along the chord
+        let incoming: Option<Vec<f64>> = between
+            .0
+            .checked_sub(1)
+            .and_then(|k| Some((res.points.get(k)?, res.points.get(between.0)?)))
+            .filter(|(p, q)| p.branch == q.branch && p.u.len() == lo0.u.len())
+            .map(|(p, _)| lo0.u.iter().zip(&p.u).map(|(a, b)| a - b).collect())
+            .filter(|v: &Vec<f64>| norm(v) > 0.0);
+        let forward = incoming.unwrap_or_else(|| du.clone());
+        let mut newton = opts.newton;
+        newton.compute_inertia = true;
+        // The bracket is located by the inertia at the bisection points themselves.
+        newton.inertia_from_last_factorization = false;
+        Self {
+            problem,
+            tangent,
+            lo0,
+            res,
+            newton,
+            du_norm,
+            dl,
+            forward,
+        }
+    }
+
+    /// The equilibrium at `θ = t` from the predictor `(up, lp)`: on the cylinder
+    /// `‖u - u_lo‖ = t ‖Δu‖`, else (no intersection, or `Δu = 0`) at the load `lp`; a root
+    /// behind `x_lo` is a failed solve. None if there is nothing to solve.
+    fn solve_at(
+        &mut self,
+        t: f64,
+        up: &[f64],
+        lp: f64,
+    ) -> Option<Result<NewtonOutcome, SolveError>> {
+        let (lo0, du_norm, newton) = (self.lo0, self.du_norm, &self.newton);
+        let cylinder = if du_norm > 0.0 {
+            // cylinder ‖u - u_lo‖ = t ‖Δu‖ around the first bracket point
+            let mut c = ArcLengthConstraint::new(ArcLengthKind::Cylindrical, t * du_norm, 0.0);
+            Some(newton_core(
+                self.problem,
+                self.tangent,
+                &lo0.u,
+                lo0.lambda,
+                up,
+                lp,
+                Some(&mut c),
+                newton,
+                None,
+            ))
+        } else {
+            None
+        };
+        // Near a multiple bifurcation the cylinder may have no real intersection with the
+        // path; a path that is monotone in the load factor is then bisected in λ.
+        let outcome = if let Some(Ok(o)) = cylinder {
+            Ok(o)
+        } else if self.dl == 0.0 {
+            cylinder?
+        } else {
+            let mut c = LoadControl { target: lp };
+            newton_core(
+                self.problem,
+                self.tangent,
+                &lo0.u,
+                lo0.lambda,
+                up,
+                lp,
+                Some(&mut c),
+                newton,
+                None,
+            )
+        };
+        // The cylinder also cuts the path behind `x_lo` (the part already traced): a
+        // root there has `(u - u_lo)·d <= 0` and is not in the bracket.
+        let forward = &self.forward;
+        Some(match outcome {
+            Ok(o) if du_norm > 0.0 && dot(&o.u, forward) - dot(&lo0.u, forward) <= 0.0 => {
+                self.res.total_iterations += o.report.iterations;
+                Err(SolveError::NotConverged {
+                    step: None,
+                    iteration: o.report.iterations,
+                    lambda: o.lambda,
+                    residual_norm: 0.0,
+                    reason: "the equilibrium found lies behind the bracket start".into(),
+                })
+            }
+            other => other,
+        })
     }
 }
 
