@@ -22,8 +22,11 @@ use manta_model::{
     Cavity, CavityControl, EdgeCondition, Load, Material, ModelError, ShellModel, ShellSpec,
 };
 
-use crate::deck::{DLoadKind, Deck, Element, ElementKind};
-use crate::history::{conditions, dload_kind, Conditions};
+use crate::deck::{DLoadKind, Deck, Element, ElementKind, Step};
+use crate::history::{dload_kind, Conditions};
+use crate::step_loads::{
+    mass_density, now_and_prev, one_amplitude, push_nodal_forces, ramped, Amplitudes,
+};
 use crate::InpError;
 
 /// Edges whose two triangles meet at more than this angle (degrees) are folds (rigid kinks of
@@ -302,274 +305,345 @@ fn separate_coincident(nodes: &mut [[f64; 3]]) -> usize {
     moved
 }
 
+/// A shell step being built: what its parts read (the deck, the step, the mesh, the sections,
+/// the conditions) and what they gather on the way.
+struct ShellStep<'a> {
+    deck: &'a Deck,
+    s: &'a Step,
+    sm: ShellMesh,
+    /// Thickness (mm) per triangle.
+    thickness: Vec<f64>,
+    /// Density (tonne/mm^3) per triangle.
+    densities: Vec<f64>,
+    /// Conditions in force at the end of this step and of the previous one.
+    now: Conditions,
+    prev: Conditions,
+    warnings: Vec<String>,
+    /// Boundary and load entries on nodes outside the model (S6 mid-side nodes).
+    skipped: usize,
+    amplitudes: Amplitudes,
+}
+
+/// The supports of a shell step: prescribed translations, and the edge conditions the fixed
+/// rotations and symmetry planes make.
+struct Supports {
+    /// `(model node, component, value)` of DOFs 1-3.
+    constraints: Vec<(usize, usize, f64)>,
+    /// Model DOFs `3 n + c` whose prescribed value is non-zero.
+    prescribed_dofs: Vec<usize>,
+    edges: BoundaryEdgeRule,
+}
+
+/// Fixed rotations (DOFs 4-6) and symmetry plane (axis) of every model node, which decide the
+/// condition of a boundary edge.
+#[derive(Clone)]
+struct BoundaryEdgeRule {
+    rot_fixed: Vec<[bool; 3]>,
+    symmetry: Vec<Option<usize>>,
+}
+
+impl BoundaryEdgeRule {
+    /// Condition of the edge from node `a` at `pa` to node `b` at `pb`: the mirror condition
+    /// when both lie on one symmetry plane, clamped when both fix the rotation about the edge
+    /// direction, none otherwise.
+    fn condition(&self, pa: [f64; 3], pb: [f64; 3], a: usize, b: usize) -> Option<EdgeCondition> {
+        let (rot_fixed, symmetry) = (&self.rot_fixed, &self.symmetry);
+        if let (Some(x), Some(y)) = (symmetry[a], symmetry[b]) {
+            if x == y {
+                let mut normal = [0.0; 3];
+                normal[x] = 1.0;
+                return Some(EdgeCondition::Symmetry { normal });
+            }
+        }
+        let d = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
+        let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let free: f64 = (0..3)
+            .filter(|&c| !(rot_fixed[a][c] && rot_fixed[b][c]))
+            .map(|c| d[c] * d[c])
+            .sum();
+        (l2 > 0.0 && free <= 1e-10 * l2).then_some(EdgeCondition::Clamped)
+    }
+}
+
+/// Follower pressures (`*DLOAD P` with NLGEOM) gathered over the loaded triangles.
+#[derive(Default)]
+struct FollowerPressures {
+    /// `(scaled, magnitude bits)` -> triangles, one cavity each.
+    groups: BTreeMap<(bool, u64), Vec<[usize; 3]>>,
+    /// Number of loaded triangles at each edge (an edge with one is on the surface's boundary).
+    loaded_edges: HashMap<[usize; 2], usize>,
+}
+
+impl ShellStep<'_> {
+    /// The supports of the conditions in force: DOFs 1-3 are prescribed translations, fixed
+    /// DOFs 4-6 and symmetry planes go to the edge rule (a non-zero rotation is an error).
+    fn supports(&mut self) -> Result<Supports, InpError> {
+        let sm = &self.sm;
+        let nn = sm.node_ids.len();
+        let mut constraints = Vec::new();
+        let mut prescribed_dofs = Vec::new();
+        let mut rot_fixed = vec![[false; 3]; nn];
+        for (&(id, d), f) in &self.now.fixed {
+            let Some(&k) = sm.index_of.get(&id) else {
+                self.skipped += 1;
+                continue;
+            };
+            if d <= 3 {
+                constraints.push((k, d - 1, f.value));
+                if f.value != 0.0 {
+                    prescribed_dofs.push(3 * k + d - 1);
+                    self.amplitudes.insert(f.amplitude.clone());
+                }
+            } else {
+                if f.value != 0.0 {
+                    return Err(InpError::at(&f.at, "BOUNDARY", format!(
+                        "non-zero rotation {} on DOF {d} of node {id} cannot be mapped: manta's shell triangle is rotation-free (rotations follow from the displacements)",
+                        f.value
+                    )));
+                }
+                rot_fixed[k][d - 4] = true;
+            }
+        }
+        let mut symmetry: Vec<Option<usize>> = vec![None; nn];
+        for (&id, &axis) in &self.now.symmetry {
+            if let Some(&k) = sm.index_of.get(&id) {
+                symmetry[k] = Some(axis);
+            }
+        }
+        Ok(Supports {
+            constraints,
+            prescribed_dofs,
+            edges: BoundaryEdgeRule {
+                rot_fixed,
+                symmetry,
+            },
+        })
+    }
+
+    /// Warns of the fixed rotations that no boundary edge condition uses: the rotation-free
+    /// shell cannot hold them.
+    fn warn_unmapped_rotations(&mut self, rule: &BoundaryEdgeRule) -> Result<(), InpError> {
+        let sm = &self.sm;
+        let nn = sm.node_ids.len();
+        let topology = Topology::new(&sm.mesh).map_err(|e| mesh_error(self.deck, sm, e))?;
+        let mut mapped = vec![false; nn];
+        for e in topology.boundary_edges() {
+            let [a, b] = topology.edges[e];
+            if rule
+                .condition(sm.mesh.nodes[a], sm.mesh.nodes[b], a, b)
+                .is_some()
+            {
+                mapped[a] = true;
+                mapped[b] = true;
+            }
+        }
+        let unmapped: Vec<i64> = (0..nn)
+            .filter(|&k| rule.rot_fixed[k].iter().any(|&f| f) && !mapped[k])
+            .map(|k| sm.node_ids[k])
+            .collect();
+        if !unmapped.is_empty() {
+            self.warnings.push(format!(
+                "step {}: fixed rotations (DOF 4-6) of {} node(s) (e.g. node {}) cannot be mapped onto the rotation-free shell: they are not on a boundary edge whose tangent rotation they fix, and are ignored",
+                self.s.name,
+                unmapped.len(),
+                unmapped[0]
+            ));
+        }
+        Ok(())
+    }
+
+    /// The model's spec before the loads: sections, mass density, the prescribed translations,
+    /// the folds, and the edge rule found by node position.
+    fn spec(
+        &mut self,
+        materials: Vec<Material>,
+        constraints: Vec<(usize, usize, f64)>,
+        rule: BoundaryEdgeRule,
+    ) -> ShellSpec {
+        let sm = &self.sm;
+        let positions: HashMap<[u64; 3], usize> = sm
+            .mesh
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| (key(p), k))
+            .collect();
+        let mut spec = ShellSpec::new(sm.mesh.clone(), self.thickness[0], materials[0]);
+        spec.thickness = self.thickness.clone();
+        spec.material = materials;
+        spec.density = mass_density(&self.densities, "", &mut self.warnings);
+        spec.constraints = constraints;
+        // A kink of a 6-DOF shell mesh is rigid; the rotation-free element needs it as a fold.
+        spec.detect_folds(FOLD_FEATURE_ANGLE_DEG);
+        spec.edge_rules.push(Box::new(move |pa, pb| {
+            let a = *positions.get(&key(pa))?;
+            let b = *positions.get(&key(pb))?;
+            rule.condition(pa, pb, a, b)
+        }));
+        spec
+    }
+
+    /// `*DLOAD`s on the triangles of their elements: gravity and (without NLGEOM) pressure as
+    /// area loads, follower pressures (NLGEOM) as cavities.
+    fn distributed_loads(&mut self, spec: &mut ShellSpec) -> Result<(), InpError> {
+        let mut tris_of: HashMap<i64, Vec<usize>> = HashMap::new();
+        for (t, &e) in self.sm.triangle_elements.iter().enumerate() {
+            tris_of.entry(e).or_default().push(t);
+        }
+        let dl = ramped(&self.prev.dloads, &self.now.dloads, &mut self.amplitudes);
+        let mut follower = FollowerPressures::default();
+        for (key, &(p, n)) in &dl {
+            let (eid, kind) = (key.0, dload_kind(key));
+            let at = self
+                .now
+                .dloads
+                .get(key)
+                .or(self.prev.dloads.get(key))
+                .map(|v| v.at.clone());
+            let tris = tris_of.get(&eid).ok_or_else(|| match &at {
+                Some(at) => InpError::at(
+                    at,
+                    "DLOAD",
+                    format!("element {eid} is not a shell element of the model"),
+                ),
+                None => InpError::Model(format!("element {eid} is not a shell element")),
+            })?;
+            if let DLoadKind::Pressure { face: Some(f) } = kind {
+                return Err(InpError::at(
+                    at.as_ref().expect("load location"),
+                    "DLOAD",
+                    format!("face load P{f} applies to solid elements; shells take P"),
+                ));
+            }
+            for &t in tris {
+                self.triangle_loads(t, &kind, (p, n), spec, &mut follower);
+            }
+        }
+        self.check_follower_boundary(&follower.loaded_edges)?;
+        for ((scaled, bits), triangles) in follower.groups {
+            spec.cavities.push(Cavity {
+                name: format!("pressure {}", f64::from_bits(bits)),
+                triangles,
+                control: CavityControl::Pressure {
+                    reference_pressure: f64::from_bits(bits),
+                    scaled,
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// Loads of a `*DLOAD` of `kind` on triangle `t`, magnitude `p` at the end of the previous
+    /// step (dead) and `n` at the end of this one (the change scaled): area loads into `spec`,
+    /// follower pressures into `follower`.
+    fn triangle_loads(
+        &self,
+        t: usize,
+        kind: &DLoadKind,
+        (p, n): (f64, f64),
+        spec: &mut ShellSpec,
+        follower: &mut FollowerPressures,
+    ) {
+        let tri = self.sm.mesh.triangles[t];
+        for (value, scaled) in [(p, false), (n - p, true)] {
+            if value == 0.0 {
+                continue;
+            }
+            match *kind {
+                DLoadKind::Gravity { direction } => spec.loads.push(Load::AreaLoad {
+                    traction: direction.map(|c| c * value * self.densities[t] * self.thickness[t]),
+                    elements: Some(vec![t]),
+                    scaled,
+                }),
+                DLoadKind::Pressure { .. } if !self.s.nlgeom => {
+                    // positive P pushes against the element normal (node order)
+                    let nrm = self.sm.mesh.triangle_normal(t);
+                    spec.loads.push(Load::AreaLoad {
+                        traction: nrm.map(|c| -value * c),
+                        elements: Some(vec![t]),
+                        scaled,
+                    });
+                }
+                DLoadKind::Pressure { .. } => {
+                    follower
+                        .groups
+                        .entry((scaled, value.to_bits()))
+                        .or_default()
+                        .push([tri[0], tri[2], tri[1]]);
+                }
+            }
+        }
+        if matches!(kind, DLoadKind::Pressure { .. }) && self.s.nlgeom {
+            for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+                *follower
+                    .loaded_edges
+                    .entry([a.min(b), a.max(b)])
+                    .or_default() += 1;
+            }
+        }
+    }
+
+    /// Refuses a follower pressure whose loaded surface has a free node on its boundary.
+    fn check_follower_boundary(
+        &self,
+        loaded_edges: &HashMap<[usize; 2], usize>,
+    ) -> Result<(), InpError> {
+        // The follower pressure is the gradient of the cone volume p V: exact at nodes inside
+        // the loaded surface and irrelevant at fixed ones, wrong at free nodes on its boundary.
+        let (now, sm) = (&self.now, &self.sm);
+        let fixed_all = |k: usize| (1..=3).all(|d| now.fixed.contains_key(&(sm.node_ids[k], d)));
+        if let Some((edge, _)) = loaded_edges
+            .iter()
+            .find(|(e, &c)| c == 1 && !(fixed_all(e[0]) && fixed_all(e[1])))
+        {
+            return Err(InpError::Model(format!(
+                "step {}: follower pressure (*DLOAD P with NLGEOM) on a surface whose boundary has free nodes (node {} or {}) is not supported; fix the boundary of the loaded surface or run without NLGEOM",
+                self.s.name, sm.node_ids[edge[0]], sm.node_ids[edge[1]]
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Builds the model of step `step` (0-based).
 pub fn build_shell_step(deck: &Deck, step: usize) -> Result<ShellBuild, InpError> {
     let mut sm = shell_mesh(deck)?;
     separate_coincident(&mut sm.mesh.nodes);
     let (thickness, materials, densities) = sections(deck, &sm)?;
-    let now = conditions(deck, Some(step))?;
-    let prev = if step == 0 {
-        Conditions::default()
-    } else {
-        conditions(deck, Some(step - 1))?
+    let (now, prev) = now_and_prev(deck, step)?;
+    let mut b = ShellStep {
+        deck,
+        s: &deck.steps[step],
+        sm,
+        thickness,
+        densities,
+        now,
+        prev,
+        warnings: Vec::new(),
+        skipped: 0,
+        amplitudes: Amplitudes::new(),
     };
-    let s = &deck.steps[step];
-    let mut warnings = Vec::new();
-    let nn = sm.node_ids.len();
-    let mut skipped = 0usize;
-
-    // translations and rotation masks
-    let mut constraints = Vec::new();
-    let mut prescribed_dofs = Vec::new();
-    let mut rot_fixed = vec![[false; 3]; nn];
-    let mut amplitudes: BTreeSet<Option<String>> = BTreeSet::new();
-    for (&(id, d), f) in &now.fixed {
-        let Some(&k) = sm.index_of.get(&id) else {
-            skipped += 1;
-            continue;
-        };
-        if d <= 3 {
-            constraints.push((k, d - 1, f.value));
-            if f.value != 0.0 {
-                prescribed_dofs.push(3 * k + d - 1);
-                amplitudes.insert(f.amplitude.clone());
-            }
-        } else {
-            if f.value != 0.0 {
-                return Err(InpError::at(&f.at, "BOUNDARY", format!(
-                    "non-zero rotation {} on DOF {d} of node {id} cannot be mapped: manta's shell triangle is rotation-free (rotations follow from the displacements)",
-                    f.value
-                )));
-            }
-            rot_fixed[k][d - 4] = true;
-        }
-    }
-    let mut symmetry: Vec<Option<usize>> = vec![None; nn];
-    for (&id, &axis) in &now.symmetry {
-        if let Some(&k) = sm.index_of.get(&id) {
-            symmetry[k] = Some(axis);
-        }
-    }
-    let positions: HashMap<[u64; 3], usize> = sm
-        .mesh
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(k, &p)| (key(p), k))
-        .collect();
-    let rule = {
-        let rot_fixed = rot_fixed.clone();
-        let symmetry = symmetry.clone();
-        move |pa: [f64; 3], pb: [f64; 3], a: usize, b: usize| -> Option<EdgeCondition> {
-            if let (Some(x), Some(y)) = (symmetry[a], symmetry[b]) {
-                if x == y {
-                    let mut normal = [0.0; 3];
-                    normal[x] = 1.0;
-                    return Some(EdgeCondition::Symmetry { normal });
-                }
-            }
-            let d = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
-            let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let free: f64 = (0..3)
-                .filter(|&c| !(rot_fixed[a][c] && rot_fixed[b][c]))
-                .map(|c| d[c] * d[c])
-                .sum();
-            (l2 > 0.0 && free <= 1e-10 * l2).then_some(EdgeCondition::Clamped)
-        }
-    };
-    // which fixed rotations the edge conditions use (the rest cannot be mapped)
-    let topology = Topology::new(&sm.mesh).map_err(|e| mesh_error(deck, &sm, e))?;
-    let mut mapped = vec![false; nn];
-    for e in topology.boundary_edges() {
-        let [a, b] = topology.edges[e];
-        if rule(sm.mesh.nodes[a], sm.mesh.nodes[b], a, b).is_some() {
-            mapped[a] = true;
-            mapped[b] = true;
-        }
-    }
-    let unmapped: Vec<i64> = (0..nn)
-        .filter(|&k| rot_fixed[k].iter().any(|&f| f) && !mapped[k])
-        .map(|k| sm.node_ids[k])
-        .collect();
-    if !unmapped.is_empty() {
-        warnings.push(format!(
-            "step {}: fixed rotations (DOF 4-6) of {} node(s) (e.g. node {}) cannot be mapped onto the rotation-free shell: they are not on a boundary edge whose tangent rotation they fix, and are ignored",
-            s.name,
-            unmapped.len(),
-            unmapped[0]
+    let supports = b.supports()?;
+    b.warn_unmapped_rotations(&supports.edges)?;
+    let mut spec = b.spec(materials, supports.constraints, supports.edges);
+    let cl = ramped(&b.prev.cloads, &b.now.cloads, &mut b.amplitudes);
+    push_nodal_forces(&cl, &b.sm.index_of, &mut spec.loads, &mut b.skipped);
+    b.distributed_loads(&mut spec)?;
+    if b.skipped > 0 {
+        b.warnings.push(format!(
+            "step {}: {} boundary/load entries on nodes outside the shell model (e.g. S6 mid-side nodes) ignored",
+            b.s.name, b.skipped
         ));
     }
-
-    let mut spec = ShellSpec::new(sm.mesh.clone(), thickness[0], materials[0]);
-    spec.thickness = thickness.clone();
-    spec.material = materials;
-    let mut distinct: Vec<f64> = densities.clone();
-    distinct.sort_by(f64::total_cmp);
-    distinct.dedup();
-    if distinct.len() > 1 {
-        warnings.push(format!(
-            "materials have {} different densities; the mass uses the largest, {:e} tonne/mm^3",
-            distinct.len(),
-            distinct[distinct.len() - 1]
-        ));
-    }
-    spec.density = distinct.last().copied().unwrap_or(0.0);
-    spec.constraints = constraints;
-    // A kink of a 6-DOF shell mesh is rigid; the rotation-free element needs it as a fold.
-    spec.detect_folds(FOLD_FEATURE_ANGLE_DEG);
-    spec.edge_rules.push(Box::new(move |pa, pb| {
-        let a = *positions.get(&key(pa))?;
-        let b = *positions.get(&key(pb))?;
-        rule(pa, pb, a, b)
-    }));
-
-    // concentrated loads: dead previous value + scaled change
-    let mut cl: BTreeMap<(i64, usize), (f64, f64)> = BTreeMap::new();
-    for (k, v) in &prev.cloads {
-        cl.entry(*k).or_default().0 = v.magnitude;
-    }
-    for (k, v) in &now.cloads {
-        cl.entry(*k).or_default().1 = v.magnitude;
-        if prev.cloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
-            amplitudes.insert(v.amplitude.clone());
-        }
-    }
-    for (&(id, d), &(p, n)) in &cl {
-        let Some(&k) = sm.index_of.get(&id) else {
-            skipped += 1;
-            continue;
-        };
-        let mut force = [0.0; 3];
-        for (value, scaled) in [(p, false), (n - p, true)] {
-            if value != 0.0 {
-                force[d - 1] = value;
-                spec.loads.push(Load::NodalForce {
-                    node: k,
-                    force,
-                    scaled,
-                });
-            }
-        }
-    }
-
-    // distributed loads per triangle
-    let mut tris_of: HashMap<i64, Vec<usize>> = HashMap::new();
-    for (t, &e) in sm.triangle_elements.iter().enumerate() {
-        tris_of.entry(e).or_default().push(t);
-    }
-    let mut dl: BTreeMap<_, (f64, f64)> = BTreeMap::new();
-    for (k, v) in &prev.dloads {
-        dl.entry(*k).or_default().0 = v.magnitude;
-    }
-    for (k, v) in &now.dloads {
-        dl.entry(*k).or_default().1 = v.magnitude;
-        if prev.dloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
-            amplitudes.insert(v.amplitude.clone());
-        }
-    }
-    // (scaled, magnitude bits) -> triangles, for follower pressures
-    let mut pressure_groups: BTreeMap<(bool, u64), Vec<[usize; 3]>> = BTreeMap::new();
-    let mut loaded_edges: HashMap<[usize; 2], usize> = HashMap::new();
-    for (key, &(p, n)) in &dl {
-        let (eid, kind) = (key.0, dload_kind(key));
-        let at = now
-            .dloads
-            .get(key)
-            .or(prev.dloads.get(key))
-            .map(|v| v.at.clone());
-        let tris = tris_of.get(&eid).ok_or_else(|| match &at {
-            Some(at) => InpError::at(
-                at,
-                "DLOAD",
-                format!("element {eid} is not a shell element of the model"),
-            ),
-            None => InpError::Model(format!("element {eid} is not a shell element")),
-        })?;
-        if let DLoadKind::Pressure { face: Some(f) } = kind {
-            return Err(InpError::at(
-                at.as_ref().expect("load location"),
-                "DLOAD",
-                format!("face load P{f} applies to solid elements; shells take P"),
-            ));
-        }
-        for &t in tris {
-            let tri = sm.mesh.triangles[t];
-            for (value, scaled) in [(p, false), (n - p, true)] {
-                if value == 0.0 {
-                    continue;
-                }
-                match kind {
-                    DLoadKind::Gravity { direction } => spec.loads.push(Load::AreaLoad {
-                        traction: direction.map(|c| c * value * densities[t] * thickness[t]),
-                        elements: Some(vec![t]),
-                        scaled,
-                    }),
-                    DLoadKind::Pressure { .. } if !s.nlgeom => {
-                        // positive P pushes against the element normal (node order)
-                        let nrm = sm.mesh.triangle_normal(t);
-                        spec.loads.push(Load::AreaLoad {
-                            traction: nrm.map(|c| -value * c),
-                            elements: Some(vec![t]),
-                            scaled,
-                        });
-                    }
-                    DLoadKind::Pressure { .. } => {
-                        pressure_groups
-                            .entry((scaled, value.to_bits()))
-                            .or_default()
-                            .push([tri[0], tri[2], tri[1]]);
-                    }
-                }
-            }
-            if matches!(kind, DLoadKind::Pressure { .. }) && s.nlgeom {
-                for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
-                    *loaded_edges.entry([a.min(b), a.max(b)]).or_default() += 1;
-                }
-            }
-        }
-    }
-    // The follower pressure is the gradient of the cone volume p V: exact at nodes inside the
-    // loaded surface and irrelevant at fixed ones, wrong at free nodes on its boundary.
-    let fixed_all = |k: usize| (1..=3).all(|d| now.fixed.contains_key(&(sm.node_ids[k], d)));
-    if let Some((edge, _)) = loaded_edges
-        .iter()
-        .find(|(e, &c)| c == 1 && !(fixed_all(e[0]) && fixed_all(e[1])))
-    {
-        return Err(InpError::Model(format!(
-            "step {}: follower pressure (*DLOAD P with NLGEOM) on a surface whose boundary has free nodes (node {} or {}) is not supported; fix the boundary of the loaded surface or run without NLGEOM",
-            s.name, sm.node_ids[edge[0]], sm.node_ids[edge[1]]
-        )));
-    }
-    for ((scaled, bits), triangles) in pressure_groups {
-        spec.cavities.push(Cavity {
-            name: format!("pressure {}", f64::from_bits(bits)),
-            triangles,
-            control: CavityControl::Pressure {
-                reference_pressure: f64::from_bits(bits),
-                scaled,
-            },
-        });
-    }
-    if skipped > 0 {
-        warnings.push(format!(
-            "step {}: {skipped} boundary/load entries on nodes outside the shell model (e.g. S6 mid-side nodes) ignored",
-            s.name
-        ));
-    }
-    if amplitudes.len() > 1 {
-        return Err(InpError::at(&s.at, "STEP", format!(
-            "the loads and displacements changed in this step follow different amplitudes ({:?}); manta drives one load factor per step",
-            amplitudes.iter().map(|a| a.clone().unwrap_or_else(|| "RAMP".into())).collect::<Vec<_>>()
-        )));
-    }
-    let model = ShellModel::new(spec).map_err(|e| model_error(deck, &sm, &s.name, e))?;
+    let amplitude = one_amplitude(b.s, std::mem::take(&mut b.amplitudes))?;
+    let model = ShellModel::new(spec).map_err(|e| model_error(deck, &b.sm, &b.s.name, e))?;
     Ok(ShellBuild {
         model,
-        node_ids: sm.node_ids,
-        index_of: sm.index_of,
-        triangle_elements: sm.triangle_elements,
-        amplitude: amplitudes.into_iter().next().flatten(),
-        prescribed_dofs,
-        warnings,
+        node_ids: b.sm.node_ids,
+        index_of: b.sm.index_of,
+        triangle_elements: b.sm.triangle_elements,
+        amplitude,
+        prescribed_dofs: supports.prescribed_dofs,
+        warnings: b.warnings,
     })
 }

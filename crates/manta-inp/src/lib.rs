@@ -22,6 +22,7 @@ pub mod history;
 pub mod lexer;
 pub mod parse;
 pub mod run;
+mod step_loads;
 pub mod writer;
 
 pub use deck::Deck;
