@@ -23,8 +23,11 @@ use manta_model::solid::tet10::{
 use manta_model::solid::{mass::element_volume_weights, FacePressure, SolidModel, SolidSpec};
 use manta_model::{CavityControl, Load, Material, ModelError};
 
-use crate::deck::{DLoadKind, Deck, ElementKind, Target};
-use crate::history::{conditions, dload_kind, Conditions};
+use crate::deck::{DLoadKind, Deck, ElementKind, Step, Target};
+use crate::history::{dload_kind, Conditions, DLoadKey};
+use crate::step_loads::{
+    mass_density, now_and_prev, one_amplitude, push_nodal_forces, ramped, Amplitudes,
+};
 use crate::InpError;
 
 /// The solid model of a step with the id maps back to the deck.
@@ -313,10 +316,9 @@ fn rotation_boundaries(
         .filter(|b| b.symmetry.is_none() && b.last >= 4)
 }
 
-/// Builds the model of step `step` (0-based).
-pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError> {
-    let sm = solid_mesh(deck)?;
-    let (materials, densities) = sections(deck, &sm)?;
+/// Refuses explicit rotational DOFs (4-6) on solid nodes in the `*BOUNDARY`s in force up to
+/// `step`: C3D10 nodes have none.
+fn refuse_rotations(deck: &Deck, step: usize, sm: &SolidMesh) -> Result<(), InpError> {
     for b in rotation_boundaries(deck, step) {
         let ids = deck.nodes_of(&b.target).unwrap_or_default();
         if let Some(id) = ids.iter().find(|id| sm.index_of.contains_key(id)) {
@@ -330,107 +332,124 @@ pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError
             )));
         }
     }
-    let now = conditions(deck, Some(step))?;
-    let prev = if step == 0 {
-        Conditions::default()
-    } else {
-        conditions(deck, Some(step - 1))?
-    };
-    let s = &deck.steps[step];
-    let mut warnings = Vec::new();
-    let mut skipped = 0usize;
-    let mut amplitudes: BTreeSet<Option<String>> = BTreeSet::new();
+    Ok(())
+}
 
-    let mut spec = SolidSpec::new(sm.nodes.clone(), sm.tets.clone(), materials[0]);
-    spec.material = materials;
-    let mut distinct = densities.clone();
-    distinct.sort_by(f64::total_cmp);
-    distinct.dedup();
-    if distinct.len() > 1 {
-        warnings.push(format!(
-            "materials have {} different densities; the mass uses the largest, {:e} tonne/mm^3 (gravity uses each element's own)",
-            distinct.len(),
-            distinct[distinct.len() - 1]
-        ));
-    }
-    spec.density = distinct.last().copied().unwrap_or(0.0);
+/// A solid step being built: what its parts read (the step, the mesh, the densities, the
+/// conditions) and what they gather on the way.
+struct SolidStep<'a> {
+    s: &'a Step,
+    sm: SolidMesh,
+    /// Density (tonne/mm^3) per tetrahedron.
+    densities: Vec<f64>,
+    /// Conditions in force at the end of this step and of the previous one.
+    now: Conditions,
+    prev: Conditions,
+    warnings: Vec<String>,
+    /// Boundary and load entries on nodes outside the model.
+    skipped: usize,
+    amplitudes: Amplitudes,
+}
 
-    for (&(id, d), f) in &now.fixed {
-        if d > 3 {
-            // implied by XSYMM/YSYMM/ZSYMM (explicit rotations were refused above)
-            continue;
-        }
-        let Some(&k) = sm.index_of.get(&id) else {
-            skipped += 1;
-            continue;
-        };
-        spec.constraints.push((k, d - 1, f.value));
-        if f.value != 0.0 {
-            amplitudes.insert(f.amplitude.clone());
-        }
-    }
+/// The `*DLOAD`s of a solid step gathered over the elements.
+struct DistributedLoads {
+    /// Consistent nodal force per model node: `[dead, scaled]`.
+    nodal: Vec<[[f64; 3]; 2]>,
+    /// `(scaled, magnitude bits)` -> `(tetrahedron, local face)`, for follower pressures.
+    pressure_groups: BTreeMap<(bool, u64), Vec<(usize, usize)>>,
+}
 
-    // concentrated loads: dead previous value + scaled change
-    let mut cl: BTreeMap<(i64, usize), (f64, f64)> = BTreeMap::new();
-    for (k, v) in &prev.cloads {
-        cl.entry(*k).or_default().0 = v.magnitude;
-    }
-    for (k, v) in &now.cloads {
-        cl.entry(*k).or_default().1 = v.magnitude;
-        if prev.cloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
-            amplitudes.insert(v.amplitude.clone());
-        }
-        if v.magnitude != 0.0 && k.1 > 3 {
-            return Err(InpError::at(&v.at, "CLOAD", format!(
-                "moment on DOF {} of node {}: C3D10 nodes have no rotational DOFs (apply a couple of forces)",
-                k.1, k.0
-            )));
-        }
-    }
-    for (&(id, d), &(p, n)) in &cl {
-        let Some(&k) = sm.index_of.get(&id) else {
-            skipped += 1;
-            continue;
-        };
-        let mut force = [0.0; 3];
-        for (value, scaled) in [(p, false), (n - p, true)] {
-            if value != 0.0 {
-                force[d - 1] = value;
-                spec.loads.push(Load::NodalForce {
-                    node: k,
-                    force,
-                    scaled,
-                });
+impl SolidStep<'_> {
+    /// Prescribed displacements (DOFs 1-3) of the conditions in force.
+    fn constraints(&mut self, spec: &mut SolidSpec) {
+        for (&(id, d), f) in &self.now.fixed {
+            if d > 3 {
+                // implied by XSYMM/YSYMM/ZSYMM (explicit rotations were refused above)
+                continue;
+            }
+            let Some(&k) = self.sm.index_of.get(&id) else {
+                self.skipped += 1;
+                continue;
+            };
+            spec.constraints.push((k, d - 1, f.value));
+            if f.value != 0.0 {
+                self.amplitudes.insert(f.amplitude.clone());
             }
         }
     }
 
-    // distributed loads
-    let tet_of: HashMap<i64, usize> = sm
-        .tet_elements
-        .iter()
-        .enumerate()
-        .map(|(t, &e)| (e, t))
-        .collect();
-    let mut dl: BTreeMap<_, (f64, f64)> = BTreeMap::new();
-    for (k, v) in &prev.dloads {
-        dl.entry(*k).or_default().0 = v.magnitude;
-    }
-    for (k, v) in &now.dloads {
-        dl.entry(*k).or_default().1 = v.magnitude;
-        if prev.dloads.get(k).map(|p| p.magnitude) != Some(v.magnitude) {
-            amplitudes.insert(v.amplitude.clone());
+    /// Refuses a non-zero `*CLOAD` moment: C3D10 nodes have no rotational DOFs.
+    fn refuse_moments(&self) -> Result<(), InpError> {
+        for (k, v) in &self.now.cloads {
+            if v.magnitude != 0.0 && k.1 > 3 {
+                return Err(InpError::at(&v.at, "CLOAD", format!(
+                    "moment on DOF {} of node {}: C3D10 nodes have no rotational DOFs (apply a couple of forces)",
+                    k.1, k.0
+                )));
+            }
         }
+        Ok(())
     }
-    let mut nodal = vec![[[0.0; 3]; 2]; sm.nodes.len()];
-    // (scaled, magnitude bits) -> faces, for follower pressures
-    let mut pressure_groups: BTreeMap<(bool, u64), Vec<(usize, usize)>> = BTreeMap::new();
-    for (key, &(p, n)) in &dl {
+
+    /// `*DLOAD`s: without NLGEOM pressures, and gravity always, as consistent nodal forces;
+    /// with NLGEOM pressures as follower pressures on face sets.
+    fn distributed_loads(&mut self, spec: &mut SolidSpec) -> Result<(), InpError> {
+        let tet_of: HashMap<i64, usize> = self
+            .sm
+            .tet_elements
+            .iter()
+            .enumerate()
+            .map(|(t, &e)| (e, t))
+            .collect();
+        let dl = ramped(&self.prev.dloads, &self.now.dloads, &mut self.amplitudes);
+        let mut gathered = DistributedLoads {
+            nodal: vec![[[0.0; 3]; 2]; self.sm.nodes.len()],
+            pressure_groups: BTreeMap::new(),
+        };
+        for (key, &(p, n)) in &dl {
+            self.element_loads(key, (p, n), &tet_of, &mut gathered)?;
+        }
+        for (k, f) in gathered.nodal.iter().enumerate() {
+            for (part, scaled) in [(0, false), (1, true)] {
+                if f[part] != [0.0; 3] {
+                    spec.loads.push(Load::NodalForce {
+                        node: k,
+                        force: f[part],
+                        scaled,
+                    });
+                }
+            }
+        }
+        for ((scaled, bits), faces) in gathered.pressure_groups {
+            spec.pressures.push(FacePressure {
+                name: format!("pressure {}", f64::from_bits(bits)),
+                faces,
+                control: CavityControl::Pressure {
+                    reference_pressure: f64::from_bits(bits),
+                    scaled,
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds the `*DLOAD` entry `key` to `gathered`, magnitude `p` at the end of the previous
+    /// step (dead) and `n` at the end of this one (the change scaled); `tet_of` is the model
+    /// tetrahedron of each deck element.
+    fn element_loads(
+        &self,
+        key: &DLoadKey,
+        (p, n): (f64, f64),
+        tet_of: &HashMap<i64, usize>,
+        gathered: &mut DistributedLoads,
+    ) -> Result<(), InpError> {
+        let sm = &self.sm;
         let (eid, kind) = (key.0, dload_kind(key));
-        let at = now
+        let at = self
+            .now
             .dloads
             .get(key)
-            .or(prev.dloads.get(key))
+            .or(self.prev.dloads.get(key))
             .map(|v| v.at.clone())
             .expect("a load entry has a location");
         let &t = tet_of.get(&eid).ok_or_else(|| {
@@ -441,6 +460,7 @@ pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError
             )
         })?;
         let tet = sm.tets[t];
+        let nodal = &mut gathered.nodal;
         for (value, scaled) in [(p, false), (n - p, true)] {
             if value == 0.0 {
                 continue;
@@ -453,7 +473,8 @@ pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError
                         format!("element {eid} is a solid: name the face, P1..P4 (faces S1..S4)"),
                     ))
                 }
-                DLoadKind::Pressure { face: Some(f) } if s.nlgeom => pressure_groups
+                DLoadKind::Pressure { face: Some(f) } if self.s.nlgeom => gathered
+                    .pressure_groups
                     .entry((scaled, value.to_bits()))
                     .or_default()
                     .push((t, f - 1)),
@@ -472,65 +493,77 @@ pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError
                     for a in 0..10 {
                         for i in 0..3 {
                             nodal[tet[a]][scaled as usize][i] +=
-                                densities[t] * w[a] * value * direction[i];
+                                self.densities[t] * w[a] * value * direction[i];
                         }
                     }
                 }
             }
         }
+        Ok(())
     }
-    for (k, f) in nodal.iter().enumerate() {
-        for (part, scaled) in [(0, false), (1, true)] {
-            if f[part] != [0.0; 3] {
-                spec.loads.push(Load::NodalForce {
-                    node: k,
-                    force: f[part],
-                    scaled,
-                });
+
+    /// Refuses a follower pressure whose face set has a free node on its open boundary.
+    fn check_follower_rims(&self, model: &SolidModel) -> Result<(), InpError> {
+        // The follower pressure is the gradient of the enclosed volume p V: exact inside the
+        // loaded surface and at fixed nodes, wrong at free nodes on its open boundary.
+        let fixed_all = |k: usize| (0..3).all(|c| model.fixed[3 * k + c]);
+        for (c, rim) in model.open_rims.iter().enumerate() {
+            if let Some(&k) = rim.iter().find(|&&k| !fixed_all(k)) {
+                return Err(InpError::Model(format!(
+                    "step {}: follower pressure ({}, *DLOAD Pn with NLGEOM) on a face set whose boundary has free nodes (node {}) is not supported; fix the boundary of the loaded surface, close it, or run without NLGEOM",
+                    self.s.name, model.pressures[c].name, self.sm.node_ids[k]
+                )));
             }
         }
+        Ok(())
     }
-    for ((scaled, bits), faces) in pressure_groups {
-        spec.pressures.push(FacePressure {
-            name: format!("pressure {}", f64::from_bits(bits)),
-            faces,
-            control: CavityControl::Pressure {
-                reference_pressure: f64::from_bits(bits),
-                scaled,
-            },
-        });
-    }
-    if skipped > 0 {
-        warnings.push(format!(
-            "step {}: {skipped} boundary/load entries on nodes outside the solid model ignored",
-            s.name
+}
+
+/// Builds the model of step `step` (0-based).
+pub fn build_solid_step(deck: &Deck, step: usize) -> Result<SolidBuild, InpError> {
+    let sm = solid_mesh(deck)?;
+    let (materials, densities) = sections(deck, &sm)?;
+    refuse_rotations(deck, step, &sm)?;
+    let (now, prev) = now_and_prev(deck, step)?;
+    let mut b = SolidStep {
+        s: &deck.steps[step],
+        sm,
+        densities,
+        now,
+        prev,
+        warnings: Vec::new(),
+        skipped: 0,
+        amplitudes: Amplitudes::new(),
+    };
+
+    let mut spec = SolidSpec::new(b.sm.nodes.clone(), b.sm.tets.clone(), materials[0]);
+    spec.material = materials;
+    spec.density = mass_density(
+        &b.densities,
+        " (gravity uses each element's own)",
+        &mut b.warnings,
+    );
+    b.constraints(&mut spec);
+    let cl = ramped(&b.prev.cloads, &b.now.cloads, &mut b.amplitudes);
+    b.refuse_moments()?;
+    push_nodal_forces(&cl, &b.sm.index_of, &mut spec.loads, &mut b.skipped);
+    b.distributed_loads(&mut spec)?;
+    if b.skipped > 0 {
+        b.warnings.push(format!(
+            "step {}: {} boundary/load entries on nodes outside the solid model ignored",
+            b.s.name, b.skipped
         ));
     }
-    if amplitudes.len() > 1 {
-        return Err(InpError::at(&s.at, "STEP", format!(
-            "the loads and displacements changed in this step follow different amplitudes ({:?}); manta drives one load factor per step",
-            amplitudes.iter().map(|a| a.clone().unwrap_or_else(|| "RAMP".into())).collect::<Vec<_>>()
-        )));
-    }
-    let model = SolidModel::new(spec).map_err(|e| model_error(deck, &sm, &s.name, e))?;
-    // The follower pressure is the gradient of the enclosed volume p V: exact inside the
-    // loaded surface and at fixed nodes, wrong at free nodes on its open boundary.
-    let fixed_all = |k: usize| (0..3).all(|c| model.fixed[3 * k + c]);
-    for (c, rim) in model.open_rims.iter().enumerate() {
-        if let Some(&k) = rim.iter().find(|&&k| !fixed_all(k)) {
-            return Err(InpError::Model(format!(
-                "step {}: follower pressure ({}, *DLOAD Pn with NLGEOM) on a face set whose boundary has free nodes (node {}) is not supported; fix the boundary of the loaded surface, close it, or run without NLGEOM",
-                s.name, model.pressures[c].name, sm.node_ids[k]
-            )));
-        }
-    }
+    let amplitude = one_amplitude(b.s, std::mem::take(&mut b.amplitudes))?;
+    let model = SolidModel::new(spec).map_err(|e| model_error(deck, &b.sm, &b.s.name, e))?;
+    b.check_follower_rims(&model)?;
     Ok(SolidBuild {
         model,
-        node_ids: sm.node_ids,
-        index_of: sm.index_of,
-        tet_elements: sm.tet_elements,
-        amplitude: amplitudes.into_iter().next().flatten(),
-        warnings,
+        node_ids: b.sm.node_ids,
+        index_of: b.sm.index_of,
+        tet_elements: b.sm.tet_elements,
+        amplitude,
+        warnings: b.warnings,
     })
 }
 
