@@ -23,14 +23,14 @@ use manta_dynamics::{natural_frequencies, DynamicProblem, Mass, ModeOptions};
 use manta_model::solid::{boundary_faces, tet10::FACES, SolidModel};
 use manta_model::ShellModel;
 use manta_solvers::{
-    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, Problem, ProblemError,
-    StepDecision, Termination,
+    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, PathResult, Problem,
+    ProblemError, StepDecision, Termination,
 };
 use serde::Serialize;
 
 use crate::build_shell::build_shell_step;
 use crate::build_solid::build_solid_step;
-use crate::deck::{Deck, NodeOutput, Procedure, StaticKind};
+use crate::deck::{Deck, NodeOutput, Procedure, StaticKind, Step};
 use crate::dynamic::dynamic_step;
 use crate::InpError;
 
@@ -404,6 +404,61 @@ fn check_outputs(deck: &Deck) -> Result<(), InpError> {
     }
     Ok(())
 }
+/// What a step hands to the next.
+#[derive(Default)]
+struct RunState {
+    /// Full displacement reached (`None`: the reference state).
+    u: Option<Vec<f64>>,
+    /// Velocity at the end of a *DYNAMIC step (a static step ends at rest).
+    v: Option<Vec<f64>>,
+    /// Total time at the end of the steps run (s).
+    total_time: f64,
+}
+
+/// The converged increments of a static or dynamic step and how it ended.
+struct StepOutcome {
+    /// Converged `(time, lambda, u)` of the step.
+    points: Vec<(f64, f64, Vec<f64>)>,
+    /// Inertia force `M a` of every point (`*DYNAMIC`; empty in a static step).
+    inertia: Vec<Vec<f64>>,
+    message: Option<String>,
+    completed: bool,
+    energy_balance_error: Option<f64>,
+    integration: Option<String>,
+}
+
+impl StepOutcome {
+    /// The outcome of a static step: no inertia, no energy audit.
+    fn without_inertia(
+        points: Vec<(f64, f64, Vec<f64>)>,
+        message: Option<String>,
+        completed: bool,
+    ) -> Self {
+        StepOutcome {
+            points,
+            inertia: Vec::new(),
+            message,
+            completed,
+            energy_balance_error: None,
+            integration: None,
+        }
+    }
+
+    /// The report of step `name` run by `procedure`.
+    fn into_report(self, name: String, procedure: String) -> StepReport {
+        StepReport {
+            name,
+            procedure,
+            completed: self.completed,
+            increments: self.points.len(),
+            final_time: self.points.last().map_or(0.0, |p| p.0),
+            message: self.message,
+            frequencies_hz: None,
+            energy_balance_error: self.energy_balance_error,
+            integration: self.integration,
+        }
+    }
+}
 
 /// Runs every step of a shell or C3D10 solid deck.
 pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
@@ -421,347 +476,454 @@ pub fn run_deck(deck: &Deck) -> Result<RunResult, InpError> {
         warnings: deck.warnings.clone(),
         wall_s: 0.0,
     };
-    let mut u_state: Option<Vec<f64>> = None;
-    // velocity at the end of a *DYNAMIC step (a static step ends at rest)
-    let mut v_state: Option<Vec<f64>> = None;
-    let mut total_time = 0.0;
-    for (k, step) in deck.steps.iter().enumerate() {
-        let procedure = step.procedure.clone().expect("parser requires a procedure");
-        let name = procedure_name(&procedure).to_string();
-        if let Procedure::Frequency { count, shift } = procedure {
-            let mut build = build_step(deck, k)?;
-            result.warnings.append(&mut build.warnings);
-            if result.nodes.is_empty() {
-                result.nodes = std::mem::take(&mut build.nodes);
-                result.triangles = std::mem::take(&mut build.triangles);
-            }
-            let (frequencies, fewer) =
-                frequency_step(deck, k, &mut build, u_state.as_deref(), count, shift)?;
-            if let Some(w) = &fewer {
-                result.warnings.push(w.clone());
-            }
-            result.steps.push(StepReport {
-                name: step.name.clone(),
-                procedure: name,
-                completed: true,
-                increments: 1,
-                final_time: 0.0,
-                message: fewer,
-                frequencies_hz: Some(frequencies),
-                energy_balance_error: None,
-                integration: None,
-            });
-            // a perturbation step: the next step starts from the same base state
-            continue;
-        }
-        let mut build = build_step(deck, k)?;
-        result.warnings.append(&mut build.warnings);
-        if result.nodes.is_empty() {
-            result.nodes = std::mem::take(&mut build.nodes);
-            result.triangles = std::mem::take(&mut build.triangles);
-        }
-        let n = build.model.num_dofs();
-        let u0 = u_state.clone().unwrap_or_else(|| vec![0.0; n]);
-        if let Some(d) = (0..n).find(|&d| build.model.is_fixed()[d] && u0[d].abs() > 1e-12) {
-            return Err(InpError::at(&step.at, "STEP", format!(
-                "DOF {} of node {} is prescribed in this step but already displaced by {:.6e} mm at its start; manta prescribes u = lambda * ubar from zero in every step (hold it free or prescribe it in one step)",
-                d % 3 + 1,
-                build.node_ids[d / 3],
-                u0[d]
-            )));
-        }
-        // converged (time, lambda, u) of the step
-        let mut points: Vec<(f64, f64, Vec<f64>)> = Vec::new();
-        let mut message = None;
-        let mut completed = true;
-        let mut energy_balance_error = None;
-        let mut integration = None;
-        let mut inertia: Vec<Vec<f64>> = Vec::new();
-        if let Procedure::Dynamic { .. } = procedure {
-            let o = dynamic_step(
-                deck,
-                k,
-                &mut build,
-                &u0,
-                v_state.as_deref(),
-                total_time,
-                &mut result.warnings,
-            )?;
-            points = o.points;
-            inertia = o.inertia;
-            message = o.message;
-            completed = o.completed;
-            energy_balance_error = Some(o.energy_balance_error);
-            integration = Some(o.summary);
-            v_state = Some(o.velocity);
-        } else {
-            v_state = None;
-            let Procedure::Static { kind, period } = procedure else {
-                unreachable!()
-            };
-            if step.step_amplitude == Some(true) {
-                return Err(InpError::at(
-                    &step.at,
-                    "STEP",
-                    "AMPLITUDE=STEP in a *STATIC step is not supported (static loads are ramped or follow an *AMPLITUDE)",
-                ));
-            }
-            let amplitude = build.amplitude.clone();
-            let riks = matches!(kind, StaticKind::Riks { .. });
-            if riks && amplitude.is_some() {
-                return Err(InpError::at(
-                    &step.at,
-                    "STEP",
-                    "a Riks step takes no AMPLITUDE",
-                ));
-            }
-            if !step.nlgeom {
-                if riks {
-                    return Err(InpError::at(
-                        &step.at,
-                        "STEP",
-                        "RIKS needs NLGEOM (a linear analysis has no load path to follow)",
-                    ));
-                }
-                let err = |e: manta_solvers::SolveError| {
-                    InpError::Model(in_deck_terms(
-                        &format!("step {}: linear solve failed: {e}", step.name),
-                        &build.node_ids,
-                        &build.element_ids,
-                    ))
-                };
-                let ua = linear_response(&mut *build.model, 0.0).map_err(err)?;
-                let ub = linear_response(&mut *build.model, 1.0).map_err(err)?;
-                let dt = match kind {
-                    StaticKind::Direct { dt } => dt,
-                    StaticKind::Automatic { dt0, .. } => dt0,
-                    StaticKind::Riks { .. } => unreachable!(),
-                };
-                let mut t = 0.0;
-                // INC bounds the increments (and the memory they take) as in NLGEOM steps
-                while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
-                    t = (t + dt).min(period);
-                    let l = load_factor(deck, &amplitude, t, period, total_time);
-                    let u: Vec<f64> = ua.iter().zip(&ub).map(|(a, b)| a + l * (b - a)).collect();
-                    points.push((t, l, u));
-                }
-                if t < period * (1.0 - 1e-12) {
-                    message = Some(format!(
-                        "INC={} increments used at time {t} of {period}: the time increment {dt} needs more",
-                        step.max_increments
-                    ));
-                    completed = false;
-                }
-            } else {
-                let mut popts = PathOptions {
-                    max_steps: step.max_increments,
-                    locate_critical: false,
-                    probe_limit_points: false,
-                    // a deck's displacement-controlled increments may snap to the next
-                    // equilibrium, as in ABAQUS/CalculiX (Riks traces the path instead)
-                    check_jumps: false,
-                    ..PathOptions::default()
-                };
-                popts.newton.max_iter = 25;
-                let (node_ids, element_ids) = (build.node_ids.clone(), build.element_ids.clone());
-                let stop = |r: &manta_solvers::PathResult,
-                            lambda_goal: f64,
-                            got: f64|
-                 -> Option<String> {
-                    match &r.termination {
-                    Termination::NotConverged { step: s, lambda, residual_norm, reason } => Some(format!(
-                        "increment {s} did not converge at load factor {lambda:.6} (residual {residual_norm:.3e} N): {}; last converged load factor {got:.6}",
-                        in_deck_terms(reason, &node_ids, &element_ids)
-                    )),
-                    Termination::MaxSteps if got < lambda_goal - 1e-9 => Some(format!(
-                        "INC={} increments used before the end of the step (load factor {got:.6})",
-                        step.max_increments
-                    )),
-                    Termination::CriticalPoint { .. } => Some(format!("stopped at a critical point at load factor {got:.6}")),
-                    _ => None,
-                }
-                };
-                match kind {
-                    StaticKind::Riks {
-                        initial,
-                        period: arc_period,
-                        min,
-                        max,
-                        max_lpf,
-                    } => {
-                        let u_lin = linear_response(&mut *build.model, 1.0)
-                            .map_err(|e| InpError::Model(format!("step {}: {e}", step.name)))?;
-                        let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
-                        let control = PathControl::ArcLength {
-                            initial_step: initial / arc_period * scale,
-                            min_step: min / arc_period * scale,
-                            max_step: max / arc_period * scale,
-                            kind: ArcLengthKind::Cylindrical,
-                        };
-                        let goal = max_lpf.unwrap_or(f64::INFINITY);
-                        popts.lambda_max = goal;
-                        let mut seen = Vec::new();
-                        let r =
-                            trace_path(&mut *build.model, &u0, 0.0, control, &popts, &mut |p| {
-                                seen.push((p.lambda, p.lambda, p.u.clone()));
-                                StepDecision::Continue
-                            });
-                        points = seen.into_iter().skip(1).collect();
-                        let got = points.last().map_or(0.0, |p| p.1);
-                        message = stop(&r, goal, got).filter(|_| {
-                            max_lpf.is_some() || !matches!(r.termination, Termination::MaxSteps)
-                        });
-                        if max_lpf.is_none() && matches!(r.termination, Termination::MaxSteps) {
-                            message = None;
-                        }
-                        completed = message.is_none();
-                    }
-                    StaticKind::Direct { .. } | StaticKind::Automatic { .. }
-                        if amplitude.is_none() =>
-                    {
-                        let (step_l, adaptive) = match kind {
-                            StaticKind::Direct { dt } => (dt / period, false),
-                            StaticKind::Automatic { dt0, .. } => (dt0 / period, true),
-                            StaticKind::Riks { .. } => unreachable!(),
-                        };
-                        popts.adaptive = adaptive;
-                        popts.lambda_max = 1.0;
-                        let mut seen = Vec::new();
-                        let r = trace_path(
-                            &mut *build.model,
-                            &u0,
-                            0.0,
-                            PathControl::Load { step: step_l },
-                            &popts,
-                            &mut |p| {
-                                seen.push((p.lambda * period, p.lambda, p.u.clone()));
-                                StepDecision::Continue
-                            },
-                        );
-                        points = seen.into_iter().skip(1).collect();
-                        let got = points.last().map_or(0.0, |p| p.1);
-                        message = stop(&r, 1.0, got);
-                        completed = message.is_none() && got >= 1.0 - 1e-9;
-                    }
-                    StaticKind::Direct { dt } | StaticKind::Automatic { dt0: dt, .. } => {
-                        // tabular amplitude: one load-control increment per time increment
-                        popts.adaptive = true;
-                        let mut t = 0.0;
-                        let mut u = u0.clone();
-                        let mut l = load_factor(deck, &amplitude, 0.0, period, total_time);
-                        if l != 0.0 {
-                            return Err(InpError::at(&step.at, "STEP", format!("the step's amplitude starts at {l}, not 0; manta needs the changing loads to start from their previous values")));
-                        }
-                        while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
-                            let t1 = (t + dt).min(period);
-                            let l1 = load_factor(deck, &amplitude, t1, period, total_time);
-                            let dl = l1 - l;
-                            if dl != 0.0 {
-                                let o = PathOptions {
-                                    max_steps: 1,
-                                    lambda_max: l1.max(l),
-                                    lambda_min: l1.min(l),
-                                    ..popts
-                                };
-                                let mut got = None;
-                                let r = trace_path(
-                                    &mut *build.model,
-                                    &u,
-                                    l,
-                                    PathControl::Load { step: dl },
-                                    &o,
-                                    &mut |p| {
-                                        if p.step > 0 {
-                                            got = Some(p.u.clone());
-                                        }
-                                        StepDecision::Continue
-                                    },
-                                );
-                                match got {
-                                    Some(v) => u = v,
-                                    None => {
-                                        message = stop(&r, l1, l).or(Some(format!(
-                                            "increment at time {t1} did not converge"
-                                        )));
-                                        break;
-                                    }
-                                }
-                            }
-                            t = t1;
-                            l = l1;
-                            points.push((t, l, u.clone()));
-                        }
-                        if message.is_none() && t < period * (1.0 - 1e-12) {
-                            message = Some(format!(
-                                "INC={} increments used at time {t}",
-                                step.max_increments
-                            ));
-                        }
-                        completed = message.is_none();
-                    }
-                }
-            }
-        }
-        // outputs
-        let mut printer = Printer {
-            deck,
-            build: &build,
-            step: k,
-            warnings: Vec::new(),
-        };
-        let count = points.len();
-        let mut last_full = None;
-        for (i, (t, l, u)) in points.iter().enumerate() {
-            let full = build.model.full_displacement_of(u, *l);
-            let mut r = build
-                .model
-                .full_residual_of(u, *l)
-                .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
-            if let Some(ma) = inertia.get(i) {
-                for (rd, f) in r.iter_mut().zip(ma) {
-                    *rd += f;
-                }
-            }
-            printer.print(
-                &step.node_outputs,
-                i + 1,
-                i + 1 == count,
-                *t,
-                &full,
-                &r,
-                &mut result.rows,
-            );
-            result.frames.push(Frame {
-                step: k + 1,
-                increment: i + 1,
-                total_time: total_time + t,
-                displacement: full.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
-            });
-            last_full = Some(full);
-        }
-        result.warnings.append(&mut printer.warnings);
-        let final_time = points.last().map_or(0.0, |p| p.0);
-        result.steps.push(StepReport {
-            name: step.name.clone(),
-            procedure: name,
-            completed,
-            increments: count,
-            final_time,
-            message,
-            frequencies_hz: None,
-            energy_balance_error,
-            integration,
-        });
-        total_time += final_time;
-        if let Some(f) = last_full {
-            u_state = Some(f);
-        }
-        if !completed {
+    let mut state = RunState::default();
+    for k in 0..deck.steps.len() {
+        if !run_step(deck, k, &mut state, &mut result)? {
             break;
         }
     }
     result.wall_s = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// Runs step `k` from `state` into `result` and advances `state` to the step's end; whether
+/// the step completed (the steps after an incomplete one are not run).
+fn run_step(
+    deck: &Deck,
+    k: usize,
+    state: &mut RunState,
+    result: &mut RunResult,
+) -> Result<bool, InpError> {
+    let step = &deck.steps[k];
+    let procedure = step.procedure.clone().expect("parser requires a procedure");
+    let name = procedure_name(&procedure).to_string();
+    if let Procedure::Frequency { count, shift } = procedure {
+        let mut build = build_into(deck, k, result)?;
+        let (frequencies, fewer) =
+            frequency_step(deck, k, &mut build, state.u.as_deref(), count, shift)?;
+        if let Some(w) = &fewer {
+            result.warnings.push(w.clone());
+        }
+        result.steps.push(StepReport {
+            name: step.name.clone(),
+            procedure: name,
+            completed: true,
+            increments: 1,
+            final_time: 0.0,
+            message: fewer,
+            frequencies_hz: Some(frequencies),
+            energy_balance_error: None,
+            integration: None,
+        });
+        // a perturbation step: the next step starts from the same base state
+        return Ok(true);
+    }
+    let mut build = build_into(deck, k, result)?;
+    let u0 = start_state(step, &build, state.u.as_deref())?;
+    let outcome = if let Procedure::Dynamic { .. } = procedure {
+        let o = dynamic_step(
+            deck,
+            k,
+            &mut build,
+            &u0,
+            state.v.as_deref(),
+            state.total_time,
+            &mut result.warnings,
+        )?;
+        state.v = Some(o.velocity);
+        StepOutcome {
+            points: o.points,
+            inertia: o.inertia,
+            message: o.message,
+            completed: o.completed,
+            energy_balance_error: Some(o.energy_balance_error),
+            integration: Some(o.summary),
+        }
+    } else {
+        state.v = None;
+        let Procedure::Static { kind, period } = procedure else {
+            unreachable!()
+        };
+        let amplitude = build.amplitude.clone();
+        let total_time = state.total_time;
+        StaticStep {
+            deck,
+            step,
+            kind,
+            period,
+            amplitude,
+            total_time,
+        }
+        .run(&mut build, &u0)?
+    };
+    let last_full = record_increments(deck, k, &build, &outcome, state.total_time, result)?;
+    let report = outcome.into_report(step.name.clone(), name);
+    let completed = report.completed;
+    state.total_time += report.final_time;
+    result.steps.push(report);
+    if let Some(f) = last_full {
+        state.u = Some(f);
+    }
+    Ok(completed)
+}
+
+/// The model of step `k` with its warnings moved into `result`; the first model built also
+/// gives `result` its reference nodes and triangles (for VTU output).
+fn build_into(deck: &Deck, k: usize, result: &mut RunResult) -> Result<StepBuild, InpError> {
+    let mut build = build_step(deck, k)?;
+    result.warnings.append(&mut build.warnings);
+    if result.nodes.is_empty() {
+        result.nodes = std::mem::take(&mut build.nodes);
+        result.triangles = std::mem::take(&mut build.triangles);
+    }
+    Ok(build)
+}
+
+/// Displacement at the start of `step`: `u_state`, or the reference. A DOF the step
+/// prescribes must not be displaced there, since prescribed values start from zero.
+fn start_state(
+    step: &Step,
+    build: &StepBuild,
+    u_state: Option<&[f64]>,
+) -> Result<Vec<f64>, InpError> {
+    let n = build.model.num_dofs();
+    let u0 = u_state.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    if let Some(d) = (0..n).find(|&d| build.model.is_fixed()[d] && u0[d].abs() > 1e-12) {
+        return Err(InpError::at(&step.at, "STEP", format!(
+            "DOF {} of node {} is prescribed in this step but already displaced by {:.6e} mm at its start; manta prescribes u = lambda * ubar from zero in every step (hold it free or prescribe it in one step)",
+            d % 3 + 1,
+            build.node_ids[d / 3],
+            u0[d]
+        )));
+    }
+    Ok(u0)
+}
+
+/// A `*STATIC` step and what its increments are measured against.
+struct StaticStep<'a> {
+    deck: &'a Deck,
+    step: &'a Step,
+    kind: StaticKind,
+    period: f64,
+    /// The amplitude the step's changes follow (`None`: ramp).
+    amplitude: Option<String>,
+    /// Total time at the start of the step (s).
+    total_time: f64,
+}
+
+impl StaticStep<'_> {
+    /// Runs the step from `u0`: linear without NLGEOM; with it Riks, load control along the
+    /// ramp, or one load-control increment per time increment along a tabular amplitude.
+    fn run(&self, build: &mut StepBuild, u0: &[f64]) -> Result<StepOutcome, InpError> {
+        let step = self.step;
+        if step.step_amplitude == Some(true) {
+            return Err(InpError::at(
+                &step.at,
+                "STEP",
+                "AMPLITUDE=STEP in a *STATIC step is not supported (static loads are ramped or follow an *AMPLITUDE)",
+            ));
+        }
+        let riks = matches!(self.kind, StaticKind::Riks { .. });
+        if riks && self.amplitude.is_some() {
+            return Err(InpError::at(
+                &step.at,
+                "STEP",
+                "a Riks step takes no AMPLITUDE",
+            ));
+        }
+        if !step.nlgeom {
+            if riks {
+                return Err(InpError::at(
+                    &step.at,
+                    "STEP",
+                    "RIKS needs NLGEOM (a linear analysis has no load path to follow)",
+                ));
+            }
+            return self.linear(build);
+        }
+        let popts = path_options(step.max_increments);
+        match self.kind {
+            StaticKind::Riks { .. } => self.riks(build, u0, popts),
+            StaticKind::Direct { .. } | StaticKind::Automatic { .. }
+                if self.amplitude.is_none() =>
+            {
+                Ok(self.ramp(build, u0, popts))
+            }
+            StaticKind::Direct { dt } | StaticKind::Automatic { dt0: dt, .. } => {
+                self.tabular(build, u0, popts, dt)
+            }
+        }
+    }
+
+    /// Without NLGEOM: the linear responses at load factors 0 and 1 about the reference state,
+    /// interpolated at the load factor of every time increment.
+    fn linear(&self, build: &mut StepBuild) -> Result<StepOutcome, InpError> {
+        let (deck, step, period, amplitude) = (self.deck, self.step, self.period, &self.amplitude);
+        let err = |e: manta_solvers::SolveError| {
+            InpError::Model(in_deck_terms(
+                &format!("step {}: linear solve failed: {e}", step.name),
+                &build.node_ids,
+                &build.element_ids,
+            ))
+        };
+        let ua = linear_response(&mut *build.model, 0.0).map_err(err)?;
+        let ub = linear_response(&mut *build.model, 1.0).map_err(err)?;
+        let dt = match self.kind {
+            StaticKind::Direct { dt } => dt,
+            StaticKind::Automatic { dt0, .. } => dt0,
+            StaticKind::Riks { .. } => unreachable!(),
+        };
+        let mut points: Vec<(f64, f64, Vec<f64>)> = Vec::new();
+        let mut message = None;
+        let mut completed = true;
+        let mut t = 0.0;
+        // INC bounds the increments (and the memory they take) as in NLGEOM steps
+        while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
+            t = (t + dt).min(period);
+            let l = load_factor(deck, amplitude, t, period, self.total_time);
+            let u: Vec<f64> = ua.iter().zip(&ub).map(|(a, b)| a + l * (b - a)).collect();
+            points.push((t, l, u));
+        }
+        if t < period * (1.0 - 1e-12) {
+            message = Some(format!(
+                "INC={} increments used at time {t} of {period}: the time increment {dt} needs more",
+                step.max_increments
+            ));
+            completed = false;
+        }
+        Ok(StepOutcome::without_inertia(points, message, completed))
+    }
+
+    /// `RIKS`: arc-length continuation from `u0` in the load proportionality factor (reported
+    /// as the time), the arc lengths relative to the size of the linear response.
+    fn riks(
+        &self,
+        build: &mut StepBuild,
+        u0: &[f64],
+        mut popts: PathOptions,
+    ) -> Result<StepOutcome, InpError> {
+        let StaticKind::Riks {
+            initial,
+            period: arc_period,
+            min,
+            max,
+            max_lpf,
+        } = self.kind
+        else {
+            unreachable!("run dispatches Riks steps here")
+        };
+        let u_lin = linear_response(&mut *build.model, 1.0)
+            .map_err(|e| InpError::Model(format!("step {}: {e}", self.step.name)))?;
+        let scale = u_lin.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
+        let control = PathControl::ArcLength {
+            initial_step: initial / arc_period * scale,
+            min_step: min / arc_period * scale,
+            max_step: max / arc_period * scale,
+            kind: ArcLengthKind::Cylindrical,
+        };
+        let goal = max_lpf.unwrap_or(f64::INFINITY);
+        popts.lambda_max = goal;
+        let mut seen = Vec::new();
+        let r = trace_path(&mut *build.model, u0, 0.0, control, &popts, &mut |p| {
+            seen.push((p.lambda, p.lambda, p.u.clone()));
+            StepDecision::Continue
+        });
+        let points: Vec<(f64, f64, Vec<f64>)> = seen.into_iter().skip(1).collect();
+        let got = points.last().map_or(0.0, |p| p.1);
+        let mut message = stop_message(&r, goal, got, self.step.max_increments, build)
+            .filter(|_| max_lpf.is_some() || !matches!(r.termination, Termination::MaxSteps));
+        if max_lpf.is_none() && matches!(r.termination, Termination::MaxSteps) {
+            message = None;
+        }
+        let completed = message.is_none();
+        Ok(StepOutcome::without_inertia(points, message, completed))
+    }
+
+    /// Along the ramp (no amplitude): load control from `u0` to load factor 1, in fixed
+    /// (`DIRECT`) or adaptive increments.
+    fn ramp(&self, build: &mut StepBuild, u0: &[f64], mut popts: PathOptions) -> StepOutcome {
+        let period = self.period;
+        let (step_l, adaptive) = match self.kind {
+            StaticKind::Direct { dt } => (dt / period, false),
+            StaticKind::Automatic { dt0, .. } => (dt0 / period, true),
+            StaticKind::Riks { .. } => unreachable!(),
+        };
+        popts.adaptive = adaptive;
+        popts.lambda_max = 1.0;
+        let mut seen = Vec::new();
+        let r = trace_path(
+            &mut *build.model,
+            u0,
+            0.0,
+            PathControl::Load { step: step_l },
+            &popts,
+            &mut |p| {
+                seen.push((p.lambda * period, p.lambda, p.u.clone()));
+                StepDecision::Continue
+            },
+        );
+        let points: Vec<(f64, f64, Vec<f64>)> = seen.into_iter().skip(1).collect();
+        let got = points.last().map_or(0.0, |p| p.1);
+        let message = stop_message(&r, 1.0, got, self.step.max_increments, build);
+        let completed = message.is_none() && got >= 1.0 - 1e-9;
+        StepOutcome::without_inertia(points, message, completed)
+    }
+
+    /// Along a tabular amplitude: one load-control increment from `u0` per time increment
+    /// `dt`, to the amplitude's load factor at the increment's end.
+    fn tabular(
+        &self,
+        build: &mut StepBuild,
+        u0: &[f64],
+        mut popts: PathOptions,
+        dt: f64,
+    ) -> Result<StepOutcome, InpError> {
+        let (deck, step, period, amplitude) = (self.deck, self.step, self.period, &self.amplitude);
+        let total_time = self.total_time;
+        let mut points: Vec<(f64, f64, Vec<f64>)> = Vec::new();
+        let mut message = None;
+        popts.adaptive = true;
+        let mut t = 0.0;
+        let mut u = u0.to_vec();
+        let mut l = load_factor(deck, amplitude, 0.0, period, total_time);
+        if l != 0.0 {
+            return Err(InpError::at(&step.at, "STEP", format!("the step's amplitude starts at {l}, not 0; manta needs the changing loads to start from their previous values")));
+        }
+        while t < period * (1.0 - 1e-12) && points.len() < step.max_increments {
+            let t1 = (t + dt).min(period);
+            let l1 = load_factor(deck, amplitude, t1, period, total_time);
+            let dl = l1 - l;
+            if dl != 0.0 {
+                let o = PathOptions {
+                    max_steps: 1,
+                    lambda_max: l1.max(l),
+                    lambda_min: l1.min(l),
+                    ..popts
+                };
+                let mut got = None;
+                let r = trace_path(
+                    &mut *build.model,
+                    &u,
+                    l,
+                    PathControl::Load { step: dl },
+                    &o,
+                    &mut |p| {
+                        if p.step > 0 {
+                            got = Some(p.u.clone());
+                        }
+                        StepDecision::Continue
+                    },
+                );
+                match got {
+                    Some(v) => u = v,
+                    None => {
+                        message = stop_message(&r, l1, l, step.max_increments, build)
+                            .or(Some(format!("increment at time {t1} did not converge")));
+                        break;
+                    }
+                }
+            }
+            t = t1;
+            l = l1;
+            points.push((t, l, u.clone()));
+        }
+        if message.is_none() && t < period * (1.0 - 1e-12) {
+            message = Some(format!(
+                "INC={} increments used at time {t}",
+                step.max_increments
+            ));
+        }
+        let completed = message.is_none();
+        Ok(StepOutcome::without_inertia(points, message, completed))
+    }
+}
+
+/// Path-following options of an NLGEOM static step of at most `max_increments` increments.
+fn path_options(max_increments: usize) -> PathOptions {
+    let mut popts = PathOptions {
+        max_steps: max_increments,
+        locate_critical: false,
+        probe_limit_points: false,
+        // a deck's displacement-controlled increments may snap to the next
+        // equilibrium, as in ABAQUS/CalculiX (Riks traces the path instead)
+        check_jumps: false,
+        ..PathOptions::default()
+    };
+    popts.newton.max_iter = 25;
+    popts
+}
+
+/// Why the path `r` traced towards load factor `lambda_goal` stopped short (`got`: the last
+/// converged load factor), in deck terms; `None` when it did not.
+fn stop_message(
+    r: &PathResult,
+    lambda_goal: f64,
+    got: f64,
+    max_increments: usize,
+    build: &StepBuild,
+) -> Option<String> {
+    match &r.termination {
+        Termination::NotConverged { step: s, lambda, residual_norm, reason } => Some(format!(
+            "increment {s} did not converge at load factor {lambda:.6} (residual {residual_norm:.3e} N): {}; last converged load factor {got:.6}",
+            in_deck_terms(reason, &build.node_ids, &build.element_ids)
+        )),
+        Termination::MaxSteps if got < lambda_goal - 1e-9 => Some(format!(
+            "INC={max_increments} increments used before the end of the step (load factor {got:.6})"
+        )),
+        Termination::CriticalPoint { .. } => Some(format!("stopped at a critical point at load factor {got:.6}")),
+        _ => None,
+    }
+}
+
+/// Prints and records (as VTU frames) every converged increment of step `k`, the reactions
+/// with the inertia forces of a dynamic step added; the full displacement of the last one.
+fn record_increments(
+    deck: &Deck,
+    k: usize,
+    build: &StepBuild,
+    outcome: &StepOutcome,
+    total_time: f64,
+    result: &mut RunResult,
+) -> Result<Option<Vec<f64>>, InpError> {
+    let step = &deck.steps[k];
+    let mut printer = Printer {
+        deck,
+        build,
+        step: k,
+        warnings: Vec::new(),
+    };
+    let count = outcome.points.len();
+    let mut last_full = None;
+    for (i, (t, l, u)) in outcome.points.iter().enumerate() {
+        let full = build.model.full_displacement_of(u, *l);
+        let mut r = build
+            .model
+            .full_residual_of(u, *l)
+            .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
+        if let Some(ma) = outcome.inertia.get(i) {
+            for (rd, f) in r.iter_mut().zip(ma) {
+                *rd += f;
+            }
+        }
+        printer.print(
+            &step.node_outputs,
+            i + 1,
+            i + 1 == count,
+            *t,
+            &full,
+            &r,
+            &mut result.rows,
+        );
+        result.frames.push(Frame {
+            step: k + 1,
+            increment: i + 1,
+            total_time: total_time + t,
+            displacement: full.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        });
+        last_full = Some(full);
+    }
+    result.warnings.append(&mut printer.warnings);
+    Ok(last_full)
 }
 
 /// `*FREQUENCY`: the lowest `count` natural frequencies (Hz, ascending; nearest `shift` Hz
