@@ -322,17 +322,63 @@ fn chart_point(cap: &Cap, centre: [f64; 2], p: [f64; 2]) -> [f64; 3] {
 pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, DesignError> {
     design.validate()?;
     sizing.validate()?;
+    let sizes = mesh_sizes(sizing);
+    check_node_estimate(design, sizing, &sizes)?;
+    let (domes, apex_params) = dome_geometries(design, sizing, &sizes)?;
+    let mut circles = Circles::of(&domes, &apex_params, &sizes);
+    let mut sheet = mesh_sheet(design, sizing, &domes, &sizes, &circles)?;
+    // Circle segments split by the mesher: move the split node onto the circle.
+    for c in circles
+        .rims
+        .iter_mut()
+        .chain(circles.chambers.iter_mut().flatten())
+        .chain(circles.apex.iter_mut())
+    {
+        let splits = c.find_splits(&sheet.nodes, &c.lookup());
+        let phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
+        for (i, phi) in splits {
+            let p = c.at(phi);
+            sheet.nodes[i] = [p[0], p[1], 0.0];
+        }
+        c.add_angles(&phis);
+    }
+    let apex_nodes = fill_apex_holes(&mut sheet, &domes)?;
+    let chambers = mesh_chambers(sizing, &domes, &sizes, &mut circles.chambers, &mut sheet)?;
+    assemble(
+        design,
+        sizing,
+        &domes,
+        &circles.rims,
+        &circles.chambers,
+        sheet,
+        chambers,
+        apex_nodes,
+    )
+}
+
+/// The mesher's sizes of `sizing` (refined), the circle size clamped to the sizes of the
+/// regions it borders.
+fn mesh_sizes(sizing: &Sizing) -> Sizes {
     let (base, dome_s, rim) = sizing.effective();
     // The circle size cannot exceed the sizes of the regions it borders.
     let rim = rim.min(dome_s).min(base);
-    let sizes = Sizes {
+    Sizes {
         base,
         dome: dome_s,
         rim,
         apex: sizing.apex.map(|a| a * sizing.refinement),
         apex_circle: sizing.apex_circle,
-    };
-    let mut apex_params: Vec<Option<f64>> = Vec::with_capacity(design.domes.len());
+    }
+}
+
+/// Refuses sizes whose mesh would have far more than `sizing.max_nodes` nodes, before
+/// meshing.
+fn check_node_estimate(
+    design: &SheetDesign,
+    sizing: &Sizing,
+    sizes: &Sizes,
+) -> Result<(), DesignError> {
+    let (base, dome_s, rim) = (sizes.base, sizes.dome, sizes.rim);
     // Cheap a-priori node estimate (equilateral triangles: 1.155 / h^2 nodes per mm^2).
     let mut est = design.outline_area() * 1.155 / (base.min(dome_s) * base.min(dome_s));
     for d in &design.domes {
@@ -352,10 +398,21 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
             ),
         ));
     }
+    Ok(())
+}
+
+/// The mesher's data of every dome, and the chart parameter of its apex circle (with
+/// [`Sizing::apex_circle`]; an error when that circle is not well inside the dome).
+fn dome_geometries(
+    design: &SheetDesign,
+    sizing: &Sizing,
+    sizes: &Sizes,
+) -> Result<(Vec<DomeGeo>, Vec<Option<f64>>), DesignError> {
+    let mut apex_params: Vec<Option<f64>> = Vec::with_capacity(design.domes.len());
     let mut domes = Vec::with_capacity(design.domes.len());
     for (i, d) in design.domes.iter().enumerate() {
         let cap = d.cap();
-        let h0 = cap_param_size(&cap, &sizes, 0.0);
+        let h0 = cap_param_size(&cap, sizes, 0.0);
         let apex_circle = match sizing.apex_circle {
             None => None,
             Some(r) => match cap.chart_parameter_of_radius(r) {
@@ -383,36 +440,67 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         });
         apex_params.push(apex_circle);
     }
+    Ok((domes, apex_params))
+}
 
-    let mut rims: Vec<Circle> = domes
-        .iter()
-        .map(|g| Circle::uniform(g.centre, g.cap.radius, rim))
-        .collect();
-    let mut chamber_circles: Vec<Option<Circle>> = domes
-        .iter()
-        .map(|g| {
-            g.chamber
-                .as_ref()
-                .map(|c| Circle::uniform(g.centre, c.radius, rim))
-        })
-        .collect();
-    let mut apex_circles: Vec<Circle> = domes
-        .iter()
-        .zip(&apex_params)
-        .filter_map(|(g, u)| {
-            u.map(|u| Circle::uniform(g.centre, u, cap_param_size(&g.cap, &sizes, u)))
-        })
-        .collect();
-    let nd = domes.len();
-    let size_fn = |p: [f64; 2]| sheet_size(&domes, &sizes, p);
+/// The constraint circles in the parameter plane.
+struct Circles {
+    /// Base circle of each dome.
+    rims: Vec<Circle>,
+    /// Chamber circle of each dome that has a chamber.
+    chambers: Vec<Option<Circle>>,
+    /// Apex circle of each dome (with [`Sizing::apex_circle`]).
+    apex: Vec<Circle>,
+}
 
-    // ---- sheet part (parameter plane) ----
+impl Circles {
+    /// Uniform circles of `domes`: base and chamber circles at the circle size, apex circles
+    /// (at the chart parameters `apex_params`) at the cap's size there.
+    fn of(domes: &[DomeGeo], apex_params: &[Option<f64>], sizes: &Sizes) -> Circles {
+        let rim = sizes.rim;
+        let rims: Vec<Circle> = domes
+            .iter()
+            .map(|g| Circle::uniform(g.centre, g.cap.radius, rim))
+            .collect();
+        let chambers: Vec<Option<Circle>> = domes
+            .iter()
+            .map(|g| {
+                g.chamber
+                    .as_ref()
+                    .map(|c| Circle::uniform(g.centre, c.radius, rim))
+            })
+            .collect();
+        let apex: Vec<Circle> = domes
+            .iter()
+            .zip(apex_params)
+            .filter_map(|(g, u)| {
+                u.map(|u| Circle::uniform(g.centre, u, cap_param_size(&g.cap, sizes, u)))
+            })
+            .collect();
+        Circles {
+            rims,
+            chambers,
+            apex,
+        }
+    }
+}
+
+/// The sheet part meshed in the parameter plane: the circles as constraints, a hexagonal
+/// hole around each dome centre, a non-convex outline inside a frame discarded afterwards.
+fn mesh_sheet(
+    design: &SheetDesign,
+    sizing: &Sizing,
+    domes: &[DomeGeo],
+    sizes: &Sizes,
+    circles: &Circles,
+) -> Result<TriMesh, DesignError> {
+    let size_fn = |p: [f64; 2]| sheet_size(domes, sizes, p);
     let mut constraints = Vec::new();
     let mut holes = Vec::new();
-    constraints.extend(apex_circles.iter().map(Circle::polygon));
+    constraints.extend(circles.apex.iter().map(Circle::polygon));
     for (d, g) in domes.iter().enumerate() {
-        constraints.push(rims[d].polygon());
-        if let Some(c) = &chamber_circles[d] {
+        constraints.push(circles.rims[d].polygon());
+        if let Some(c) = &circles.chambers[d] {
             constraints.push(c.polygon());
         }
         let a = g.apex_hex;
@@ -440,7 +528,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
                 hi[k] = hi[k].max(q[k]);
             }
         }
-        let w = 2.0 * base;
+        let w = 2.0 * sizes.base;
         constraints.push(design.outline.clone());
         vec![
             [lo[0] - w, lo[1] - w],
@@ -458,54 +546,54 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
     if !convex {
         sheet = keep_inside(&sheet, &design.outline);
     }
-    // Circle segments split by the mesher: move the split node onto the circle.
-    for c in rims
-        .iter_mut()
-        .chain(chamber_circles.iter_mut().flatten())
-        .chain(apex_circles.iter_mut())
-    {
-        let splits = c.find_splits(&sheet.nodes, &c.lookup());
-        let phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
-        for (i, phi) in splits {
-            let p = c.at(phi);
-            sheet.nodes[i] = [p[0], p[1], 0.0];
-        }
-        c.add_angles(&phis);
-    }
-    // Apex: fan-fill the hexagonal hole around each dome centre from a node at the centre.
-    let mut apex_nodes = Vec::with_capacity(nd);
-    {
-        let topo = Topology::new(&sheet)?;
-        let loops = topo.boundary_loops();
-        for (d, g) in domes.iter().enumerate() {
-            let lim = g.apex_hex * (1.0 + 1e-9);
-            let within = |n: usize| {
-                let q = sheet.nodes[n];
-                ((q[0] - g.centre[0]).powi(2) + (q[1] - g.centre[1]).powi(2)).sqrt() <= lim
-            };
-            let Some(lp) = loops.iter().find(|l| l.iter().all(|&n| within(n))) else {
-                return Err(DesignError::Assembly(format!(
-                    "apex hole of dome[{d}] not found in the sheet mesh"
-                )));
-            };
-            let apex = sheet.nodes.len();
-            sheet.nodes.push([g.centre[0], g.centre[1], 0.0]);
-            apex_nodes.push(apex);
-            let m = lp.len();
-            for k in 0..m {
-                let (a, b) = (lp[k], lp[(k + 1) % m]);
-                let (pa, pb) = (sheet.nodes[a], sheet.nodes[b]);
-                let o = (pa[0] - g.centre[0]) * (pb[1] - g.centre[1])
-                    - (pa[1] - g.centre[1]) * (pb[0] - g.centre[0]);
-                sheet
-                    .triangles
-                    .push(if o > 0.0 { [apex, a, b] } else { [apex, b, a] });
-            }
-        }
-    }
+    Ok(sheet)
+}
 
-    // ---- chamber parts ----
-    let mut chambers: Vec<Option<TriMesh>> = Vec::with_capacity(nd);
+/// Apex: fan-fills the hexagonal hole around each dome centre from a new node at the
+/// centre; the apex node of each dome.
+fn fill_apex_holes(sheet: &mut TriMesh, domes: &[DomeGeo]) -> Result<Vec<usize>, DesignError> {
+    let mut apex_nodes = Vec::with_capacity(domes.len());
+    let topo = Topology::new(sheet)?;
+    let loops = topo.boundary_loops();
+    for (d, g) in domes.iter().enumerate() {
+        let lim = g.apex_hex * (1.0 + 1e-9);
+        let within = |n: usize| {
+            let q = sheet.nodes[n];
+            ((q[0] - g.centre[0]).powi(2) + (q[1] - g.centre[1]).powi(2)).sqrt() <= lim
+        };
+        let Some(lp) = loops.iter().find(|l| l.iter().all(|&n| within(n))) else {
+            return Err(DesignError::Assembly(format!(
+                "apex hole of dome[{d}] not found in the sheet mesh"
+            )));
+        };
+        let apex = sheet.nodes.len();
+        sheet.nodes.push([g.centre[0], g.centre[1], 0.0]);
+        apex_nodes.push(apex);
+        let m = lp.len();
+        for k in 0..m {
+            let (a, b) = (lp[k], lp[(k + 1) % m]);
+            let (pa, pb) = (sheet.nodes[a], sheet.nodes[b]);
+            let o = (pa[0] - g.centre[0]) * (pb[1] - g.centre[1])
+                - (pa[1] - g.centre[1]) * (pb[0] - g.centre[0]);
+            sheet
+                .triangles
+                .push(if o > 0.0 { [apex, a, b] } else { [apex, b, a] });
+        }
+    }
+    Ok(apex_nodes)
+}
+
+/// The chamber part of every dome that has one (`None` otherwise), each meshed in its own
+/// parameter disk within what is left of the node budget; circle segments it splits are
+/// split in `sheet` too.
+fn mesh_chambers(
+    sizing: &Sizing,
+    domes: &[DomeGeo],
+    sizes: &Sizes,
+    chamber_circles: &mut [Option<Circle>],
+    sheet: &mut TriMesh,
+) -> Result<Vec<Option<TriMesh>>, DesignError> {
+    let mut chambers: Vec<Option<TriMesh>> = Vec::with_capacity(domes.len());
     let mut used = sheet.nodes.len();
     for (d, g) in domes.iter().enumerate() {
         let (Some(ccap), Some(circle)) = (&g.chamber, chamber_circles[d].as_mut()) else {
@@ -521,7 +609,7 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         let centre = g.centre;
         let sizes = &Sizes {
             apex: None,
-            ..sizes
+            ..*sizes
         };
         let f = move |p: [f64; 2]| {
             let u = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt();
@@ -533,44 +621,9 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         let splits = circle.find_splits(&m.nodes, &circle.lookup());
         if !splits.is_empty() {
             // Project onto the circle and split the matching sheet edges.
-            let sheet_lookup: HashMap<[u64; 2], usize> = sheet
-                .nodes
-                .iter()
-                .enumerate()
-                .map(|(i, q)| (key([q[0], q[1]]), i))
-                .collect();
-            let n = circle.angles.len();
-            let mut groups: Vec<(usize, Vec<f64>)> = Vec::new();
             let mut phis: Vec<f64> = splits.iter().map(|s| s.1).collect();
             phis.sort_by(f64::total_cmp);
-            for &phi in &phis {
-                let seg = circle.segment_of(phi);
-                match groups.last_mut() {
-                    Some((s, v)) if *s == seg => v.push(phi),
-                    _ => groups.push((seg, vec![phi])),
-                }
-            }
-            for (seg, group) in &groups {
-                let node_of = |i: usize| sheet_lookup.get(&key(circle.point(i))).copied();
-                let (Some(a), Some(b)) = (node_of(*seg), node_of((seg + 1) % n)) else {
-                    return Err(DesignError::Assembly(format!(
-                        "chamber circle of dome[{d}]: segment {seg} not found in the sheet"
-                    )));
-                };
-                let mids: Vec<usize> = group
-                    .iter()
-                    .map(|&phi| {
-                        let p = circle.at(phi);
-                        sheet.nodes.push([p[0], p[1], 0.0]);
-                        sheet.nodes.len() - 1
-                    })
-                    .collect();
-                if split_edge(&mut sheet.triangles, a, b, &mids) == 0 {
-                    return Err(DesignError::Assembly(format!(
-                        "chamber circle of dome[{d}]: sheet edge ({a}, {b}) not found"
-                    )));
-                }
-            }
+            split_sheet_circle(d, circle, &phis, sheet)?;
             for (i, phi) in splits {
                 let p = circle.at(phi);
                 m.nodes[i] = [p[0], p[1], 0.0];
@@ -579,16 +632,55 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
         }
         chambers.push(Some(m));
     }
-    assemble(
-        design,
-        sizing,
-        &domes,
-        &rims,
-        &chamber_circles,
-        sheet,
-        chambers,
-        apex_nodes,
-    )
+    Ok(chambers)
+}
+
+/// Inserts the chamber-circle splits at the sorted polar angles `phis` (made while meshing
+/// the chamber part of dome `d`) into `sheet`, by splitting the sheet triangles on each
+/// split segment of `circle`.
+fn split_sheet_circle(
+    d: usize,
+    circle: &Circle,
+    phis: &[f64],
+    sheet: &mut TriMesh,
+) -> Result<(), DesignError> {
+    let sheet_lookup: HashMap<[u64; 2], usize> = sheet
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, q)| (key([q[0], q[1]]), i))
+        .collect();
+    let n = circle.angles.len();
+    let mut groups: Vec<(usize, Vec<f64>)> = Vec::new();
+    for &phi in phis {
+        let seg = circle.segment_of(phi);
+        match groups.last_mut() {
+            Some((s, v)) if *s == seg => v.push(phi),
+            _ => groups.push((seg, vec![phi])),
+        }
+    }
+    for (seg, group) in &groups {
+        let node_of = |i: usize| sheet_lookup.get(&key(circle.point(i))).copied();
+        let (Some(a), Some(b)) = (node_of(*seg), node_of((seg + 1) % n)) else {
+            return Err(DesignError::Assembly(format!(
+                "chamber circle of dome[{d}]: segment {seg} not found in the sheet"
+            )));
+        };
+        let mids: Vec<usize> = group
+            .iter()
+            .map(|&phi| {
+                let p = circle.at(phi);
+                sheet.nodes.push([p[0], p[1], 0.0]);
+                sheet.nodes.len() - 1
+            })
+            .collect();
+        if split_edge(&mut sheet.triangles, a, b, &mids) == 0 {
+            return Err(DesignError::Assembly(format!(
+                "chamber circle of dome[{d}]: sheet edge ({a}, {b}) not found"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// True if the polygon is (weakly) convex.
