@@ -356,7 +356,30 @@ pub fn mesh_planar(
     size: &(dyn Fn([f64; 2]) -> f64 + Sync),
     max_nodes: usize,
 ) -> Result<TriMesh, MeshError> {
-    // ---- validation ----
+    let (outer, holes, loops) = validated_loops(domain)?;
+    if max_nodes < 3 {
+        return Err(MeshError::InvalidParameter {
+            name: "max_nodes",
+            value: max_nodes.to_string(),
+            reason: "must be >= 3".into(),
+        });
+    }
+    let mut cdt = split_boundaries(&outer, &loops, size, max_nodes)?;
+    let inside = refine(&mut cdt, &outer, &holes, size, max_nodes)?;
+    Ok(extract(&cdt, &inside))
+}
+
+/// Validated loops of `domain`: the outer loop, the holes, and every loop with its field
+/// name (outer first, then holes, then constraints).
+type Loops = (
+    Vec<[f64; 2]>,
+    Vec<Vec<[f64; 2]>>,
+    Vec<(String, Vec<[f64; 2]>)>,
+);
+
+/// The cleaned loops of `domain` (see [`Loops`]), checked: no crossings, every hole and
+/// constraint inside `outer` and outside the other holes.
+fn validated_loops(domain: &PlanarDomain) -> Result<Loops, MeshError> {
     let outer = clean_loop("outer".into(), &domain.outer)?;
     let mut loops: Vec<(String, Vec<[f64; 2]>)> = vec![("outer".into(), outer.clone())];
     let mut holes = Vec::new();
@@ -389,14 +412,17 @@ pub fn mesh_planar(
             }
         }
     }
-    if max_nodes < 3 {
-        return Err(MeshError::InvalidParameter {
-            name: "max_nodes",
-            value: max_nodes.to_string(),
-            reason: "must be >= 3".into(),
-        });
-    }
-    // ---- boundary splitting ----
+    Ok((outer, holes, loops))
+}
+
+/// The CDT of the `loops` split into segments of about the local size, with a frame around
+/// `outer` when its split segments are slanted.
+fn split_boundaries(
+    outer: &[[f64; 2]],
+    loops: &[(String, Vec<[f64; 2]>)],
+    size: &(dyn Fn([f64; 2]) -> f64 + Sync),
+    max_nodes: usize,
+) -> Result<Cdt, MeshError> {
     let mut count = 0usize;
     let mut vertices = Vec::new();
     let mut edges = Vec::new();
@@ -413,18 +439,31 @@ pub fn mesh_planar(
         }
     }
     if outer_split_slanted {
-        add_frame(&outer, &mut vertices, &mut edges);
+        add_frame(outer, &mut vertices, &mut edges);
     }
     let mut conflict = false;
-    let mut cdt = Cdt::try_bulk_load_cdt(vertices, edges, |_| conflict = true)
+    let cdt = Cdt::try_bulk_load_cdt(vertices, edges, |_| conflict = true)
         .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
     if conflict {
         return Err(MeshError::Triangulation(
             "conflicting constraint edges after segment splitting (loops too close?)".into(),
         ));
     }
-    // ---- refinement ----
-    let mut inside: Vec<bool>;
+    Ok(cdt)
+}
+
+/// A node to insert in the size pass: position, circumradius / size, size.
+type Candidate = ([f64; 2], f64, f64);
+
+/// Refines `cdt` until no triangle of the meshed region is too large, alternating spade's
+/// angle refinement with a size pass; which faces are in the meshed region.
+fn refine(
+    cdt: &mut Cdt,
+    outer: &[[f64; 2]],
+    holes: &[Vec<[f64; 2]>],
+    size: &(dyn Fn([f64; 2]) -> f64 + Sync),
+    max_nodes: usize,
+) -> Result<Vec<bool>, MeshError> {
     let mut iteration = 0;
     loop {
         iteration += 1;
@@ -441,93 +480,17 @@ pub fn mesh_planar(
                 stage: "Delaunay (angle) refinement",
             });
         }
-        inside = classify_faces(&cdt, &outer, &holes);
-        // Size pass.
-        let mut cands: Vec<([f64; 2], f64, f64)> = Vec::new();
-        for face in cdt.inner_faces() {
-            if !inside[face.fix().index()] {
-                continue;
-            }
-            let p = face.positions().map(|q| [q.x, q.y]);
-            let c = [
-                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-            ];
-            let h = eval_h(size, c)?;
-            let (cc, r) = circumcircle(p);
-            if !(r > RADIUS_FACTOR * h) {
-                continue;
-            }
-            let mut pt = c;
-            if cc[0].is_finite() && cc[1].is_finite() {
-                let ccp = Point2::new(cc[0], cc[1]);
-                if let PositionInTriangulation::OnFace(f) = cdt.locate(ccp) {
-                    if inside[f.index()] && !cdt.intersects_constraint(Point2::new(c[0], c[1]), ccp)
-                    {
-                        // Reject if cc encroaches a constraint edge of its face.
-                        let fh = cdt.face(f);
-                        let encroach = fh.adjacent_edges().iter().any(|e| {
-                            if !cdt.is_constraint_edge(e.fix().as_undirected()) {
-                                return false;
-                            }
-                            let [a, b] = e.positions();
-                            let m = [(a.x + b.x) * 0.5, (a.y + b.y) * 0.5];
-                            let rr = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)) * 0.25;
-                            (cc[0] - m[0]).powi(2) + (cc[1] - m[1]).powi(2) <= rr
-                        });
-                        if !encroach {
-                            pt = cc;
-                        }
-                    }
-                }
-            }
-            cands.push((pt, r / h, h));
-        }
+        let inside = classify_faces(cdt, outer, holes);
+        let cands = size_candidates(cdt, &inside, size)?;
         if cands.is_empty() {
-            break;
+            return Ok(inside);
         }
         if iteration > 200 {
             return Err(MeshError::Triangulation(
                 "size refinement did not converge in 200 passes".into(),
             ));
         }
-        cands.sort_by(|a, b| b.1.total_cmp(&a.1));
-        // Thin out candidates that are too close to each other (uniform grid hash).
-        let hmin = cands.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
-        let cell = hmin.max(1e-300);
-        let mut grid: std::collections::HashMap<(i64, i64), Vec<[f64; 2]>> =
-            std::collections::HashMap::new();
-        let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
-        let mut accepted = Vec::new();
-        for &(p, _, h) in &cands {
-            let rad = 0.5 * h;
-            let reach = (rad / cell).ceil() as i64;
-            let (kx, ky) = key(p);
-            let mut ok = true;
-            if reach <= 4 {
-                'outer: for dx in -reach..=reach {
-                    for dy in -reach..=reach {
-                        if let Some(list) = grid.get(&(kx + dx, ky + dy)) {
-                            if list
-                                .iter()
-                                .any(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) < rad * rad)
-                            {
-                                ok = false;
-                                break 'outer;
-                            }
-                        }
-                    }
-                }
-            } else {
-                ok = !accepted
-                    .iter()
-                    .any(|q: &[f64; 2]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) < rad * rad);
-            }
-            if ok {
-                grid.entry((kx, ky)).or_default().push(p);
-                accepted.push(p);
-            }
-        }
+        let accepted = thin_out(cands);
         if cdt.num_vertices() + accepted.len() > max_nodes {
             return Err(MeshError::NodeBudgetExceeded {
                 max_nodes,
@@ -540,7 +503,110 @@ pub fn mesh_planar(
                 .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
         }
     }
-    // ---- extraction ----
+}
+
+/// Size pass: a new node for every triangle of the meshed region whose circumradius exceeds
+/// `RADIUS_FACTOR * h(centroid)`.
+fn size_candidates(
+    cdt: &Cdt,
+    inside: &[bool],
+    size: &(dyn Fn([f64; 2]) -> f64 + Sync),
+) -> Result<Vec<Candidate>, MeshError> {
+    let mut cands: Vec<Candidate> = Vec::new();
+    for face in cdt.inner_faces() {
+        if !inside[face.fix().index()] {
+            continue;
+        }
+        let p = face.positions().map(|q| [q.x, q.y]);
+        let c = [
+            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+        ];
+        let h = eval_h(size, c)?;
+        let (cc, r) = circumcircle(p);
+        if !(r > RADIUS_FACTOR * h) {
+            continue;
+        }
+        cands.push((insertion_point(cdt, inside, c, cc), r / h, h));
+    }
+    Ok(cands)
+}
+
+/// Where a too-large triangle with centroid `c` and circumcentre `cc` gets its new node: at
+/// `cc` when that lies in the meshed region, is reached from `c` without crossing a
+/// constraint and encroaches no constraint edge of its face; else at `c`.
+fn insertion_point(cdt: &Cdt, inside: &[bool], c: [f64; 2], cc: [f64; 2]) -> [f64; 2] {
+    let mut pt = c;
+    if cc[0].is_finite() && cc[1].is_finite() {
+        let ccp = Point2::new(cc[0], cc[1]);
+        if let PositionInTriangulation::OnFace(f) = cdt.locate(ccp) {
+            if inside[f.index()] && !cdt.intersects_constraint(Point2::new(c[0], c[1]), ccp) {
+                // Reject if cc encroaches a constraint edge of its face.
+                let fh = cdt.face(f);
+                let encroach = fh.adjacent_edges().iter().any(|e| {
+                    if !cdt.is_constraint_edge(e.fix().as_undirected()) {
+                        return false;
+                    }
+                    let [a, b] = e.positions();
+                    let m = [(a.x + b.x) * 0.5, (a.y + b.y) * 0.5];
+                    let rr = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)) * 0.25;
+                    (cc[0] - m[0]).powi(2) + (cc[1] - m[1]).powi(2) <= rr
+                });
+                if !encroach {
+                    pt = cc;
+                }
+            }
+        }
+    }
+    pt
+}
+
+/// The candidates to insert, largest circumradius / size first, without those closer than
+/// half their size to one already taken (uniform grid hash).
+fn thin_out(mut cands: Vec<Candidate>) -> Vec<[f64; 2]> {
+    cands.sort_by(|a, b| b.1.total_cmp(&a.1));
+    // Thin out candidates that are too close to each other (uniform grid hash).
+    let hmin = cands.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+    let cell = hmin.max(1e-300);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<[f64; 2]>> =
+        std::collections::HashMap::new();
+    let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
+    let mut accepted = Vec::new();
+    for &(p, _, h) in &cands {
+        let rad = 0.5 * h;
+        let reach = (rad / cell).ceil() as i64;
+        let (kx, ky) = key(p);
+        let mut ok = true;
+        if reach <= 4 {
+            'outer: for dx in -reach..=reach {
+                for dy in -reach..=reach {
+                    if let Some(list) = grid.get(&(kx + dx, ky + dy)) {
+                        if list
+                            .iter()
+                            .any(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) < rad * rad)
+                        {
+                            ok = false;
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        } else {
+            ok = !accepted
+                .iter()
+                .any(|q: &[f64; 2]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) < rad * rad);
+        }
+        if ok {
+            grid.entry((kx, ky)).or_default().push(p);
+            accepted.push(p);
+        }
+    }
+    accepted
+}
+
+/// The mesh of the faces of `cdt` in the meshed region (`inside`), nodes renumbered in
+/// vertex order, smoothed off the boundaries and constraints.
+fn extract(cdt: &Cdt, inside: &[bool]) -> TriMesh {
     let nv = cdt.num_vertices();
     let mut index = vec![usize::MAX; nv];
     let mut tri_raw = Vec::new();
@@ -576,10 +642,10 @@ pub fn mesh_planar(
     }
     let triangles: Vec<[usize; 3]> = tri_raw.iter().map(|t| t.map(|v| index[v])).collect();
     smooth(&mut nodes2, &triangles, &fixed, SMOOTHING_SWEEPS);
-    Ok(TriMesh {
+    TriMesh {
         nodes: nodes2.iter().map(|p| [p[0], p[1], 0.0]).collect(),
         triangles,
-    })
+    }
 }
 
 /// Marks (by face index) the inner faces of the CDT that lie in the meshed region:
