@@ -371,7 +371,9 @@ struct FollowerPressures {
     /// `(scaled, magnitude bits)` -> triangles, one cavity each.
     groups: BTreeMap<(bool, u64), Vec<[usize; 3]>>,
     /// Number of loaded triangles at each edge (an edge with one is on the surface's boundary).
-    loaded_edges: HashMap<[usize; 2], usize>,
+    /// Edges of the follower-loaded triangles and how many triangles share each, in node
+    /// order (so that an error names the same edge on every run).
+    loaded_edges: BTreeMap<[usize; 2], usize>,
 }
 
 impl ShellStep<'_> {
@@ -586,7 +588,7 @@ impl ShellStep<'_> {
     /// Refuses a follower pressure whose loaded surface has a free node on its boundary.
     fn check_follower_boundary(
         &self,
-        loaded_edges: &HashMap<[usize; 2], usize>,
+        loaded_edges: &BTreeMap<[usize; 2], usize>,
     ) -> Result<(), InpError> {
         // The follower pressure is the gradient of the cone volume p V: exact at nodes inside
         // the loaded surface and irrelevant at fixed ones, wrong at free nodes on its boundary.

@@ -100,11 +100,15 @@ fn unmappable_rotation_and_pressure_errors() {
         "{err}"
     );
     let text = plate("*STEP, NLGEOM\n*STATIC\n0.5, 1.\n*DLOAD\nPLATE, P, 0.001\n*END STEP\n");
-    let err = run_deck(&parse_str(&text, "p.inp").unwrap())
-        .err()
-        .unwrap()
-        .to_string();
+    let deck = parse_str(&text, "p.inp").unwrap();
+    let err = run_deck(&deck).err().unwrap().to_string();
     assert!(err.contains("follower pressure"), "{err}");
+    // the same deck names the same edge every time: the first free boundary edge in node order
+    // (node 1 is clamped, node 2 is free)
+    assert!(err.contains("(node 1 or 2)"), "{err}");
+    for _ in 0..8 {
+        assert_eq!(run_deck(&deck).err().unwrap().to_string(), err);
+    }
 }
 
 /// Mean `u3` of TIP per printed increment of `step`: `(t, w)`.
