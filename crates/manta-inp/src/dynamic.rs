@@ -31,7 +31,7 @@
 //!   integration is still geometrically nonlinear (a warning says so).
 
 use manta_dynamics::{
-    integrate, AdaptiveOptions, DynamicOptions, Loading, Observation, Rayleigh, Scheme,
+    integrate, AdaptiveOptions, DynamicOptions, Loading, Mass, Observation, Rayleigh, Scheme,
 };
 use manta_solvers::linear_response;
 
@@ -241,7 +241,7 @@ pub(crate) fn dynamic_step(
         period,
         total0: total_time,
     };
-    let mass = model.mass();
+    let mass = Mass::Consistent(model.consistent_mass());
     let n = model.num_dofs();
     let v0 = v0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
     let mut points = Vec::new();

@@ -15,16 +15,14 @@
 //! integrates the equations of motion in time ([`crate::dynamic`]) from the state and velocity
 //! reached; its increments are printed as those of a static step.
 
-use std::collections::BTreeMap;
-
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use manta_dynamics::{natural_frequencies, DynamicProblem, Mass, ModeOptions};
-use manta_model::solid::{boundary_faces, tet10::FACES, SolidModel};
-use manta_model::ShellModel;
+use manta_model::solid::{boundary_faces, tet10::FACES};
+use manta_model::{ShellModel, StructuralModel};
 use manta_solvers::{
-    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, PathResult, Problem,
-    ProblemError, StepDecision, Termination,
+    linear_response, trace_path, ArcLengthKind, PathControl, PathOptions, PathResult, StepDecision,
+    Termination,
 };
 use serde::Serialize;
 
@@ -176,57 +174,16 @@ fn procedure_name(p: &Procedure) -> &'static str {
     }
 }
 
-/// What the step runner needs of a model beyond [`Problem`]: the full displacement and the
-/// full residual (reactions at fixed DOFs) with the fixed DOFs at `lambda ubar`.
-pub trait DeckModel: Problem {
-    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64>;
-    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError>;
-    fn is_fixed(&self) -> &[bool];
-    /// Consistent mass (tonne) on the tangent's pattern.
-    fn mass(&self) -> Mass;
-    /// Strain energy (mJ) for the energy audit of dynamic steps.
-    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64>;
-}
+/// The model of a step behind one pointer, shell or solid: a [`StructuralModel`] (the full
+/// displacement, the full residual with the reactions at fixed DOFs, strain energy and mass).
+pub trait DeckModel: StructuralModel {}
+
+impl<M: StructuralModel> DeckModel for M {}
 
 impl DynamicProblem for dyn DeckModel {
+    /// Strain energy (mJ) for the energy audit of dynamic steps.
     fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
-        self.strain_energy_at(u, lambda)
-    }
-}
-
-impl DeckModel for ShellModel {
-    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64> {
-        self.full_displacement(u, lambda)
-    }
-    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
-        self.full_residual(u, lambda)
-    }
-    fn is_fixed(&self) -> &[bool] {
-        &self.fixed
-    }
-    fn mass(&self) -> Mass {
-        Mass::Consistent(self.consistent_mass())
-    }
-    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64> {
-        self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
-    }
-}
-
-impl DeckModel for SolidModel {
-    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64> {
-        self.full_displacement(u, lambda)
-    }
-    fn full_residual_of(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
-        self.full_residual(u, lambda)
-    }
-    fn is_fixed(&self) -> &[bool] {
-        &self.fixed
-    }
-    fn mass(&self) -> Mass {
-        Mass::Consistent(self.consistent_mass())
-    }
-    fn strain_energy_at(&self, u: &[f64], lambda: f64) -> Option<f64> {
-        self.strain_energy(u, lambda).ok()
+        self.total_strain_energy(u, lambda).ok()
     }
 }
 
@@ -338,7 +295,7 @@ impl Printer<'_> {
         reaction: &[f64],
         rows: &mut Vec<PrintRow>,
     ) {
-        let fixed = self.build.model.is_fixed();
+        let fixed = self.build.model.fixed_dofs().unwrap_or_default();
         for o in outputs.iter().filter(|o| !o.to_file) {
             let due = (o.frequency > 0 && increment.is_multiple_of(o.frequency)) || last;
             if !due {
@@ -588,7 +545,9 @@ fn start_state(
 ) -> Result<Vec<f64>, InpError> {
     let n = build.model.num_dofs();
     let u0 = u_state.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
-    if let Some(d) = (0..n).find(|&d| build.model.is_fixed()[d] && u0[d].abs() > 1e-12) {
+    if let Some(d) =
+        (0..n).find(|&d| build.model.fixed_dofs().is_some_and(|f| f[d]) && u0[d].abs() > 1e-12)
+    {
         return Err(InpError::at(&step.at, "STEP", format!(
             "DOF {} of node {} is prescribed in this step but already displaced by {:.6e} mm at its start; manta prescribes u = lambda * ubar from zero in every step (hold it free or prescribe it in one step)",
             d % 3 + 1,
@@ -895,10 +854,10 @@ fn record_increments(
     let count = outcome.points.len();
     let mut last_full = None;
     for (i, (t, l, u)) in outcome.points.iter().enumerate() {
-        let full = build.model.full_displacement_of(u, *l);
+        let full = build.model.full_displacement(u, *l);
         let mut r = build
             .model
-            .full_residual_of(u, *l)
+            .full_residual(u, *l)
             .map_err(|e| InpError::Model(format!("step {}: reaction: {e}", step.name)))?;
         if let Some(ma) = outcome.inertia.get(i) {
             for (rd, f) in r.iter_mut().zip(ma) {
@@ -955,8 +914,8 @@ fn frequency_step(
     // At lambda = 1 the step's model holds every load and prescribed value of the previous step
     // (nothing changes in this step); before the first step the reference state is lambda = 0.
     let lambda = if k == 0 { 0.0 } else { 1.0 };
-    let full = build.model.full_displacement_of(&u, lambda);
-    let fixed = build.model.is_fixed().to_vec();
+    let full = build.model.full_displacement(&u, lambda);
+    let fixed = build.model.fixed_dofs().unwrap_or_default().to_vec();
     if let Some(d) =
         (0..n).find(|&d| fixed[d] && (full[d] - u[d]).abs() > 1e-9 * (1.0 + u[d].abs()))
     {
@@ -976,7 +935,7 @@ fn frequency_step(
             MAX_FREQUENCY_BYTES / (1u64 << 30) as f64
         )));
     }
-    let mass = build.model.mass();
+    let mass = Mass::Consistent(build.model.consistent_mass());
     let opts = ModeOptions {
         shift_hz: shift.unwrap_or(0.0),
         ..ModeOptions::default()

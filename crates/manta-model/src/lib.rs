@@ -27,6 +27,8 @@ pub use cavity::{Cavity, CavityControl};
 pub use loads::Load;
 pub use model::{CavityState, ShellModel, ShellSpec};
 pub mod solid;
+pub mod structural;
+pub use structural::StructuralModel;
 pub mod viscous;
 pub mod volume_control;
 pub use viscous::KelvinVoigt;

@@ -11,7 +11,7 @@ fn stiffness<M: Indentable>(model: &mut M, patch: &[usize], d: f64) -> f64 {
     let mut u = linear_response(model, d).unwrap();
     let mut lambda = d;
     newton_solve(model, &mut u, &mut lambda, None, &NewtonOptions::default()).unwrap();
-    let r = model.reactions(&u, d).unwrap();
+    let r = model.full_residual(&u, d).unwrap();
     patch.iter().map(|&k| -r[3 * k + 2]).sum::<f64>() / d
 }
 

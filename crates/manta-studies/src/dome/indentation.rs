@@ -162,9 +162,9 @@ pub fn run_model<M: Indentable>(
     let mut states = Vec::with_capacity(path.points.len());
     for p in &path.points {
         let r = model
-            .reactions(&p.u, p.lambda)
+            .full_residual(&p.u, p.lambda)
             .map_err(|e| StudyError::solve("indentation (reaction)", e.to_string()))?;
-        let energy = model.strain_energy_mj(&p.u, p.lambda)?;
+        let energy = model.total_strain_energy(&p.u, p.lambda)?;
         let force: f64 = patch.iter().map(|&k| -r[3 * k + 2]).sum();
         curve.push(CurvePoint {
             displacement_mm: p.lambda,
@@ -183,7 +183,7 @@ pub fn run_model<M: Indentable>(
     let mut inverted: Option<InvertedState> = None;
     // Release each zero-force candidate on the inverted side until one is a stable inverted state.
     for &(k, s) in &features.rising_crossings {
-        let full = |p: &StablePoint| model.full_displacement_of(&p.u, p.lambda);
+        let full = |p: &StablePoint| model.full_displacement(&p.u, p.lambda);
         let guess = interpolate(&full(&path.points[k]), &full(&path.points[k + 1]), s);
         let mut released = release(&mesh)?;
         let mut u = guess;
@@ -201,7 +201,7 @@ pub fn run_model<M: Indentable>(
         let apex_d = -released.surface_displacement(&u, 0.0)[3 * apex + 2];
         let state = InvertedState {
             apex_displacement_mm: apex_d,
-            energy_mj: released.strain_energy_mj(&u, 0.0)?,
+            energy_mj: released.total_strain_energy(&u, 0.0)?,
             negative_pivots: cert.negative,
             smallest_eigenvalues: cert.eigenvalues.clone(),
             stable: cert.stable && apex_d > cell.height,

@@ -19,8 +19,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use manta_geometry::{extrude_shell, Cap, DesignMesh, SolidMesh, TetQuality};
-use manta_linalg::{LowRankTerm, SparsityPattern};
+use manta_linalg::{LowRankTerm, SparsityPattern, SymmetricMatrix};
 use manta_model::solid::{SolidModel, SolidSpec};
+use manta_model::{ModelError, StructuralModel};
 use manta_solvers::{Problem, ProblemError};
 
 use super::cell::{DomeCell, EdgeSupport};
@@ -72,25 +73,31 @@ impl Problem for SolidCellModel {
     }
 }
 
-impl Indentable for SolidCellModel {
-    fn reactions(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
-        self.model.full_residual(u, lambda)
+impl StructuralModel for SolidCellModel {
+    fn node_count(&self) -> usize {
+        self.model.num_nodes()
     }
-    fn strain_energy_mj(&self, u: &[f64], lambda: f64) -> Result<f64, StudyError> {
-        Ok(self.model.strain_energy(u, lambda)?)
-    }
-    fn full_displacement_of(&self, u: &[f64], lambda: f64) -> Vec<f64> {
+    fn full_displacement(&self, u: &[f64], lambda: f64) -> Vec<f64> {
         self.model.full_displacement(u, lambda)
     }
+    fn full_residual(&self, u: &[f64], lambda: f64) -> Result<Vec<f64>, ProblemError> {
+        self.model.full_residual(u, lambda)
+    }
+    fn total_strain_energy(&self, u: &[f64], lambda: f64) -> Result<f64, ModelError> {
+        self.model.strain_energy(u, lambda)
+    }
+    fn consistent_mass(&self) -> SymmetricMatrix {
+        self.model.consistent_mass()
+    }
+}
+
+impl Indentable for SolidCellModel {
     fn surface_displacement(&self, u: &[f64], lambda: f64) -> Vec<f64> {
         let d = self.model.full_displacement(u, lambda);
         self.mid_surface
             .iter()
             .flat_map(|&n| [d[3 * n], d[3 * n + 1], d[3 * n + 2]])
             .collect()
-    }
-    fn node_count(&self) -> usize {
-        self.model.num_nodes()
     }
 }
 
