@@ -1,6 +1,6 @@
-//! Elimination of fixed DOFs shared by the shell and solid models: their residual entries are
-//! zero and their tangent rows and columns are those of the identity, so the solvers see the
-//! free problem without renumbering.
+//! Fixed DOFs, shared by the shell and solid models: a fixed DOF `d` sits at `lambda * ubar_d`
+//! whatever the solver's `u` holds there; its residual entry is zero and its tangent row and
+//! column are those of the identity, so the solvers see the free problem without renumbering.
 
 use manta_linalg::SparsityPattern;
 
@@ -24,4 +24,46 @@ pub(crate) fn identity_fixed_rows(pattern: &SparsityPattern, fixed: &[bool], val
             }
         }
     }
+}
+
+/// The displacement of DOF `d`: `lambda * prescribed[d]` when fixed, else `u[d]`.
+fn dof_displacement(fixed: &[bool], prescribed: &[f64], u: &[f64], lambda: f64, d: usize) -> f64 {
+    if fixed[d] {
+        lambda * prescribed[d]
+    } else {
+        u[d]
+    }
+}
+
+/// Displacements with the fixed DOFs set to `lambda * prescribed`.
+pub(crate) fn full_displacement(
+    fixed: &[bool],
+    prescribed: &[f64],
+    u: &[f64],
+    lambda: f64,
+) -> Vec<f64> {
+    (0..u.len())
+        .map(|d| dof_displacement(fixed, prescribed, u, lambda, d))
+        .collect()
+}
+
+/// Current positions `X + u` of `nodes`, the fixed DOFs at `lambda * prescribed`.
+pub(crate) fn positions(
+    nodes: &[[f64; 3]],
+    fixed: &[bool],
+    prescribed: &[f64],
+    u: &[f64],
+    lambda: f64,
+) -> Vec<[f64; 3]> {
+    nodes
+        .iter()
+        .enumerate()
+        .map(|(n, x)| {
+            let mut p = *x;
+            for (i, pi) in p.iter_mut().enumerate() {
+                *pi += dof_displacement(fixed, prescribed, u, lambda, 3 * n + i);
+            }
+            p
+        })
+        .collect()
 }

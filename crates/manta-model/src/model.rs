@@ -546,37 +546,12 @@ impl ShellModel {
 
     /// Current positions `X + u`, with fixed DOFs set to `lambda * ubar`.
     pub fn positions(&self, u: &[f64], lambda: f64) -> Vec<[f64; 3]> {
-        self.mesh
-            .nodes
-            .iter()
-            .enumerate()
-            .map(|(n, x)| {
-                let mut p = *x;
-                for i in 0..3 {
-                    let d = 3 * n + i;
-                    p[i] += if self.fixed[d] {
-                        lambda * self.prescribed[d]
-                    } else {
-                        u[d]
-                    };
-                }
-                p
-            })
-            .collect()
+        crate::fixed::positions(&self.mesh.nodes, &self.fixed, &self.prescribed, u, lambda)
     }
 
     /// Displacements with fixed DOFs set to `lambda * ubar`.
     pub fn full_displacement(&self, u: &[f64], lambda: f64) -> Vec<f64> {
-        u.iter()
-            .enumerate()
-            .map(|(d, &v)| {
-                if self.fixed[d] {
-                    lambda * self.prescribed[d]
-                } else {
-                    v
-                }
-            })
-            .collect()
+        crate::fixed::full_displacement(&self.fixed, &self.prescribed, u, lambda)
     }
 
     /// Volume and wall pressure of every cavity.
