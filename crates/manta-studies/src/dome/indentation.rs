@@ -158,6 +158,46 @@ pub fn run_model<M: Indentable>(
         path.points.len(),
         path.factorizations
     );
+    let (curve, states) = curve_of(&model, &path, patch)?;
+    let jump_ends = path.jump_ends();
+    let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
+    let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
+    let features = curve_features(&d, &f, 1e-3, &jump_ends);
+
+    let inverted = release_inverted(&model, &path, &features, &mesh, cell.height, &release)?;
+    let classification = classify(
+        &features,
+        inverted.as_ref().map(|s| s.stable),
+        path.end.completed(),
+    );
+    let energy_barrier_mj = energy_barrier(&features, &curve);
+    Ok(IndentationResult {
+        nodes: model.node_count(),
+        dofs: n,
+        newton_iterations: path.iterations,
+        jump_ends,
+        wall_s: start.elapsed().as_secs_f64(),
+        termination: path_summary(&path),
+        path_end: path.end.clone(),
+        min_angle_deg: mesh.min_angle_deg,
+        curve,
+        states,
+        features,
+        classification,
+        inverted,
+        energy_barrier_mj,
+        mesh,
+    })
+}
+
+/// The force–displacement curve of `path` (the patch force is minus the sum of the patch
+/// nodes' vertical residuals, the reaction of the indenter) with the strain energy, and the
+/// mid-surface displacement of every point.
+fn curve_of<M: Indentable>(
+    model: &M,
+    path: &StablePath,
+    patch: &[usize],
+) -> Result<(Vec<CurvePoint>, Vec<Vec<f64>>), StudyError> {
     let mut curve = Vec::with_capacity(path.points.len());
     let mut states = Vec::with_capacity(path.points.len());
     for p in &path.points {
@@ -174,18 +214,26 @@ pub fn run_model<M: Indentable>(
         });
         states.push(model.surface_displacement(&p.u, p.lambda));
     }
-    let jump_ends = path.jump_ends();
-    let d: Vec<f64> = curve.iter().map(|c| c.displacement_mm).collect();
-    let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
-    let features = curve_features(&d, &f, 1e-3, &jump_ends);
+    Ok((curve, states))
+}
 
-    // release the inverted zero-force state and certify it
+/// Releases the zero-force states on the inverted side of the curve (the patch free, Newton at
+/// zero load from the interpolated state) and certifies them, until one is a stable inverted
+/// state (its apex more than `height` down); the last one released otherwise.
+fn release_inverted<M: Indentable>(
+    model: &M,
+    path: &StablePath,
+    features: &CurveFeatures,
+    mesh: &DesignMesh,
+    height: f64,
+    release: &impl Fn(&DesignMesh) -> Result<M, StudyError>,
+) -> Result<Option<InvertedState>, StudyError> {
     let mut inverted: Option<InvertedState> = None;
     // Release each zero-force candidate on the inverted side until one is a stable inverted state.
     for &(k, s) in &features.rising_crossings {
         let full = |p: &StablePoint| model.full_displacement(&p.u, p.lambda);
         let guess = interpolate(&full(&path.points[k]), &full(&path.points[k + 1]), s);
-        let mut released = release(&mesh)?;
+        let mut released = release(mesh)?;
         let mut u = guess;
         let mut lambda = 0.0;
         let nopts = NewtonOptions {
@@ -204,7 +252,7 @@ pub fn run_model<M: Indentable>(
             energy_mj: released.total_strain_energy(&u, 0.0)?,
             negative_pivots: cert.negative,
             smallest_eigenvalues: cert.eigenvalues.clone(),
-            stable: cert.stable && apex_d > cell.height,
+            stable: cert.stable && apex_d > height,
         };
         let stable = state.stable;
         if inverted.is_none() || stable {
@@ -214,14 +262,14 @@ pub fn run_model<M: Indentable>(
             break;
         }
     }
-    let classification = classify(
-        &features,
-        inverted.as_ref().map(|s| s.stable),
-        path.end.completed(),
-    );
-    // The unstable zero-force state tops the barrier; where the path jumped over it, the
-    // highest strain energy of the traced states before the inverted state bounds it above.
-    let energy_barrier_mj = features
+    Ok(inverted)
+}
+
+/// The energy barrier (mJ): the strain energy at the unstable zero-force state that tops it;
+/// where the path jumped over it, the highest strain energy of the traced states before the
+/// inverted state bounds it above.
+fn energy_barrier(features: &CurveFeatures, curve: &[CurvePoint]) -> Option<f64> {
+    features
         .barrier_crossing
         .map(|(k, s)| curve[k].energy_mj + s * (curve[k + 1].energy_mj - curve[k].energy_mj))
         .or_else(|| {
@@ -231,22 +279,5 @@ pub fn run_model<M: Indentable>(
                     .map(|c| c.energy_mj)
                     .fold(f64::NEG_INFINITY, f64::max)
             })
-        });
-    Ok(IndentationResult {
-        nodes: model.node_count(),
-        dofs: n,
-        newton_iterations: path.iterations,
-        jump_ends,
-        wall_s: start.elapsed().as_secs_f64(),
-        termination: path_summary(&path),
-        path_end: path.end.clone(),
-        min_angle_deg: mesh.min_angle_deg,
-        curve,
-        states,
-        features,
-        classification,
-        inverted,
-        energy_barrier_mj,
-        mesh,
-    })
+        })
 }
