@@ -120,15 +120,16 @@ fn path_summary(path: &StablePath) -> String {
 pub fn run(cell: &DomeCell, opts: &IndentationOptions) -> Result<IndentationResult, StudyError> {
     let start = Instant::now();
     let (model, mesh, patch) = cell.indentation_model()?;
-    run_model(cell, opts, start, model, mesh, &patch, |m| {
+    run_model(cell.height, opts, start, model, mesh, &patch, |m| {
         cell.released_model(m)
     })
 }
 
-/// The indentation test on any model of the cell (shell or solid): `patch` in the model's
-/// node numbering, `release` builds the model with the patch free.
+/// The indentation test on any model of a dome of `height` (mm; the depth and step scale with
+/// it), shell or solid: `patch` in the model's node numbering, `release` builds the model with
+/// the patch free.
 pub fn run_model<M: Indentable>(
-    cell: &DomeCell,
+    height: f64,
     opts: &IndentationOptions,
     start: Instant,
     mut model: M,
@@ -137,8 +138,8 @@ pub fn run_model<M: Indentable>(
     release: impl Fn(&DesignMesh) -> Result<M, StudyError>,
 ) -> Result<IndentationResult, StudyError> {
     let n = model.num_dofs();
-    let depth = opts.depth_factor * cell.height;
-    let mut path_opts = StablePathOptions::new(depth, cell.height / opts.steps_per_height);
+    let depth = opts.depth_factor * height;
+    let mut path_opts = StablePathOptions::new(depth, height / opts.steps_per_height);
     path_opts.max_points = opts.max_steps;
     path_opts.snap_back = (opts.snap_back_steps > 0).then(|| SnapBackTracing {
         max_steps: opts.snap_back_steps,
@@ -164,7 +165,7 @@ pub fn run_model<M: Indentable>(
     let f: Vec<f64> = curve.iter().map(|c| c.force_n).collect();
     let features = curve_features(&d, &f, 1e-3, &jump_ends);
 
-    let inverted = release_inverted(&model, &path, &features, &mesh, cell.height, &release)?;
+    let inverted = release_inverted(&model, &path, &features, &mesh, height, &release)?;
     let classification = classify(
         &features,
         inverted.as_ref().map(|s| s.stable),

@@ -1,11 +1,10 @@
 //! Natural frequencies of the dome cell (with its chamber, vented) about the flat (as-built)
 //! state and optionally about the vented inverted state of the static pneumatic test
 //! ([`super::pneumatic::run`]): the lowest modes of `K φ = ω² M φ` by shift-invert
-//! ([`manta_dynamics::natural_frequencies`]).
+//! ([`crate::protocols::modes`]).
 
-use manta_dynamics::{natural_frequencies, Mass, ModeOptions};
+use manta_dynamics::Mass;
 use manta_solvers::Problem;
-use serde::Serialize;
 
 use super::cell::DomeCell;
 use super::dynamic::MassKind;
@@ -48,17 +47,7 @@ impl ModesOptions {
     }
 }
 
-/// The frequencies about one state.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct StateModes {
-    /// `flat` or `inverted`.
-    pub state: String,
-    #[serde(rename = "frequencies_Hz")]
-    pub frequencies_hz: Vec<f64>,
-    /// `|K φ - ω² M φ| / |K φ|` of each mode.
-    pub relative_residuals: Vec<f64>,
-    pub dofs: usize,
-}
+pub use crate::protocols::modes::{modes_about, StateModes};
 
 /// The result of the modes study.
 #[derive(Clone, Debug, PartialEq)]
@@ -93,24 +82,7 @@ pub fn run(cell: &DomeCell, opts: &ModesOptions) -> Result<ModesResult, StudyErr
             )),
         }
     }
-    let mut out = Vec::new();
-    for (name, u) in states {
-        let modes = natural_frequencies(
-            &mut model,
-            &mass,
-            &u,
-            0.0,
-            opts.count,
-            &ModeOptions::default(),
-        )
-        .map_err(|e| StudyError::solve(&format!("modes about the {name} state"), e.to_string()))?;
-        out.push(StateModes {
-            state: name,
-            frequencies_hz: modes.iter().map(|m| m.frequency_hz).collect(),
-            relative_residuals: modes.iter().map(|m| m.relative_residual).collect(),
-            dofs: n,
-        });
-    }
+    let out = modes_about(&mut model, &mass, states, opts.count)?;
     Ok(ModesResult { states: out, notes })
 }
 

@@ -246,7 +246,7 @@ pub fn run(
     let info = SolidMeshInfo::new(&setup);
     let model = setup.indentation_model()?;
     let result = indentation::run_model(
-        cell,
+        cell.height,
         opts,
         start,
         model,

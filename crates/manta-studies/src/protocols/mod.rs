@@ -5,6 +5,7 @@ pub mod burst;
 pub mod inflation;
 pub mod limit;
 pub mod medium;
+pub mod modes;
 pub mod pulse_test;
 pub mod pv_test;
 pub mod relax;
