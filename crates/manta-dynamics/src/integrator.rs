@@ -16,7 +16,7 @@ use crate::energy::{EnergyAudit, EnergyRecord};
 use crate::error::{check_positive, DynamicsError};
 use crate::loading::Loading;
 use crate::mass::{Mass, MassSolver};
-use crate::scheme::Scheme;
+use crate::scheme::{Coefficients, Scheme};
 use crate::settle::Settle;
 use crate::viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};
 
@@ -578,6 +578,16 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         res <= tol * scale || (it > 0 && du <= 1e-10 * step.max(1e-300))
     }
 
+    /// The force scale of a step balance: the largest free norm of its inertial, damping and
+    /// viscous forces and the load scale `|λ| f`, at least `1e-30`.
+    fn balance_scale(&self, ma: &[f64], cv: &[f64], fv: &[f64], lambda: f64) -> f64 {
+        free_norm(ma, &self.fixed)
+            .max(free_norm(cv, &self.fixed))
+            .max(free_norm(fv, &self.fixed))
+            .max(self.force_scale * lambda.abs())
+            .max(1e-30)
+    }
+
     /// One step of the alpha family (generalized-alpha / Newmark).
     #[allow(clippy::too_many_arguments)]
     fn alpha_step(
@@ -591,164 +601,173 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         an: &[f64],
         pi_n: f64,
     ) -> Result<Converged, StepFailure> {
-        let c = scheme.coefficients();
-        let n = un.len();
-        let t_a = t + (1.0 - c.alpha_f) * h;
-        let mut u: Vec<f64> = (0..n)
-            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
-            .collect();
-        u = self.masked(u);
-        let kin = |u: &[f64]| -> (Vec<f64>, Vec<f64>) {
-            let a1: Vec<f64> = (0..n)
-                .map(|i| {
-                    (u[i] - un[i] - h * vn[i] - h * h * (0.5 - c.beta) * an[i]) / (c.beta * h * h)
-                })
-                .collect();
-            let v1: Vec<f64> = (0..n)
-                .map(|i| vn[i] + h * ((1.0 - c.gamma) * an[i] + c.gamma * a1[i]))
-                .collect();
-            (a1, v1)
+        let step = AlphaStep {
+            c: scheme.coefficients(),
+            t,
+            h,
+            un,
+            vn,
+            an,
+            pi_n,
         };
-        // dR/du_{n+1} = (1 - αf) K + (1 - αm) / (β h²) M + (1 - αf) γ / (β h) C
-        let c_k = 1.0 - c.alpha_f;
-        let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
-        let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
-        let mut last_res = f64::INFINITY;
-        let mut tiny = false;
+        let t_a = t + (1.0 - step.c.alpha_f) * h;
+        let mut u = self.masked(predictor(h, un, vn, an));
+        let (c_k, c_m, c_c) = step.tangent_coefficients();
+        let mut newton = NewtonIteration::new();
         let mut settle = Settle::new(settle_bound(opts));
         let mut settled = false;
-        let mut last_du = f64::INFINITY;
-        let mut last: Option<Correction> = None;
         for it in 0..=opts.newton_max_iter {
-            let (a1, v1) = kin(&u);
-            let (a1, v1) = (self.masked(a1), self.masked(v1));
-            let ua: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i])
-                .collect();
-            let va: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i])
-                .collect();
-            let am: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i])
-                .collect();
-            let (r, _, lambda) = self.eval(&ua, t_a)?;
-            let mut ma = vec![0.0; n];
-            self.mass.apply(&am, &mut ma, Some(&self.fixed));
-            let mut cv = vec![0.0; n];
-            self.damping
-                .apply(self.mass, &va, &mut cv, Some(&self.fixed));
-            let fv = self.viscous_force(&ua, &va, lambda)?;
-            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + fv[i] + r[i]).collect();
-            let rr = self.masked(rr);
-            let res = free_norm(&rr, &self.fixed);
-            log::trace!(
-                "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
-                last.as_ref().is_some_and(|c| c.reused)
-            );
-            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+            let b = self.alpha_balance(&step, &u, t_a)?;
+            newton.trace(t, it, b.res);
+            let fresh = match self.judge_last(newton.last.take(), &mut u, newton.last_res, b.res) {
                 LastCorrection::Undone => {
-                    tiny = false;
+                    newton.restart_after_undo();
                     settled = false;
                     settle.forget();
-                    // the iterate is the one before the undone correction: its residual is
-                    // no sign of stagnation, so the round-off test must not compare with it
-                    last_res = f64::INFINITY;
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,
             };
-            let scale = free_norm(&ma, &self.fixed)
-                .max(free_norm(&cv, &self.fixed))
-                .max(free_norm(&fv, &self.fixed))
-                .max(self.force_scale * lambda.abs())
-                .max(1e-30);
+            let scale = self.balance_scale(&b.ma, &b.cv, &b.fv, b.lambda);
             let increment: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
             let inc = free_norm(&increment, &self.fixed);
-            // stagnation of fresh corrections at round-off level (energy differences of the
-            // discrete gradient, positions much larger than displacements) counts as converged
-            let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
+            let stagnated = newton.stagnated(fresh, it, b.res, scale);
             // a fresh correction is never taken back: settling also asks that it helped
             let settled_balance = settled
-                && res < last_res
-                && balanced_along(&increment, &rr, [&ma, &cv, &fv, &r], &self.fixed);
-            if tiny
+                && b.res < newton.last_res
+                && balanced_along(&increment, &b.rr, [&b.ma, &b.cv, &b.fv, &b.r], &self.fixed);
+            if newton.tiny
                 || settled_balance
                 || stagnated
-                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+                || self.converged(b.res, scale, newton.last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let pi1 = self.potential(&u, t + h)?;
-                let lambda1 = self.loading.apply(self.problem, t + h);
-                let same = matches!(
-                    (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
-                    (Some(a), Some(b)) if a == b
-                );
-                let time_work = if same {
-                    0.0
-                } else {
-                    let p_n1 = self.potential(un, t + h)?;
-                    let p_1n = self.potential(&u, t)?;
-                    0.5 * ((p_n1 - pi_n) + (pi1 - p_1n))
-                };
-                let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
-                let mut cvb = vec![0.0; n];
-                self.damping
-                    .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
-                let viscous_dissipation = if self.viscous.is_some() {
-                    let ubar: Vec<f64> = (0..n).map(|i| 0.5 * (un[i] + u[i])).collect();
-                    let lam_bar = self.loading.apply(self.problem, t + 0.5 * h);
-                    h * dot(&vbar, &self.viscous_force(&ubar, &vbar, lam_bar)?)
-                } else {
-                    0.0
-                };
-                let dissipation = h * dot(&vbar, &cvb) + viscous_dissipation;
-                let error = local_error(c.beta, h, an, &a1, Some(&self.fixed));
-                return Ok(Converged {
-                    u,
-                    v: v1,
-                    a: a1,
-                    potential: pi1,
-                    lambda: lambda1,
-                    time_work,
-                    dissipation,
-                    viscous_dissipation,
-                    error,
-                    iterations: it,
-                });
+                return self.alpha_converged(&step, u, b.v1, b.a1, it);
             }
-            if it == opts.newton_max_iter {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: format!("no convergence in {it} Newton iterations"),
-                });
-            }
-            if it > 3 && res > 1e3 * last_res {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: "Newton iteration diverges".into(),
-                });
-            }
-            last_res = res;
-            let c = self.newton_solve(&ua, &va, t_a, c_k, c_m, c_c, &rr)?;
-            last_du = free_norm(&c.step, &self.fixed);
+            newton.check_progress(it, b.res, scale, opts)?;
+            newton.last_res = b.res;
+            let c = self.newton_solve(&b.ua, &b.va, t_a, c_k, c_m, c_c, &b.rr)?;
             settled = settle.after(&c.step, &self.fixed);
-            for (ui, d) in u.iter_mut().zip(&c.step) {
-                *ui += d;
-            }
-            // a negligible correction ends the iteration (no further tangent); a reused one
-            // converges linearly, so its error is of its own size, not of its square
-            let negligible = if c.reused { 1e-10 } else { 1e-7 };
-            tiny = it > 0 && last_du <= negligible * inc.max(1e-300);
-            last = Some(c);
+            newton.take(c, &mut u, inc, it, &self.fixed);
         }
         // (the last correction was undone: it did not reduce the residual)
-        Err(StepFailure {
-            residual: f64::NAN,
-            reason: format!(
-                "no convergence in {} Newton iterations",
-                opts.newton_max_iter
-            ),
+        Err(newton_exhausted(opts))
+    }
+
+    /// The alpha family's step balance at the iterate `u_{n+1}` (fixed entries zero):
+    /// `R = M a_{n+1-αm} + C v_{n+1-αf} + f_v(u_{n+1-αf}, v_{n+1-αf}) + r(u_{n+1-αf}, t_a)`
+    /// with `x_{n+1-α} = (1 - α) x_{n+1} + α x_n`.
+    fn alpha_balance(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        t_a: f64,
+    ) -> Result<AlphaBalance, StepFailure> {
+        let n = step.un.len();
+        let (a1, v1) = step.kinematics(u);
+        let (a1, v1) = (self.masked(a1), self.masked(v1));
+        let (ua, va, am) = step.intermediate(u, &v1, &a1);
+        let (r, _, lambda) = self.eval(&ua, t_a)?;
+        let mut ma = vec![0.0; n];
+        self.mass.apply(&am, &mut ma, Some(&self.fixed));
+        let mut cv = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &va, &mut cv, Some(&self.fixed));
+        let fv = self.viscous_force(&ua, &va, lambda)?;
+        let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + fv[i] + r[i]).collect();
+        let rr = self.masked(rr);
+        let res = free_norm(&rr, &self.fixed);
+        Ok(AlphaBalance {
+            a1,
+            v1,
+            ua,
+            va,
+            r,
+            ma,
+            cv,
+            fv,
+            rr,
+            res,
+            lambda,
         })
+    }
+
+    /// The converged alpha step `(u, v1, a1)` after `it` iterations with its energy terms
+    /// and local error estimate.
+    fn alpha_converged(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: Vec<f64>,
+        v1: Vec<f64>,
+        a1: Vec<f64>,
+        it: usize,
+    ) -> Result<Converged, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let pi1 = self.potential(&u, t + h)?;
+        let lambda1 = self.loading.apply(self.problem, t + h);
+        let time_work = self.alpha_time_work(step, &u, pi1)?;
+        let (dissipation, viscous_dissipation) = self.alpha_dissipation(step, &u, &v1)?;
+        let error = local_error(step.c.beta, h, step.an, &a1, Some(&self.fixed));
+        Ok(Converged {
+            u,
+            v: v1,
+            a: a1,
+            potential: pi1,
+            lambda: lambda1,
+            time_work,
+            dissipation,
+            viscous_dissipation,
+            error,
+            iterations: it,
+        })
+    }
+
+    /// Work of the loads' change in time over an alpha step from `u_n` to `u1`, trapezoidal:
+    /// `½ [(Π(u_n, t+h) - Π(u_n, t)) + (Π(u1, t+h) - Π(u1, t))]` with `pi1 = Π(u1, t+h)`;
+    /// 0 where the loading's amplitudes are the same at both ends.
+    fn alpha_time_work(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        pi1: f64,
+    ) -> Result<f64, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let same = matches!(
+            (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
+            (Some(a), Some(b)) if a == b
+        );
+        Ok(if same {
+            0.0
+        } else {
+            let p_n1 = self.potential(step.un, t + h)?;
+            let p_1n = self.potential(u, t)?;
+            0.5 * ((p_n1 - step.pi_n) + (pi1 - p_1n))
+        })
+    }
+
+    /// `(dissipation, viscous part)` of an alpha step at the step means `v̄ = (v_n + v1)/2`,
+    /// `ū = (u_n + u1)/2`: `h v̄ · (C v̄ + f_v(ū, v̄))` with `f_v` at `λ(t + h/2)`.
+    fn alpha_dissipation(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        v1: &[f64],
+    ) -> Result<(f64, f64), StepFailure> {
+        let (t, h, un, vn) = (step.t, step.h, step.un, step.vn);
+        let n = un.len();
+        let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
+        let mut cvb = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
+        let viscous_dissipation = if self.viscous.is_some() {
+            let ubar: Vec<f64> = (0..n).map(|i| 0.5 * (un[i] + u[i])).collect();
+            let lam_bar = self.loading.apply(self.problem, t + 0.5 * h);
+            h * dot(&vbar, &self.viscous_force(&ubar, &vbar, lam_bar)?)
+        } else {
+            0.0
+        };
+        let dissipation = h * dot(&vbar, &cvb) + viscous_dissipation;
+        Ok((dissipation, viscous_dissipation))
     }
 
     /// One step of the energy-consistent midpoint scheme.
@@ -896,6 +915,177 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 opts.newton_max_iter
             ),
         })
+    }
+}
+
+/// The predictor `u_n + h v_n + h²/2 a_n` of a step (both schemes).
+fn predictor(h: f64, un: &[f64], vn: &[f64], an: &[f64]) -> Vec<f64> {
+    (0..un.len())
+        .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
+        .collect()
+}
+
+/// An alpha-family step from `(u_n, v_n, a_n)` at `t` over `h`, `pi_n = Π(u_n, t)`.
+struct AlphaStep<'s> {
+    c: Coefficients,
+    t: f64,
+    h: f64,
+    un: &'s [f64],
+    vn: &'s [f64],
+    an: &'s [f64],
+    pi_n: f64,
+}
+
+impl AlphaStep<'_> {
+    /// Newmark's `(a, v)` at the end of the step for the end displacement `u`:
+    /// `a = (u - u_n - h v_n - h² (1/2 - β) a_n) / (β h²)`, `v = v_n + h ((1 - γ) a_n + γ a)`.
+    fn kinematics(&self, u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (c, h, un, vn, an) = (&self.c, self.h, self.un, self.vn, self.an);
+        let n = un.len();
+        let a1: Vec<f64> = (0..n)
+            .map(|i| (u[i] - un[i] - h * vn[i] - h * h * (0.5 - c.beta) * an[i]) / (c.beta * h * h))
+            .collect();
+        let v1: Vec<f64> = (0..n)
+            .map(|i| vn[i] + h * ((1.0 - c.gamma) * an[i] + c.gamma * a1[i]))
+            .collect();
+        (a1, v1)
+    }
+
+    /// The intermediate points `(u_{n+1-αf}, v_{n+1-αf}, a_{n+1-αm})`, each
+    /// `(1 - α) x_{n+1} + α x_n`.
+    fn intermediate(&self, u: &[f64], v1: &[f64], a1: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (c, un, vn, an) = (&self.c, self.un, self.vn, self.an);
+        let n = un.len();
+        let ua: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i])
+            .collect();
+        let va: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i])
+            .collect();
+        let am: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i])
+            .collect();
+        (ua, va, am)
+    }
+
+    /// `(c_K, c_M, c_C)` of `dR/du_{n+1} = (1 - αf) K + (1 - αm) / (β h²) M + (1 - αf) γ / (β h) C`.
+    fn tangent_coefficients(&self) -> (f64, f64, f64) {
+        let (c, h) = (&self.c, self.h);
+        let c_k = 1.0 - c.alpha_f;
+        let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
+        let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
+        (c_k, c_m, c_c)
+    }
+}
+
+/// The alpha family's step balance at one iterate ([`Context::alpha_balance`]).
+struct AlphaBalance {
+    a1: Vec<f64>,
+    v1: Vec<f64>,
+    ua: Vec<f64>,
+    va: Vec<f64>,
+    /// `r(u_{n+1-αf}, t_a)`
+    r: Vec<f64>,
+    ma: Vec<f64>,
+    cv: Vec<f64>,
+    fv: Vec<f64>,
+    /// The step residual `R`, and `res` its free norm.
+    rr: Vec<f64>,
+    res: f64,
+    lambda: f64,
+}
+
+/// The bookkeeping of one step's Newton iteration, the same for both schemes.
+struct NewtonIteration {
+    /// Step residual before the last correction (∞ at the start and after an undone one).
+    last_res: f64,
+    /// The last correction was negligible: the iteration ends.
+    tiny: bool,
+    /// Free norm of the last correction.
+    last_du: f64,
+    /// The last correction, to be judged by the residual it leads to.
+    last: Option<Correction>,
+}
+
+impl NewtonIteration {
+    fn new() -> Self {
+        NewtonIteration {
+            last_res: f64::INFINITY,
+            tiny: false,
+            last_du: f64::INFINITY,
+            last: None,
+        }
+    }
+
+    fn trace(&self, t: f64, it: usize, res: f64) {
+        log::trace!(
+            "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
+            self.last.as_ref().is_some_and(|c| c.reused)
+        );
+    }
+
+    /// After an undone correction the iterate is the one before it: its residual is no sign
+    /// of stagnation, so the round-off test must not compare with it.
+    fn restart_after_undo(&mut self) {
+        self.tiny = false;
+        self.last_res = f64::INFINITY;
+    }
+
+    /// Whether fresh corrections have stagnated: from the fourth iteration on, the residual
+    /// fell by less than half and is at most `1e-6 scale`.
+    fn stagnated(&self, fresh: bool, it: usize, res: f64, scale: f64) -> bool {
+        // stagnation of fresh corrections at round-off level (energy differences of the
+        // discrete gradient, positions much larger than displacements) counts as converged
+        fresh && it >= 3 && res >= 0.5 * self.last_res && res <= 1e-6 * scale
+    }
+
+    /// The failure of an unconverged iterate `it`: it is the last allowed, or from the fifth
+    /// on the residual grew a thousandfold.
+    fn check_progress(
+        &self,
+        it: usize,
+        res: f64,
+        scale: f64,
+        opts: &DynamicOptions,
+    ) -> Result<(), StepFailure> {
+        if it == opts.newton_max_iter {
+            return Err(StepFailure {
+                residual: res / scale,
+                reason: format!("no convergence in {it} Newton iterations"),
+            });
+        }
+        if it > 3 && res > 1e3 * self.last_res {
+            return Err(StepFailure {
+                residual: res / scale,
+                reason: "Newton iteration diverges".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds the correction `c` of iteration `it` to `u` and keeps it to be judged; `inc` is
+    /// the free norm of the step's increment before it.
+    fn take(&mut self, c: Correction, u: &mut [f64], inc: f64, it: usize, fixed: &[bool]) {
+        self.last_du = free_norm(&c.step, fixed);
+        // a negligible correction ends the iteration (no further tangent); a reused one
+        // converges linearly, so its error is of its own size, not of its square
+        let negligible = if c.reused { 1e-10 } else { 1e-7 };
+        self.tiny = it > 0 && self.last_du <= negligible * inc.max(1e-300);
+        for (ui, d) in u.iter_mut().zip(&c.step) {
+            *ui += d;
+        }
+        self.last = Some(c);
+    }
+}
+
+/// The failure of a step whose iterations ran out with the last correction undone.
+fn newton_exhausted(opts: &DynamicOptions) -> StepFailure {
+    StepFailure {
+        residual: f64::NAN,
+        reason: format!(
+            "no convergence in {} Newton iterations",
+            opts.newton_max_iter
+        ),
     }
 }
 
