@@ -783,7 +783,6 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         an: &[f64],
         pi_n: f64,
     ) -> Result<Converged, StepFailure> {
-        let n = un.len();
         let t_m = t + 0.5 * h;
         let Some(pi_nm) = self.potential_if_any(un, t_m)? else {
             return Err(StepFailure {
@@ -791,129 +790,141 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 reason: "the energy-consistent scheme needs a problem with a potential".into(),
             });
         };
-        let mut u: Vec<f64> = (0..n)
-            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
-            .collect();
-        u = self.masked(u);
-        let unorm0 = free_norm(un, &self.fixed);
-        let mut last_res = f64::INFINITY;
-        let mut tiny = false;
-        let mut last_du = f64::INFINITY;
-        let mut last: Option<Correction> = None;
+        let mut u = self.masked(predictor(h, un, vn, an));
+        let step = MidpointStep {
+            t,
+            h,
+            t_m,
+            un,
+            vn,
+            an,
+            pi_n,
+            pi_nm,
+            unorm0: free_norm(un, &self.fixed),
+        };
+        let mut newton = NewtonIteration::new();
         for it in 0..=opts.newton_max_iter {
-            let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
-            let du = self.masked(du);
-            let um: Vec<f64> = (0..n).map(|i| un[i] + 0.5 * du[i]).collect();
-            let (rm, _, lambda) = self.eval(&um, t_m)?;
-            let pi_1m = self.potential(&u, t_m)?;
-            let dd = dot(&du, &du);
-            let floor = 1e-24 * unorm0.max(1.0).powi(2);
-            let corr = if dd > floor {
-                (pi_1m - pi_nm - dot(&rm, &du)) / dd
-            } else {
-                0.0
-            };
-            let v1: Vec<f64> = (0..n).map(|i| 2.0 * du[i] / h - vn[i]).collect();
-            let v1 = self.masked(v1);
-            let vm: Vec<f64> = du.iter().map(|d| d / h).collect();
-            let dv: Vec<f64> = (0..n).map(|i| (v1[i] - vn[i]) / h).collect();
-            let mut ma = vec![0.0; n];
-            self.mass.apply(&dv, &mut ma, Some(&self.fixed));
-            let mut cv = vec![0.0; n];
-            self.damping
-                .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
-            let fv = self.viscous_force(&um, &vm, lambda)?;
-            let rr: Vec<f64> = (0..n)
-                .map(|i| ma[i] + cv[i] + fv[i] + rm[i] + corr * du[i])
-                .collect();
-            let rr = self.masked(rr);
-            let res = free_norm(&rr, &self.fixed);
-            log::trace!(
-                "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
-                last.as_ref().is_some_and(|c| c.reused)
-            );
-            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+            let b = self.midpoint_balance(&step, &u)?;
+            newton.trace(t, it, b.res);
+            let fresh = match self.judge_last(newton.last.take(), &mut u, newton.last_res, b.res) {
                 LastCorrection::Undone => {
-                    tiny = false;
-                    // the iterate is the one before the undone correction: its residual is
-                    // no sign of stagnation, so the round-off test must not compare with it
-                    last_res = f64::INFINITY;
+                    newton.restart_after_undo();
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,
             };
-            let scale = free_norm(&ma, &self.fixed)
-                .max(free_norm(&cv, &self.fixed))
-                .max(free_norm(&fv, &self.fixed))
-                .max(self.force_scale * lambda.abs())
-                .max(1e-30);
-            let inc = free_norm(&du, &self.fixed);
-            // stagnation of fresh corrections at round-off level (energy differences of the
-            // discrete gradient, positions much larger than displacements) counts as converged
-            let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
-            if tiny
-                || stagnated
-                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+            let scale = self.balance_scale(&b.ma, &b.cv, &b.fv, b.lambda);
+            let inc = free_norm(&b.du, &self.fixed);
+            if newton.tiny
+                || newton.stagnated(fresh, it, b.res, scale)
+                || self.converged(b.res, scale, newton.last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let (r1, with_residual, lambda1) = self.eval(&u, t + h)?;
-                let pi1 = self
-                    .own_potential(&u, t + h)?
-                    .or(with_residual)
-                    .unwrap_or(0.0);
-                // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
-                let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
-                let mut cvm = vec![0.0; n];
-                self.damping
-                    .apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
-                // exactly the work du . f_v of the step's energy identity
-                let viscous_dissipation = h * dot(&vm, &fv);
-                let dissipation = h * dot(&vm, &cvm) + viscous_dissipation;
-                let a1 = self.acceleration(msolver, &r1, &u, &v1, lambda1)?;
-                let error = local_error(0.25, h, an, &a1, Some(&self.fixed));
-                return Ok(Converged {
-                    u,
-                    v: v1,
-                    a: a1,
-                    potential: pi1,
-                    lambda: lambda1,
-                    time_work,
-                    dissipation,
-                    viscous_dissipation,
-                    error,
-                    iterations: it,
-                });
+                return self.midpoint_converged(msolver, &step, u, b, it);
             }
-            if it == opts.newton_max_iter {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: format!("no convergence in {it} Newton iterations"),
-                });
-            }
-            if it > 3 && res > 1e3 * last_res {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: "Newton iteration diverges".into(),
-                });
-            }
-            last_res = res;
+            newton.check_progress(it, b.res, scale, opts)?;
+            newton.last_res = b.res;
             // d/du of [2/h^2 M du + C du/h + r(un + du/2)] (correction term frozen)
-            let c = self.newton_solve(&um, &vm, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
-            last_du = free_norm(&c.step, &self.fixed);
-            let negligible = if c.reused { 1e-10 } else { 1e-7 };
-            tiny = it > 0 && last_du <= negligible * inc.max(1e-300);
-            for (ui, d) in u.iter_mut().zip(&c.step) {
-                *ui += d;
-            }
-            last = Some(c);
+            let c = self.newton_solve(&b.um, &b.vm, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &b.rr)?;
+            newton.take(c, &mut u, inc, it, &self.fixed);
         }
         // (the last correction was undone: it did not reduce the residual)
-        Err(StepFailure {
-            residual: f64::NAN,
-            reason: format!(
-                "no convergence in {} Newton iterations",
-                opts.newton_max_iter
-            ),
+        Err(newton_exhausted(opts))
+    }
+
+    /// The energy-consistent step balance at the iterate `u1` (Gonzalez's discrete
+    /// gradient), with `Δu = u1 - u_n`, `u_m = u_n + Δu/2`, `v1 = 2 Δu/h - v_n`:
+    /// `R = M (v1 - v_n)/h + C Δu/h + f_v(u_m, Δu/h) + r(u_m, t_m) + c Δu`,
+    /// `c = (Π(u1, t_m) - Π(u_n, t_m) - r(u_m)·Δu) / |Δu|²` (0 for a round-off `Δu`), so that
+    /// `r(u_m)·Δu + c |Δu|²` is exactly the potential's change.
+    fn midpoint_balance(
+        &mut self,
+        step: &MidpointStep<'_>,
+        u: &[f64],
+    ) -> Result<MidpointBalance, StepFailure> {
+        let (h, un, vn) = (step.h, step.un, step.vn);
+        let n = un.len();
+        let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
+        let du = self.masked(du);
+        let um: Vec<f64> = (0..n).map(|i| un[i] + 0.5 * du[i]).collect();
+        let (rm, _, lambda) = self.eval(&um, step.t_m)?;
+        let pi_1m = self.potential(u, step.t_m)?;
+        let dd = dot(&du, &du);
+        let floor = 1e-24 * step.unorm0.max(1.0).powi(2);
+        let corr = if dd > floor {
+            (pi_1m - step.pi_nm - dot(&rm, &du)) / dd
+        } else {
+            0.0
+        };
+        let v1: Vec<f64> = (0..n).map(|i| 2.0 * du[i] / h - vn[i]).collect();
+        let v1 = self.masked(v1);
+        let vm: Vec<f64> = du.iter().map(|d| d / h).collect();
+        let dv: Vec<f64> = (0..n).map(|i| (v1[i] - vn[i]) / h).collect();
+        let mut ma = vec![0.0; n];
+        self.mass.apply(&dv, &mut ma, Some(&self.fixed));
+        let mut cv = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
+        let fv = self.viscous_force(&um, &vm, lambda)?;
+        let rr: Vec<f64> = (0..n)
+            .map(|i| ma[i] + cv[i] + fv[i] + rm[i] + corr * du[i])
+            .collect();
+        let rr = self.masked(rr);
+        let res = free_norm(&rr, &self.fixed);
+        Ok(MidpointBalance {
+            du,
+            um,
+            lambda,
+            pi_1m,
+            v1,
+            vm,
+            ma,
+            cv,
+            fv,
+            rr,
+            res,
+        })
+    }
+
+    /// The converged energy-consistent step `u1` (balance `b`) after `it` iterations: its
+    /// energy terms, the equilibrium acceleration at `(u1, v1, t + h)` and the local error
+    /// estimate (trapezoidal `β = 1/4`).
+    fn midpoint_converged(
+        &mut self,
+        msolver: &MassSolver,
+        step: &MidpointStep<'_>,
+        u: Vec<f64>,
+        b: MidpointBalance,
+        it: usize,
+    ) -> Result<Converged, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let n = step.un.len();
+        let (r1, with_residual, lambda1) = self.eval(&u, t + h)?;
+        let pi1 = self
+            .own_potential(&u, t + h)?
+            .or(with_residual)
+            .unwrap_or(0.0);
+        // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
+        let time_work = (pi1 - b.pi_1m) + (step.pi_nm - step.pi_n);
+        let mut cvm = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &b.vm, &mut cvm, Some(&self.fixed));
+        // exactly the work du . f_v of the step's energy identity
+        let viscous_dissipation = h * dot(&b.vm, &b.fv);
+        let dissipation = h * dot(&b.vm, &cvm) + viscous_dissipation;
+        let a1 = self.acceleration(msolver, &r1, &u, &b.v1, lambda1)?;
+        let error = local_error(0.25, h, step.an, &a1, Some(&self.fixed));
+        Ok(Converged {
+            u,
+            v: b.v1,
+            a: a1,
+            potential: pi1,
+            lambda: lambda1,
+            time_work,
+            dissipation,
+            viscous_dissipation,
+            error,
+            iterations: it,
         })
     }
 }
@@ -993,6 +1004,37 @@ struct AlphaBalance {
     rr: Vec<f64>,
     res: f64,
     lambda: f64,
+}
+
+/// An energy-consistent step from `(u_n, v_n, a_n)` at `t` over `h`: `t_m = t + h/2`,
+/// `pi_n = Π(u_n, t)`, `pi_nm = Π(u_n, t_m)`, `unorm0` the free norm of `u_n`.
+struct MidpointStep<'s> {
+    t: f64,
+    h: f64,
+    t_m: f64,
+    un: &'s [f64],
+    vn: &'s [f64],
+    an: &'s [f64],
+    pi_n: f64,
+    pi_nm: f64,
+    unorm0: f64,
+}
+
+/// The energy-consistent step balance at one iterate ([`Context::midpoint_balance`]).
+struct MidpointBalance {
+    du: Vec<f64>,
+    um: Vec<f64>,
+    lambda: f64,
+    /// `Π(u1, t_m)`
+    pi_1m: f64,
+    v1: Vec<f64>,
+    vm: Vec<f64>,
+    ma: Vec<f64>,
+    cv: Vec<f64>,
+    fv: Vec<f64>,
+    /// The step residual `R`, and `res` its free norm.
+    rr: Vec<f64>,
+    res: f64,
 }
 
 /// The bookkeeping of one step's Newton iteration, the same for both schemes.
