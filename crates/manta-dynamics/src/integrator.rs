@@ -1181,7 +1181,43 @@ where
     L: Loading<P> + ?Sized,
 {
     opts.validate()?;
-    let n = problem.num_dofs();
+    check_start(problem.num_dofs(), mass, (u0, v0, t0), opts)?;
+    let (mut ctx, msolver, lambda0) = Context::new(problem, loading, mass, (u0, t0), opts, extra)?;
+    let mut run = Run::start(&mut ctx, &msolver, (u0, v0, t0), lambda0, opts, observer)?;
+    while run.goes_on() {
+        if run.out_of_steps() {
+            break;
+        }
+        let trial = run.trial(ctx.loading);
+        let outcome = ctx.try_step(&msolver, &run, trial.h);
+        match outcome {
+            Err(fail) => {
+                if run.cut(fail, trial.h) {
+                    break;
+                }
+            }
+            Ok(step) => {
+                let ratio = opts
+                    .adaptive
+                    .map(|ad| step.error / ad.tolerance)
+                    .unwrap_or(0.0);
+                if !run.rejects(ratio, trial.h) {
+                    run.accept(&ctx, step, &trial, ratio, observer);
+                }
+            }
+        }
+    }
+    Ok(run.into_result(&ctx))
+}
+
+/// Checks that `u0`, `v0` and the mass have the problem's `n` DOFs and that `t0` is finite and
+/// before the end time.
+fn check_start(
+    n: usize,
+    mass: &Mass,
+    (u0, v0, t0): (&[f64], &[f64], f64),
+    opts: &DynamicOptions,
+) -> Result<(), DynamicsError> {
     for (name, len) in [("u0", u0.len()), ("v0", v0.len()), ("mass", mass.n())] {
         if len != n {
             return Err(DynamicsError::invalid(
@@ -1198,109 +1234,239 @@ where
             &format!("finite and < end time {}", opts.end_time),
         ));
     }
-    let fixed: Vec<bool> = problem
-        .fixed_dofs()
-        .map(|f| f.to_vec())
-        .unwrap_or_else(|| vec![false; n]);
-    mass.validate(Some(&fixed))?;
-    let lambda0 = loading.apply(problem, t0);
-    let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+    Ok(())
+}
+
+/// The viscous force of a run: the material's Kelvin–Voigt viscosity (with
+/// `opts.viscous_tau > 0`) first, then `extra`; their sum where there are several.
+fn combined_viscous<P: DynamicProblem + ?Sized + 'static>(
+    problem: &P,
+    opts: &DynamicOptions,
+    extra: Vec<Box<dyn ViscousForce<P>>>,
+) -> Result<Option<Box<dyn ViscousForce<P>>>, DynamicsError> {
     let mut forces = extra;
     if opts.viscous_tau > 0.0 {
         forces.insert(0, problem.kelvin_voigt(opts.viscous_tau)?);
     }
-    let viscous: Option<Box<dyn ViscousForce<P>>> = match forces.len() {
+    Ok(match forces.len() {
         0 => None,
         1 => forces.pop(),
         _ => Some(Box::new(ViscousSum(forces))),
-    };
-    let pattern = problem.pattern();
-    let mut solver = LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
-    solver.set_parallel(false);
-    let msolver = MassSolver::new(mass, &fixed)?;
-    let force_scale = problem.force_scale();
-    let mut ctx = Context {
-        problem,
-        loading,
-        mass,
-        damping,
-        viscous,
-        fixed,
-        matrix: SymmetricMatrix::zeros(pattern),
-        solver,
-        low_rank: Vec::new(),
-        force_scale,
-        iterations: 0,
-        factorizations: 0,
-        reuse_rate: opts.tangent_reuse,
-        held: false,
-        refresh: false,
-        broyden: BroydenSteps::new(opts.broyden_memory),
-    };
-    let to_err = |f: StepFailure, t: f64| DynamicsError::Problem {
+    })
+}
+
+/// A step failure at time `t` as the error of a run that cannot start.
+fn start_error(f: StepFailure, t: f64) -> DynamicsError {
+    DynamicsError::Problem {
         time: t,
         message: f.reason,
-    };
-    let mut u = ctx.masked(u0.to_vec());
-    let mut v = ctx.masked(v0.to_vec());
-    let (r0, with_residual, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
-    let pi0 = ctx
-        .own_potential(&u, t0)
-        .map_err(|f| to_err(f, t0))?
-        .or(with_residual);
-    let mut a = ctx
-        .acceleration(&msolver, &r0, &u, &v, lambda0)
-        .map_err(|f| to_err(f, t0))?;
-    let mut pi = pi0.unwrap_or(0.0);
-    let strain = |ctx: &Context<'_, P, L>, u: &[f64], lambda: f64, pi: f64| {
-        ctx.problem.strain_energy_of(u, lambda).unwrap_or(pi)
-    };
-    let t_kin = |m: &Mass, v: &[f64], f: &[bool]| 0.5 * m.quadratic(v, Some(f));
-    let mut audit = EnergyAudit::new(
-        t0,
-        t_kin(mass, &v, &ctx.fixed),
-        pi,
-        strain(&ctx, &u, lambda0, pi),
-    );
-    let mut stopped = observer(&StepRecord {
-        step: 0,
-        time: t0,
-        dt: 0.0,
-        lambda: lambda0,
-        u: &u,
-        v: &v,
-        a: &a,
-        energy: audit.current,
-        iterations: 0,
-        error_ratio: 0.0,
-    }) == Observation::Stop;
+    }
+}
 
-    let mut t = t0;
-    let mut h = opts.step;
-    let (mut steps, mut rejected, mut cuts) = (0usize, 0usize, 0usize);
-    let mut viscous_dissipated = 0.0;
-    let mut failure = None;
-    let max_step = opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY);
-    let min_step = opts
-        .adaptive
-        .map(|a| a.min_step.max(opts.min_step))
-        .unwrap_or(opts.min_step);
-    let t_end = opts.end_time;
-    while !stopped && t < t_end - 1e-12 * (t_end - t0) {
-        if steps >= opts.max_steps {
-            failure = Some(DynamicsError::NotConverged {
-                step: steps,
-                time: t,
-                dt: h,
-                residual: 0.0,
-                reason: format!("maximum number of steps {} reached", opts.max_steps),
-            });
-            break;
+impl<'a, P: DynamicProblem + ?Sized + 'static, L: Loading<P> + ?Sized> Context<'a, P, L> {
+    /// The context of a run from `u0` at `t0`: fixed DOFs, Rayleigh damping with the tangent
+    /// at `(u0, λ(t0))`, the viscous forces, the effective tangent's symbolic analysis and the
+    /// mass solver; with `λ(t0)`.
+    fn new(
+        problem: &'a mut P,
+        loading: &'a L,
+        mass: &'a Mass,
+        (u0, t0): (&[f64], f64),
+        opts: &DynamicOptions,
+        extra: Vec<Box<dyn ViscousForce<P>>>,
+    ) -> Result<(Self, MassSolver, f64), DynamicsError> {
+        let n = u0.len();
+        let fixed: Vec<bool> = problem
+            .fixed_dofs()
+            .map(|f| f.to_vec())
+            .unwrap_or_else(|| vec![false; n]);
+        mass.validate(Some(&fixed))?;
+        let lambda0 = loading.apply(problem, t0);
+        let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+        let viscous = combined_viscous(problem, opts, extra)?;
+        let pattern = problem.pattern();
+        let mut solver =
+            LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
+        solver.set_parallel(false);
+        let msolver = MassSolver::new(mass, &fixed)?;
+        let force_scale = problem.force_scale();
+        let ctx = Context {
+            problem,
+            loading,
+            mass,
+            damping,
+            viscous,
+            fixed,
+            matrix: SymmetricMatrix::zeros(pattern),
+            solver,
+            low_rank: Vec::new(),
+            force_scale,
+            iterations: 0,
+            factorizations: 0,
+            reuse_rate: opts.tangent_reuse,
+            held: false,
+            refresh: false,
+            broyden: BroydenSteps::new(opts.broyden_memory),
+        };
+        Ok((ctx, msolver, lambda0))
+    }
+
+    /// The strain energy `U(u, λ)` where the problem splits its potential, else `pi`.
+    fn strain_energy(&self, u: &[f64], lambda: f64, pi: f64) -> f64 {
+        self.problem.strain_energy_of(u, lambda).unwrap_or(pi)
+    }
+
+    /// The kinetic energy `½ vᵀ M v` over the free DOFs.
+    fn kinetic_energy(&self, v: &[f64]) -> f64 {
+        0.5 * self.mass.quadratic(v, Some(&self.fixed))
+    }
+
+    /// One step of `h` from the run's state with its scheme.
+    fn try_step(
+        &mut self,
+        msolver: &MassSolver,
+        run: &Run<'_>,
+        h: f64,
+    ) -> Result<Converged, StepFailure> {
+        // a new step is a new set of equations: the Broyden history of the last one is void
+        self.broyden.clear();
+        let (opts, t, pi) = (run.opts, run.t, run.pi);
+        let (u, v, a) = (&run.u, &run.v, &run.a);
+        match opts.scheme {
+            Scheme::EnergyConsistent => self.midpoint_step(msolver, opts, t, h, u, v, a, pi),
+            s => self.alpha_step(&s, opts, t, h, u, v, a, pi),
         }
-        let wanted = h.min(max_step);
-        let mut h_try = wanted.min(t_end - t);
-        if let Some(&b) = ctx
-            .loading
+    }
+}
+
+/// The step to try next ([`Run::trial`]).
+struct Trial {
+    h: f64,
+    /// The step the controller wanted (at most the largest step).
+    wanted: f64,
+    /// `h` was shortened below `wanted` to land on the end time or a load breakpoint.
+    clipped: bool,
+}
+
+/// The state of a run between steps: the last accepted state, the step-size controller's
+/// next step, the counts and the energy audit.
+struct Run<'o> {
+    opts: &'o DynamicOptions,
+    t0: f64,
+    max_step: f64,
+    min_step: f64,
+    t: f64,
+    h: f64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    /// `Π(u, t)`
+    pi: f64,
+    audit: EnergyAudit,
+    steps: usize,
+    rejected: usize,
+    cuts: usize,
+    viscous_dissipated: f64,
+    stopped: bool,
+    failure: Option<DynamicsError>,
+}
+
+impl<'o> Run<'o> {
+    /// The initial state (fixed entries of `u0`, `v0` zero, the equilibrium acceleration, the
+    /// audit's start), shown to the observer as step 0.
+    fn start<P, L>(
+        ctx: &mut Context<'_, P, L>,
+        msolver: &MassSolver,
+        (u0, v0, t0): (&[f64], &[f64], f64),
+        lambda0: f64,
+        opts: &'o DynamicOptions,
+        observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+    ) -> Result<Self, DynamicsError>
+    where
+        P: DynamicProblem + ?Sized + 'static,
+        L: Loading<P> + ?Sized,
+    {
+        let u = ctx.masked(u0.to_vec());
+        let v = ctx.masked(v0.to_vec());
+        let (r0, with_residual, _) = ctx.eval(&u, t0).map_err(|f| start_error(f, t0))?;
+        let pi0 = ctx
+            .own_potential(&u, t0)
+            .map_err(|f| start_error(f, t0))?
+            .or(with_residual);
+        let a = ctx
+            .acceleration(msolver, &r0, &u, &v, lambda0)
+            .map_err(|f| start_error(f, t0))?;
+        let pi = pi0.unwrap_or(0.0);
+        let audit = EnergyAudit::new(
+            t0,
+            ctx.kinetic_energy(&v),
+            pi,
+            ctx.strain_energy(&u, lambda0, pi),
+        );
+        let stopped = observer(&StepRecord {
+            step: 0,
+            time: t0,
+            dt: 0.0,
+            lambda: lambda0,
+            u: &u,
+            v: &v,
+            a: &a,
+            energy: audit.current,
+            iterations: 0,
+            error_ratio: 0.0,
+        }) == Observation::Stop;
+        Ok(Run {
+            opts,
+            t0,
+            max_step: opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY),
+            min_step: opts
+                .adaptive
+                .map(|a| a.min_step.max(opts.min_step))
+                .unwrap_or(opts.min_step),
+            t: t0,
+            h: opts.step,
+            u,
+            v,
+            a,
+            pi,
+            audit,
+            steps: 0,
+            rejected: 0,
+            cuts: 0,
+            viscous_dissipated: 0.0,
+            stopped,
+            failure: None,
+        })
+    }
+
+    /// Neither stopped by the observer nor (to round-off) at the end time.
+    fn goes_on(&self) -> bool {
+        let t_end = self.opts.end_time;
+        !self.stopped && self.t < t_end - 1e-12 * (t_end - self.t0)
+    }
+
+    /// Whether the run has taken its maximum number of steps (the failure then set).
+    fn out_of_steps(&mut self) -> bool {
+        if self.steps < self.opts.max_steps {
+            return false;
+        }
+        self.failure = Some(DynamicsError::NotConverged {
+            step: self.steps,
+            time: self.t,
+            dt: self.h,
+            residual: 0.0,
+            reason: format!("maximum number of steps {} reached", self.opts.max_steps),
+        });
+        true
+    }
+
+    /// The next step: the controller's, at most the largest step, shortened to end on the
+    /// end time or on the first load breakpoint inside it.
+    fn trial<P: ?Sized, L: Loading<P> + ?Sized>(&self, loading: &L) -> Trial {
+        let t = self.t;
+        let wanted = self.h.min(self.max_step);
+        let mut h_try = wanted.min(self.opts.end_time - t);
+        if let Some(&b) = loading
             .breakpoints(t, t + h_try)
             .iter()
             .find(|&&b| b > t + 1e-9 * h_try)
@@ -1308,103 +1474,130 @@ where
             h_try = b - t;
         }
         let clipped = h_try < wanted * (1.0 - 1e-12);
-        // a new step is a new set of equations: the Broyden history of the last one is void
-        ctx.broyden.clear();
-        let outcome = match opts.scheme {
-            Scheme::EnergyConsistent => ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi),
-            s => ctx.alpha_step(&s, opts, t, h_try, &u, &v, &a, pi),
-        };
-        match outcome {
-            Err(fail) => {
-                log::debug!(
-                    "dynamics: step at t = {t:.6e} s, dt = {h_try:.3e} s cut: {} (residual {:.3e})",
-                    fail.reason,
-                    fail.residual
-                );
-                cuts += 1;
-                h = 0.25 * h_try;
-                if h < min_step {
-                    failure = Some(DynamicsError::NotConverged {
-                        step: steps + 1,
-                        time: t,
-                        dt: h_try,
-                        residual: fail.residual,
-                        reason: fail.reason,
-                    });
-                    break;
-                }
-            }
-            Ok(step) => {
-                let ratio = opts
-                    .adaptive
-                    .map(|ad| step.error / ad.tolerance)
-                    .unwrap_or(0.0);
-                if let Some(ad) = &opts.adaptive {
-                    if ratio > 1.0 && h_try > min_step * 1.0001 {
-                        rejected += 1;
-                        h = (h_try * ad.factor(ratio).min(1.0)).max(min_step);
-                        continue;
-                    }
-                }
-                steps += 1;
-                t += h_try;
-                u = step.u;
-                v = step.v;
-                a = step.a;
-                pi = step.potential;
-                viscous_dissipated += step.viscous_dissipation;
-                let st = strain(&ctx, &u, step.lambda, pi);
-                let rec = audit.record(
-                    t,
-                    t_kin(mass, &v, &ctx.fixed),
-                    pi,
-                    st,
-                    step.time_work,
-                    step.dissipation,
-                );
-                h = match &opts.adaptive {
-                    Some(ad) => {
-                        if clipped {
-                            // a step shortened to land on a load corner says little about
-                            // the step the solution allows: keep the one wanted
-                            wanted
-                        } else {
-                            h_try * ad.factor(ratio)
-                        }
-                    }
-                    // fixed steps: recover from cuts by doubling back to the nominal step
-                    None => (2.0 * h_try)
-                        .max(if clipped { wanted } else { 0.0 })
-                        .min(opts.step),
-                };
-                stopped = observer(&StepRecord {
-                    step: steps,
-                    time: t,
-                    dt: h_try,
-                    lambda: step.lambda,
-                    u: &u,
-                    v: &v,
-                    a: &a,
-                    energy: rec,
-                    iterations: step.iterations,
-                    error_ratio: ratio,
-                }) == Observation::Stop;
-            }
+        Trial {
+            h: h_try,
+            wanted,
+            clipped,
         }
     }
-    Ok(DynamicResult {
-        time: t,
-        u,
-        v,
-        a,
-        steps,
-        rejected,
-        cuts,
-        newton_iterations: ctx.iterations,
-        factorizations: ctx.factorizations,
-        audit,
-        viscous_dissipated,
-        stopped,
-        failure,
-    })
+
+    /// After the step `h_try` failed to converge: the next try is a quarter of it; below the
+    /// smallest step the run ends (true) with the failure set.
+    fn cut(&mut self, fail: StepFailure, h_try: f64) -> bool {
+        log::debug!(
+            "dynamics: step at t = {:.6e} s, dt = {h_try:.3e} s cut: {} (residual {:.3e})",
+            self.t,
+            fail.reason,
+            fail.residual
+        );
+        self.cuts += 1;
+        self.h = 0.25 * h_try;
+        if self.h < self.min_step {
+            self.failure = Some(DynamicsError::NotConverged {
+                step: self.steps + 1,
+                time: self.t,
+                dt: h_try,
+                residual: fail.residual,
+                reason: fail.reason,
+            });
+            return true;
+        }
+        false
+    }
+
+    /// Whether adaptive control rejects the converged step `h_try` with local error `ratio`
+    /// times the tolerance (above 1, unless the step is already the smallest); the next try
+    /// is then the controller's shorter step.
+    fn rejects(&mut self, ratio: f64, h_try: f64) -> bool {
+        if let Some(ad) = &self.opts.adaptive {
+            if ratio > 1.0 && h_try > self.min_step * 1.0001 {
+                self.rejected += 1;
+                self.h = (h_try * ad.factor(ratio).min(1.0)).max(self.min_step);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Takes the converged step into the state and the energy audit, chooses the next step
+    /// and shows the step to the observer.
+    fn accept<P, L>(
+        &mut self,
+        ctx: &Context<'_, P, L>,
+        step: Converged,
+        trial: &Trial,
+        ratio: f64,
+        observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+    ) where
+        P: DynamicProblem + ?Sized + 'static,
+        L: Loading<P> + ?Sized,
+    {
+        self.steps += 1;
+        self.t += trial.h;
+        self.u = step.u;
+        self.v = step.v;
+        self.a = step.a;
+        self.pi = step.potential;
+        self.viscous_dissipated += step.viscous_dissipation;
+        let st = ctx.strain_energy(&self.u, step.lambda, self.pi);
+        let rec = self.audit.record(
+            self.t,
+            ctx.kinetic_energy(&self.v),
+            self.pi,
+            st,
+            step.time_work,
+            step.dissipation,
+        );
+        self.h = self.next_step(trial, ratio);
+        self.stopped = observer(&StepRecord {
+            step: self.steps,
+            time: self.t,
+            dt: trial.h,
+            lambda: step.lambda,
+            u: &self.u,
+            v: &self.v,
+            a: &self.a,
+            energy: rec,
+            iterations: step.iterations,
+            error_ratio: ratio,
+        }) == Observation::Stop;
+    }
+
+    /// The step after an accepted `trial` with local error `ratio` times the tolerance.
+    fn next_step(&self, trial: &Trial, ratio: f64) -> f64 {
+        match &self.opts.adaptive {
+            Some(ad) => {
+                if trial.clipped {
+                    // a step shortened to land on a load corner says little about
+                    // the step the solution allows: keep the one wanted
+                    trial.wanted
+                } else {
+                    trial.h * ad.factor(ratio)
+                }
+            }
+            // fixed steps: recover from cuts by doubling back to the nominal step
+            None => (2.0 * trial.h)
+                .max(if trial.clipped { trial.wanted } else { 0.0 })
+                .min(self.opts.step),
+        }
+    }
+
+    /// The outcome: the last accepted state, the counts of the run and of `ctx`.
+    fn into_result<P: ?Sized, L: ?Sized>(self, ctx: &Context<'_, P, L>) -> DynamicResult {
+        DynamicResult {
+            time: self.t,
+            u: self.u,
+            v: self.v,
+            a: self.a,
+            steps: self.steps,
+            rejected: self.rejected,
+            cuts: self.cuts,
+            newton_iterations: ctx.iterations,
+            factorizations: ctx.factorizations,
+            audit: self.audit,
+            viscous_dissipated: self.viscous_dissipated,
+            stopped: self.stopped,
+            failure: self.failure,
+        }
+    }
 }
