@@ -16,7 +16,7 @@ use crate::energy::{EnergyAudit, EnergyRecord};
 use crate::error::{check_positive, DynamicsError};
 use crate::loading::Loading;
 use crate::mass::{Mass, MassSolver};
-use crate::scheme::Scheme;
+use crate::scheme::{Coefficients, Scheme};
 use crate::settle::Settle;
 use crate::viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};
 
@@ -578,6 +578,16 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         res <= tol * scale || (it > 0 && du <= 1e-10 * step.max(1e-300))
     }
 
+    /// The force scale of a step balance: the largest free norm of its inertial, damping and
+    /// viscous forces and the load scale `|λ| f`, at least `1e-30`.
+    fn balance_scale(&self, ma: &[f64], cv: &[f64], fv: &[f64], lambda: f64) -> f64 {
+        free_norm(ma, &self.fixed)
+            .max(free_norm(cv, &self.fixed))
+            .max(free_norm(fv, &self.fixed))
+            .max(self.force_scale * lambda.abs())
+            .max(1e-30)
+    }
+
     /// One step of the alpha family (generalized-alpha / Newmark).
     #[allow(clippy::too_many_arguments)]
     fn alpha_step(
@@ -591,164 +601,173 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         an: &[f64],
         pi_n: f64,
     ) -> Result<Converged, StepFailure> {
-        let c = scheme.coefficients();
-        let n = un.len();
-        let t_a = t + (1.0 - c.alpha_f) * h;
-        let mut u: Vec<f64> = (0..n)
-            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
-            .collect();
-        u = self.masked(u);
-        let kin = |u: &[f64]| -> (Vec<f64>, Vec<f64>) {
-            let a1: Vec<f64> = (0..n)
-                .map(|i| {
-                    (u[i] - un[i] - h * vn[i] - h * h * (0.5 - c.beta) * an[i]) / (c.beta * h * h)
-                })
-                .collect();
-            let v1: Vec<f64> = (0..n)
-                .map(|i| vn[i] + h * ((1.0 - c.gamma) * an[i] + c.gamma * a1[i]))
-                .collect();
-            (a1, v1)
+        let step = AlphaStep {
+            c: scheme.coefficients(),
+            t,
+            h,
+            un,
+            vn,
+            an,
+            pi_n,
         };
-        // dR/du_{n+1} = (1 - αf) K + (1 - αm) / (β h²) M + (1 - αf) γ / (β h) C
-        let c_k = 1.0 - c.alpha_f;
-        let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
-        let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
-        let mut last_res = f64::INFINITY;
-        let mut tiny = false;
+        let t_a = t + (1.0 - step.c.alpha_f) * h;
+        let mut u = self.masked(predictor(h, un, vn, an));
+        let (c_k, c_m, c_c) = step.tangent_coefficients();
+        let mut newton = NewtonIteration::new();
         let mut settle = Settle::new(settle_bound(opts));
         let mut settled = false;
-        let mut last_du = f64::INFINITY;
-        let mut last: Option<Correction> = None;
         for it in 0..=opts.newton_max_iter {
-            let (a1, v1) = kin(&u);
-            let (a1, v1) = (self.masked(a1), self.masked(v1));
-            let ua: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i])
-                .collect();
-            let va: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i])
-                .collect();
-            let am: Vec<f64> = (0..n)
-                .map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i])
-                .collect();
-            let (r, _, lambda) = self.eval(&ua, t_a)?;
-            let mut ma = vec![0.0; n];
-            self.mass.apply(&am, &mut ma, Some(&self.fixed));
-            let mut cv = vec![0.0; n];
-            self.damping
-                .apply(self.mass, &va, &mut cv, Some(&self.fixed));
-            let fv = self.viscous_force(&ua, &va, lambda)?;
-            let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + fv[i] + r[i]).collect();
-            let rr = self.masked(rr);
-            let res = free_norm(&rr, &self.fixed);
-            log::trace!(
-                "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
-                last.as_ref().is_some_and(|c| c.reused)
-            );
-            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+            let b = self.alpha_balance(&step, &u, t_a)?;
+            newton.trace(t, it, b.res);
+            let fresh = match self.judge_last(newton.last.take(), &mut u, newton.last_res, b.res) {
                 LastCorrection::Undone => {
-                    tiny = false;
+                    newton.restart_after_undo();
                     settled = false;
                     settle.forget();
-                    // the iterate is the one before the undone correction: its residual is
-                    // no sign of stagnation, so the round-off test must not compare with it
-                    last_res = f64::INFINITY;
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,
             };
-            let scale = free_norm(&ma, &self.fixed)
-                .max(free_norm(&cv, &self.fixed))
-                .max(free_norm(&fv, &self.fixed))
-                .max(self.force_scale * lambda.abs())
-                .max(1e-30);
+            let scale = self.balance_scale(&b.ma, &b.cv, &b.fv, b.lambda);
             let increment: Vec<f64> = u.iter().zip(un).map(|(a, b)| a - b).collect();
             let inc = free_norm(&increment, &self.fixed);
-            // stagnation of fresh corrections at round-off level (energy differences of the
-            // discrete gradient, positions much larger than displacements) counts as converged
-            let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
+            let stagnated = newton.stagnated(fresh, it, b.res, scale);
             // a fresh correction is never taken back: settling also asks that it helped
             let settled_balance = settled
-                && res < last_res
-                && balanced_along(&increment, &rr, [&ma, &cv, &fv, &r], &self.fixed);
-            if tiny
+                && b.res < newton.last_res
+                && balanced_along(&increment, &b.rr, [&b.ma, &b.cv, &b.fv, &b.r], &self.fixed);
+            if newton.tiny
                 || settled_balance
                 || stagnated
-                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+                || self.converged(b.res, scale, newton.last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let pi1 = self.potential(&u, t + h)?;
-                let lambda1 = self.loading.apply(self.problem, t + h);
-                let same = matches!(
-                    (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
-                    (Some(a), Some(b)) if a == b
-                );
-                let time_work = if same {
-                    0.0
-                } else {
-                    let p_n1 = self.potential(un, t + h)?;
-                    let p_1n = self.potential(&u, t)?;
-                    0.5 * ((p_n1 - pi_n) + (pi1 - p_1n))
-                };
-                let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
-                let mut cvb = vec![0.0; n];
-                self.damping
-                    .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
-                let viscous_dissipation = if self.viscous.is_some() {
-                    let ubar: Vec<f64> = (0..n).map(|i| 0.5 * (un[i] + u[i])).collect();
-                    let lam_bar = self.loading.apply(self.problem, t + 0.5 * h);
-                    h * dot(&vbar, &self.viscous_force(&ubar, &vbar, lam_bar)?)
-                } else {
-                    0.0
-                };
-                let dissipation = h * dot(&vbar, &cvb) + viscous_dissipation;
-                let error = local_error(c.beta, h, an, &a1, Some(&self.fixed));
-                return Ok(Converged {
-                    u,
-                    v: v1,
-                    a: a1,
-                    potential: pi1,
-                    lambda: lambda1,
-                    time_work,
-                    dissipation,
-                    viscous_dissipation,
-                    error,
-                    iterations: it,
-                });
+                return self.alpha_converged(&step, u, b.v1, b.a1, it);
             }
-            if it == opts.newton_max_iter {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: format!("no convergence in {it} Newton iterations"),
-                });
-            }
-            if it > 3 && res > 1e3 * last_res {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: "Newton iteration diverges".into(),
-                });
-            }
-            last_res = res;
-            let c = self.newton_solve(&ua, &va, t_a, c_k, c_m, c_c, &rr)?;
-            last_du = free_norm(&c.step, &self.fixed);
+            newton.check_progress(it, b.res, scale, opts)?;
+            newton.last_res = b.res;
+            let c = self.newton_solve(&b.ua, &b.va, t_a, c_k, c_m, c_c, &b.rr)?;
             settled = settle.after(&c.step, &self.fixed);
-            for (ui, d) in u.iter_mut().zip(&c.step) {
-                *ui += d;
-            }
-            // a negligible correction ends the iteration (no further tangent); a reused one
-            // converges linearly, so its error is of its own size, not of its square
-            let negligible = if c.reused { 1e-10 } else { 1e-7 };
-            tiny = it > 0 && last_du <= negligible * inc.max(1e-300);
-            last = Some(c);
+            newton.take(c, &mut u, inc, it, &self.fixed);
         }
         // (the last correction was undone: it did not reduce the residual)
-        Err(StepFailure {
-            residual: f64::NAN,
-            reason: format!(
-                "no convergence in {} Newton iterations",
-                opts.newton_max_iter
-            ),
+        Err(newton_exhausted(opts))
+    }
+
+    /// The alpha family's step balance at the iterate `u_{n+1}` (fixed entries zero):
+    /// `R = M a_{n+1-αm} + C v_{n+1-αf} + f_v(u_{n+1-αf}, v_{n+1-αf}) + r(u_{n+1-αf}, t_a)`
+    /// with `x_{n+1-α} = (1 - α) x_{n+1} + α x_n`.
+    fn alpha_balance(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        t_a: f64,
+    ) -> Result<AlphaBalance, StepFailure> {
+        let n = step.un.len();
+        let (a1, v1) = step.kinematics(u);
+        let (a1, v1) = (self.masked(a1), self.masked(v1));
+        let (ua, va, am) = step.intermediate(u, &v1, &a1);
+        let (r, _, lambda) = self.eval(&ua, t_a)?;
+        let mut ma = vec![0.0; n];
+        self.mass.apply(&am, &mut ma, Some(&self.fixed));
+        let mut cv = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &va, &mut cv, Some(&self.fixed));
+        let fv = self.viscous_force(&ua, &va, lambda)?;
+        let rr: Vec<f64> = (0..n).map(|i| ma[i] + cv[i] + fv[i] + r[i]).collect();
+        let rr = self.masked(rr);
+        let res = free_norm(&rr, &self.fixed);
+        Ok(AlphaBalance {
+            a1,
+            v1,
+            ua,
+            va,
+            r,
+            ma,
+            cv,
+            fv,
+            rr,
+            res,
+            lambda,
         })
+    }
+
+    /// The converged alpha step `(u, v1, a1)` after `it` iterations with its energy terms
+    /// and local error estimate.
+    fn alpha_converged(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: Vec<f64>,
+        v1: Vec<f64>,
+        a1: Vec<f64>,
+        it: usize,
+    ) -> Result<Converged, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let pi1 = self.potential(&u, t + h)?;
+        let lambda1 = self.loading.apply(self.problem, t + h);
+        let time_work = self.alpha_time_work(step, &u, pi1)?;
+        let (dissipation, viscous_dissipation) = self.alpha_dissipation(step, &u, &v1)?;
+        let error = local_error(step.c.beta, h, step.an, &a1, Some(&self.fixed));
+        Ok(Converged {
+            u,
+            v: v1,
+            a: a1,
+            potential: pi1,
+            lambda: lambda1,
+            time_work,
+            dissipation,
+            viscous_dissipation,
+            error,
+            iterations: it,
+        })
+    }
+
+    /// Work of the loads' change in time over an alpha step from `u_n` to `u1`, trapezoidal:
+    /// `½ [(Π(u_n, t+h) - Π(u_n, t)) + (Π(u1, t+h) - Π(u1, t))]` with `pi1 = Π(u1, t+h)`;
+    /// 0 where the loading's amplitudes are the same at both ends.
+    fn alpha_time_work(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        pi1: f64,
+    ) -> Result<f64, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let same = matches!(
+            (self.loading.amplitudes(t), self.loading.amplitudes(t + h)),
+            (Some(a), Some(b)) if a == b
+        );
+        Ok(if same {
+            0.0
+        } else {
+            let p_n1 = self.potential(step.un, t + h)?;
+            let p_1n = self.potential(u, t)?;
+            0.5 * ((p_n1 - step.pi_n) + (pi1 - p_1n))
+        })
+    }
+
+    /// `(dissipation, viscous part)` of an alpha step at the step means `v̄ = (v_n + v1)/2`,
+    /// `ū = (u_n + u1)/2`: `h v̄ · (C v̄ + f_v(ū, v̄))` with `f_v` at `λ(t + h/2)`.
+    fn alpha_dissipation(
+        &mut self,
+        step: &AlphaStep<'_>,
+        u: &[f64],
+        v1: &[f64],
+    ) -> Result<(f64, f64), StepFailure> {
+        let (t, h, un, vn) = (step.t, step.h, step.un, step.vn);
+        let n = un.len();
+        let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (vn[i] + v1[i])).collect();
+        let mut cvb = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &vbar, &mut cvb, Some(&self.fixed));
+        let viscous_dissipation = if self.viscous.is_some() {
+            let ubar: Vec<f64> = (0..n).map(|i| 0.5 * (un[i] + u[i])).collect();
+            let lam_bar = self.loading.apply(self.problem, t + 0.5 * h);
+            h * dot(&vbar, &self.viscous_force(&ubar, &vbar, lam_bar)?)
+        } else {
+            0.0
+        };
+        let dissipation = h * dot(&vbar, &cvb) + viscous_dissipation;
+        Ok((dissipation, viscous_dissipation))
     }
 
     /// One step of the energy-consistent midpoint scheme.
@@ -764,7 +783,6 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
         an: &[f64],
         pi_n: f64,
     ) -> Result<Converged, StepFailure> {
-        let n = un.len();
         let t_m = t + 0.5 * h;
         let Some(pi_nm) = self.potential_if_any(un, t_m)? else {
             return Err(StepFailure {
@@ -772,130 +790,344 @@ impl<P: DynamicProblem + ?Sized, L: Loading<P> + ?Sized> Context<'_, P, L> {
                 reason: "the energy-consistent scheme needs a problem with a potential".into(),
             });
         };
-        let mut u: Vec<f64> = (0..n)
-            .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
-            .collect();
-        u = self.masked(u);
-        let unorm0 = free_norm(un, &self.fixed);
-        let mut last_res = f64::INFINITY;
-        let mut tiny = false;
-        let mut last_du = f64::INFINITY;
-        let mut last: Option<Correction> = None;
+        let mut u = self.masked(predictor(h, un, vn, an));
+        let step = MidpointStep {
+            t,
+            h,
+            t_m,
+            un,
+            vn,
+            an,
+            pi_n,
+            pi_nm,
+            unorm0: free_norm(un, &self.fixed),
+        };
+        let mut newton = NewtonIteration::new();
         for it in 0..=opts.newton_max_iter {
-            let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
-            let du = self.masked(du);
-            let um: Vec<f64> = (0..n).map(|i| un[i] + 0.5 * du[i]).collect();
-            let (rm, _, lambda) = self.eval(&um, t_m)?;
-            let pi_1m = self.potential(&u, t_m)?;
-            let dd = dot(&du, &du);
-            let floor = 1e-24 * unorm0.max(1.0).powi(2);
-            let corr = if dd > floor {
-                (pi_1m - pi_nm - dot(&rm, &du)) / dd
-            } else {
-                0.0
-            };
-            let v1: Vec<f64> = (0..n).map(|i| 2.0 * du[i] / h - vn[i]).collect();
-            let v1 = self.masked(v1);
-            let vm: Vec<f64> = du.iter().map(|d| d / h).collect();
-            let dv: Vec<f64> = (0..n).map(|i| (v1[i] - vn[i]) / h).collect();
-            let mut ma = vec![0.0; n];
-            self.mass.apply(&dv, &mut ma, Some(&self.fixed));
-            let mut cv = vec![0.0; n];
-            self.damping
-                .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
-            let fv = self.viscous_force(&um, &vm, lambda)?;
-            let rr: Vec<f64> = (0..n)
-                .map(|i| ma[i] + cv[i] + fv[i] + rm[i] + corr * du[i])
-                .collect();
-            let rr = self.masked(rr);
-            let res = free_norm(&rr, &self.fixed);
-            log::trace!(
-                "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
-                last.as_ref().is_some_and(|c| c.reused)
-            );
-            let fresh = match self.judge_last(last.take(), &mut u, last_res, res) {
+            let b = self.midpoint_balance(&step, &u)?;
+            newton.trace(t, it, b.res);
+            let fresh = match self.judge_last(newton.last.take(), &mut u, newton.last_res, b.res) {
                 LastCorrection::Undone => {
-                    tiny = false;
-                    // the iterate is the one before the undone correction: its residual is
-                    // no sign of stagnation, so the round-off test must not compare with it
-                    last_res = f64::INFINITY;
+                    newton.restart_after_undo();
                     continue;
                 }
                 verdict => verdict == LastCorrection::Fresh,
             };
-            let scale = free_norm(&ma, &self.fixed)
-                .max(free_norm(&cv, &self.fixed))
-                .max(free_norm(&fv, &self.fixed))
-                .max(self.force_scale * lambda.abs())
-                .max(1e-30);
-            let inc = free_norm(&du, &self.fixed);
-            // stagnation of fresh corrections at round-off level (energy differences of the
-            // discrete gradient, positions much larger than displacements) counts as converged
-            let stagnated = fresh && it >= 3 && res >= 0.5 * last_res && res <= 1e-6 * scale;
-            if tiny
-                || stagnated
-                || self.converged(res, scale, last_du, inc, it, opts.newton_tolerance)
+            let scale = self.balance_scale(&b.ma, &b.cv, &b.fv, b.lambda);
+            let inc = free_norm(&b.du, &self.fixed);
+            if newton.tiny
+                || newton.stagnated(fresh, it, b.res, scale)
+                || self.converged(b.res, scale, newton.last_du, inc, it, opts.newton_tolerance)
             {
                 self.iterations += it;
-                let (r1, with_residual, lambda1) = self.eval(&u, t + h)?;
-                let pi1 = self
-                    .own_potential(&u, t + h)?
-                    .or(with_residual)
-                    .unwrap_or(0.0);
-                // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
-                let time_work = (pi1 - pi_1m) + (pi_nm - pi_n);
-                let mut cvm = vec![0.0; n];
-                self.damping
-                    .apply(self.mass, &vm, &mut cvm, Some(&self.fixed));
-                // exactly the work du . f_v of the step's energy identity
-                let viscous_dissipation = h * dot(&vm, &fv);
-                let dissipation = h * dot(&vm, &cvm) + viscous_dissipation;
-                let a1 = self.acceleration(msolver, &r1, &u, &v1, lambda1)?;
-                let error = local_error(0.25, h, an, &a1, Some(&self.fixed));
-                return Ok(Converged {
-                    u,
-                    v: v1,
-                    a: a1,
-                    potential: pi1,
-                    lambda: lambda1,
-                    time_work,
-                    dissipation,
-                    viscous_dissipation,
-                    error,
-                    iterations: it,
-                });
+                return self.midpoint_converged(msolver, &step, u, b, it);
             }
-            if it == opts.newton_max_iter {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: format!("no convergence in {it} Newton iterations"),
-                });
-            }
-            if it > 3 && res > 1e3 * last_res {
-                return Err(StepFailure {
-                    residual: res / scale,
-                    reason: "Newton iteration diverges".into(),
-                });
-            }
-            last_res = res;
+            newton.check_progress(it, b.res, scale, opts)?;
+            newton.last_res = b.res;
             // d/du of [2/h^2 M du + C du/h + r(un + du/2)] (correction term frozen)
-            let c = self.newton_solve(&um, &vm, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &rr)?;
-            last_du = free_norm(&c.step, &self.fixed);
-            let negligible = if c.reused { 1e-10 } else { 1e-7 };
-            tiny = it > 0 && last_du <= negligible * inc.max(1e-300);
-            for (ui, d) in u.iter_mut().zip(&c.step) {
-                *ui += d;
-            }
-            last = Some(c);
+            let c = self.newton_solve(&b.um, &b.vm, t_m, 0.5, 2.0 / (h * h), 1.0 / h, &b.rr)?;
+            newton.take(c, &mut u, inc, it, &self.fixed);
         }
         // (the last correction was undone: it did not reduce the residual)
-        Err(StepFailure {
-            residual: f64::NAN,
-            reason: format!(
-                "no convergence in {} Newton iterations",
-                opts.newton_max_iter
-            ),
+        Err(newton_exhausted(opts))
+    }
+
+    /// The energy-consistent step balance at the iterate `u1` (Gonzalez's discrete
+    /// gradient), with `Δu = u1 - u_n`, `u_m = u_n + Δu/2`, `v1 = 2 Δu/h - v_n`:
+    /// `R = M (v1 - v_n)/h + C Δu/h + f_v(u_m, Δu/h) + r(u_m, t_m) + c Δu`,
+    /// `c = (Π(u1, t_m) - Π(u_n, t_m) - r(u_m)·Δu) / |Δu|²` (0 for a round-off `Δu`), so that
+    /// `r(u_m)·Δu + c |Δu|²` is exactly the potential's change.
+    fn midpoint_balance(
+        &mut self,
+        step: &MidpointStep<'_>,
+        u: &[f64],
+    ) -> Result<MidpointBalance, StepFailure> {
+        let (h, un, vn) = (step.h, step.un, step.vn);
+        let n = un.len();
+        let du: Vec<f64> = (0..n).map(|i| u[i] - un[i]).collect();
+        let du = self.masked(du);
+        let um: Vec<f64> = (0..n).map(|i| un[i] + 0.5 * du[i]).collect();
+        let (rm, _, lambda) = self.eval(&um, step.t_m)?;
+        let pi_1m = self.potential(u, step.t_m)?;
+        let dd = dot(&du, &du);
+        let floor = 1e-24 * step.unorm0.max(1.0).powi(2);
+        let corr = if dd > floor {
+            (pi_1m - step.pi_nm - dot(&rm, &du)) / dd
+        } else {
+            0.0
+        };
+        let v1: Vec<f64> = (0..n).map(|i| 2.0 * du[i] / h - vn[i]).collect();
+        let v1 = self.masked(v1);
+        let vm: Vec<f64> = du.iter().map(|d| d / h).collect();
+        let dv: Vec<f64> = (0..n).map(|i| (v1[i] - vn[i]) / h).collect();
+        let mut ma = vec![0.0; n];
+        self.mass.apply(&dv, &mut ma, Some(&self.fixed));
+        let mut cv = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &vm, &mut cv, Some(&self.fixed));
+        let fv = self.viscous_force(&um, &vm, lambda)?;
+        let rr: Vec<f64> = (0..n)
+            .map(|i| ma[i] + cv[i] + fv[i] + rm[i] + corr * du[i])
+            .collect();
+        let rr = self.masked(rr);
+        let res = free_norm(&rr, &self.fixed);
+        Ok(MidpointBalance {
+            du,
+            um,
+            lambda,
+            pi_1m,
+            v1,
+            vm,
+            ma,
+            cv,
+            fv,
+            rr,
+            res,
         })
+    }
+
+    /// The converged energy-consistent step `u1` (balance `b`) after `it` iterations: its
+    /// energy terms, the equilibrium acceleration at `(u1, v1, t + h)` and the local error
+    /// estimate (trapezoidal `β = 1/4`).
+    fn midpoint_converged(
+        &mut self,
+        msolver: &MassSolver,
+        step: &MidpointStep<'_>,
+        u: Vec<f64>,
+        b: MidpointBalance,
+        it: usize,
+    ) -> Result<Converged, StepFailure> {
+        let (t, h) = (step.t, step.h);
+        let n = step.un.len();
+        let (r1, with_residual, lambda1) = self.eval(&u, t + h)?;
+        let pi1 = self
+            .own_potential(&u, t + h)?
+            .or(with_residual)
+            .unwrap_or(0.0);
+        // exact split of Π(u1, t1) - Π(un, tn) at the mid-step time
+        let time_work = (pi1 - b.pi_1m) + (step.pi_nm - step.pi_n);
+        let mut cvm = vec![0.0; n];
+        self.damping
+            .apply(self.mass, &b.vm, &mut cvm, Some(&self.fixed));
+        // exactly the work du . f_v of the step's energy identity
+        let viscous_dissipation = h * dot(&b.vm, &b.fv);
+        let dissipation = h * dot(&b.vm, &cvm) + viscous_dissipation;
+        let a1 = self.acceleration(msolver, &r1, &u, &b.v1, lambda1)?;
+        let error = local_error(0.25, h, step.an, &a1, Some(&self.fixed));
+        Ok(Converged {
+            u,
+            v: b.v1,
+            a: a1,
+            potential: pi1,
+            lambda: lambda1,
+            time_work,
+            dissipation,
+            viscous_dissipation,
+            error,
+            iterations: it,
+        })
+    }
+}
+
+/// The predictor `u_n + h v_n + h²/2 a_n` of a step (both schemes).
+fn predictor(h: f64, un: &[f64], vn: &[f64], an: &[f64]) -> Vec<f64> {
+    (0..un.len())
+        .map(|i| un[i] + h * vn[i] + 0.5 * h * h * an[i])
+        .collect()
+}
+
+/// An alpha-family step from `(u_n, v_n, a_n)` at `t` over `h`, `pi_n = Π(u_n, t)`.
+struct AlphaStep<'s> {
+    c: Coefficients,
+    t: f64,
+    h: f64,
+    un: &'s [f64],
+    vn: &'s [f64],
+    an: &'s [f64],
+    pi_n: f64,
+}
+
+impl AlphaStep<'_> {
+    /// Newmark's `(a, v)` at the end of the step for the end displacement `u`:
+    /// `a = (u - u_n - h v_n - h² (1/2 - β) a_n) / (β h²)`, `v = v_n + h ((1 - γ) a_n + γ a)`.
+    fn kinematics(&self, u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (c, h, un, vn, an) = (&self.c, self.h, self.un, self.vn, self.an);
+        let n = un.len();
+        let a1: Vec<f64> = (0..n)
+            .map(|i| (u[i] - un[i] - h * vn[i] - h * h * (0.5 - c.beta) * an[i]) / (c.beta * h * h))
+            .collect();
+        let v1: Vec<f64> = (0..n)
+            .map(|i| vn[i] + h * ((1.0 - c.gamma) * an[i] + c.gamma * a1[i]))
+            .collect();
+        (a1, v1)
+    }
+
+    /// The intermediate points `(u_{n+1-αf}, v_{n+1-αf}, a_{n+1-αm})`, each
+    /// `(1 - α) x_{n+1} + α x_n`.
+    fn intermediate(&self, u: &[f64], v1: &[f64], a1: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (c, un, vn, an) = (&self.c, self.un, self.vn, self.an);
+        let n = un.len();
+        let ua: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_f) * u[i] + c.alpha_f * un[i])
+            .collect();
+        let va: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_f) * v1[i] + c.alpha_f * vn[i])
+            .collect();
+        let am: Vec<f64> = (0..n)
+            .map(|i| (1.0 - c.alpha_m) * a1[i] + c.alpha_m * an[i])
+            .collect();
+        (ua, va, am)
+    }
+
+    /// `(c_K, c_M, c_C)` of `dR/du_{n+1} = (1 - αf) K + (1 - αm) / (β h²) M + (1 - αf) γ / (β h) C`.
+    fn tangent_coefficients(&self) -> (f64, f64, f64) {
+        let (c, h) = (&self.c, self.h);
+        let c_k = 1.0 - c.alpha_f;
+        let c_m = (1.0 - c.alpha_m) / (c.beta * h * h);
+        let c_c = (1.0 - c.alpha_f) * c.gamma / (c.beta * h);
+        (c_k, c_m, c_c)
+    }
+}
+
+/// The alpha family's step balance at one iterate ([`Context::alpha_balance`]).
+struct AlphaBalance {
+    a1: Vec<f64>,
+    v1: Vec<f64>,
+    ua: Vec<f64>,
+    va: Vec<f64>,
+    /// `r(u_{n+1-αf}, t_a)`
+    r: Vec<f64>,
+    ma: Vec<f64>,
+    cv: Vec<f64>,
+    fv: Vec<f64>,
+    /// The step residual `R`, and `res` its free norm.
+    rr: Vec<f64>,
+    res: f64,
+    lambda: f64,
+}
+
+/// An energy-consistent step from `(u_n, v_n, a_n)` at `t` over `h`: `t_m = t + h/2`,
+/// `pi_n = Π(u_n, t)`, `pi_nm = Π(u_n, t_m)`, `unorm0` the free norm of `u_n`.
+struct MidpointStep<'s> {
+    t: f64,
+    h: f64,
+    t_m: f64,
+    un: &'s [f64],
+    vn: &'s [f64],
+    an: &'s [f64],
+    pi_n: f64,
+    pi_nm: f64,
+    unorm0: f64,
+}
+
+/// The energy-consistent step balance at one iterate ([`Context::midpoint_balance`]).
+struct MidpointBalance {
+    du: Vec<f64>,
+    um: Vec<f64>,
+    lambda: f64,
+    /// `Π(u1, t_m)`
+    pi_1m: f64,
+    v1: Vec<f64>,
+    vm: Vec<f64>,
+    ma: Vec<f64>,
+    cv: Vec<f64>,
+    fv: Vec<f64>,
+    /// The step residual `R`, and `res` its free norm.
+    rr: Vec<f64>,
+    res: f64,
+}
+
+/// The bookkeeping of one step's Newton iteration, the same for both schemes.
+struct NewtonIteration {
+    /// Step residual before the last correction (∞ at the start and after an undone one).
+    last_res: f64,
+    /// The last correction was negligible: the iteration ends.
+    tiny: bool,
+    /// Free norm of the last correction.
+    last_du: f64,
+    /// The last correction, to be judged by the residual it leads to.
+    last: Option<Correction>,
+}
+
+impl NewtonIteration {
+    fn new() -> Self {
+        NewtonIteration {
+            last_res: f64::INFINITY,
+            tiny: false,
+            last_du: f64::INFINITY,
+            last: None,
+        }
+    }
+
+    fn trace(&self, t: f64, it: usize, res: f64) {
+        log::trace!(
+            "dynamics: t = {t:.6e} s, iteration {it}, residual {res:.3e}, reused {}",
+            self.last.as_ref().is_some_and(|c| c.reused)
+        );
+    }
+
+    /// After an undone correction the iterate is the one before it: its residual is no sign
+    /// of stagnation, so the round-off test must not compare with it.
+    fn restart_after_undo(&mut self) {
+        self.tiny = false;
+        self.last_res = f64::INFINITY;
+    }
+
+    /// Whether fresh corrections have stagnated: from the fourth iteration on, the residual
+    /// fell by less than half and is at most `1e-6 scale`.
+    fn stagnated(&self, fresh: bool, it: usize, res: f64, scale: f64) -> bool {
+        // stagnation of fresh corrections at round-off level (energy differences of the
+        // discrete gradient, positions much larger than displacements) counts as converged
+        fresh && it >= 3 && res >= 0.5 * self.last_res && res <= 1e-6 * scale
+    }
+
+    /// The failure of an unconverged iterate `it`: it is the last allowed, or from the fifth
+    /// on the residual grew a thousandfold.
+    fn check_progress(
+        &self,
+        it: usize,
+        res: f64,
+        scale: f64,
+        opts: &DynamicOptions,
+    ) -> Result<(), StepFailure> {
+        if it == opts.newton_max_iter {
+            return Err(StepFailure {
+                residual: res / scale,
+                reason: format!("no convergence in {it} Newton iterations"),
+            });
+        }
+        if it > 3 && res > 1e3 * self.last_res {
+            return Err(StepFailure {
+                residual: res / scale,
+                reason: "Newton iteration diverges".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds the correction `c` of iteration `it` to `u` and keeps it to be judged; `inc` is
+    /// the free norm of the step's increment before it.
+    fn take(&mut self, c: Correction, u: &mut [f64], inc: f64, it: usize, fixed: &[bool]) {
+        self.last_du = free_norm(&c.step, fixed);
+        // a negligible correction ends the iteration (no further tangent); a reused one
+        // converges linearly, so its error is of its own size, not of its square
+        let negligible = if c.reused { 1e-10 } else { 1e-7 };
+        self.tiny = it > 0 && self.last_du <= negligible * inc.max(1e-300);
+        for (ui, d) in u.iter_mut().zip(&c.step) {
+            *ui += d;
+        }
+        self.last = Some(c);
+    }
+}
+
+/// The failure of a step whose iterations ran out with the last correction undone.
+fn newton_exhausted(opts: &DynamicOptions) -> StepFailure {
+    StepFailure {
+        residual: f64::NAN,
+        reason: format!(
+            "no convergence in {} Newton iterations",
+            opts.newton_max_iter
+        ),
     }
 }
 
@@ -949,7 +1181,43 @@ where
     L: Loading<P> + ?Sized,
 {
     opts.validate()?;
-    let n = problem.num_dofs();
+    check_start(problem.num_dofs(), mass, (u0, v0, t0), opts)?;
+    let (mut ctx, msolver, lambda0) = Context::new(problem, loading, mass, (u0, t0), opts, extra)?;
+    let mut run = Run::start(&mut ctx, &msolver, (u0, v0, t0), lambda0, opts, observer)?;
+    while run.goes_on() {
+        if run.out_of_steps() {
+            break;
+        }
+        let trial = run.trial(ctx.loading);
+        let outcome = ctx.try_step(&msolver, &run, trial.h);
+        match outcome {
+            Err(fail) => {
+                if run.cut(fail, trial.h) {
+                    break;
+                }
+            }
+            Ok(step) => {
+                let ratio = opts
+                    .adaptive
+                    .map(|ad| step.error / ad.tolerance)
+                    .unwrap_or(0.0);
+                if !run.rejects(ratio, trial.h) {
+                    run.accept(&ctx, step, &trial, ratio, observer);
+                }
+            }
+        }
+    }
+    Ok(run.into_result(&ctx))
+}
+
+/// Checks that `u0`, `v0` and the mass have the problem's `n` DOFs and that `t0` is finite and
+/// before the end time.
+fn check_start(
+    n: usize,
+    mass: &Mass,
+    (u0, v0, t0): (&[f64], &[f64], f64),
+    opts: &DynamicOptions,
+) -> Result<(), DynamicsError> {
     for (name, len) in [("u0", u0.len()), ("v0", v0.len()), ("mass", mass.n())] {
         if len != n {
             return Err(DynamicsError::invalid(
@@ -966,109 +1234,239 @@ where
             &format!("finite and < end time {}", opts.end_time),
         ));
     }
-    let fixed: Vec<bool> = problem
-        .fixed_dofs()
-        .map(|f| f.to_vec())
-        .unwrap_or_else(|| vec![false; n]);
-    mass.validate(Some(&fixed))?;
-    let lambda0 = loading.apply(problem, t0);
-    let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+    Ok(())
+}
+
+/// The viscous force of a run: the material's Kelvin–Voigt viscosity (with
+/// `opts.viscous_tau > 0`) first, then `extra`; their sum where there are several.
+fn combined_viscous<P: DynamicProblem + ?Sized + 'static>(
+    problem: &P,
+    opts: &DynamicOptions,
+    extra: Vec<Box<dyn ViscousForce<P>>>,
+) -> Result<Option<Box<dyn ViscousForce<P>>>, DynamicsError> {
     let mut forces = extra;
     if opts.viscous_tau > 0.0 {
         forces.insert(0, problem.kelvin_voigt(opts.viscous_tau)?);
     }
-    let viscous: Option<Box<dyn ViscousForce<P>>> = match forces.len() {
+    Ok(match forces.len() {
         0 => None,
         1 => forces.pop(),
         _ => Some(Box::new(ViscousSum(forces))),
-    };
-    let pattern = problem.pattern();
-    let mut solver = LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
-    solver.set_parallel(false);
-    let msolver = MassSolver::new(mass, &fixed)?;
-    let force_scale = problem.force_scale();
-    let mut ctx = Context {
-        problem,
-        loading,
-        mass,
-        damping,
-        viscous,
-        fixed,
-        matrix: SymmetricMatrix::zeros(pattern),
-        solver,
-        low_rank: Vec::new(),
-        force_scale,
-        iterations: 0,
-        factorizations: 0,
-        reuse_rate: opts.tangent_reuse,
-        held: false,
-        refresh: false,
-        broyden: BroydenSteps::new(opts.broyden_memory),
-    };
-    let to_err = |f: StepFailure, t: f64| DynamicsError::Problem {
+    })
+}
+
+/// A step failure at time `t` as the error of a run that cannot start.
+fn start_error(f: StepFailure, t: f64) -> DynamicsError {
+    DynamicsError::Problem {
         time: t,
         message: f.reason,
-    };
-    let mut u = ctx.masked(u0.to_vec());
-    let mut v = ctx.masked(v0.to_vec());
-    let (r0, with_residual, _) = ctx.eval(&u, t0).map_err(|f| to_err(f, t0))?;
-    let pi0 = ctx
-        .own_potential(&u, t0)
-        .map_err(|f| to_err(f, t0))?
-        .or(with_residual);
-    let mut a = ctx
-        .acceleration(&msolver, &r0, &u, &v, lambda0)
-        .map_err(|f| to_err(f, t0))?;
-    let mut pi = pi0.unwrap_or(0.0);
-    let strain = |ctx: &Context<'_, P, L>, u: &[f64], lambda: f64, pi: f64| {
-        ctx.problem.strain_energy_of(u, lambda).unwrap_or(pi)
-    };
-    let t_kin = |m: &Mass, v: &[f64], f: &[bool]| 0.5 * m.quadratic(v, Some(f));
-    let mut audit = EnergyAudit::new(
-        t0,
-        t_kin(mass, &v, &ctx.fixed),
-        pi,
-        strain(&ctx, &u, lambda0, pi),
-    );
-    let mut stopped = observer(&StepRecord {
-        step: 0,
-        time: t0,
-        dt: 0.0,
-        lambda: lambda0,
-        u: &u,
-        v: &v,
-        a: &a,
-        energy: audit.current,
-        iterations: 0,
-        error_ratio: 0.0,
-    }) == Observation::Stop;
+    }
+}
 
-    let mut t = t0;
-    let mut h = opts.step;
-    let (mut steps, mut rejected, mut cuts) = (0usize, 0usize, 0usize);
-    let mut viscous_dissipated = 0.0;
-    let mut failure = None;
-    let max_step = opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY);
-    let min_step = opts
-        .adaptive
-        .map(|a| a.min_step.max(opts.min_step))
-        .unwrap_or(opts.min_step);
-    let t_end = opts.end_time;
-    while !stopped && t < t_end - 1e-12 * (t_end - t0) {
-        if steps >= opts.max_steps {
-            failure = Some(DynamicsError::NotConverged {
-                step: steps,
-                time: t,
-                dt: h,
-                residual: 0.0,
-                reason: format!("maximum number of steps {} reached", opts.max_steps),
-            });
-            break;
+impl<'a, P: DynamicProblem + ?Sized + 'static, L: Loading<P> + ?Sized> Context<'a, P, L> {
+    /// The context of a run from `u0` at `t0`: fixed DOFs, Rayleigh damping with the tangent
+    /// at `(u0, λ(t0))`, the viscous forces, the effective tangent's symbolic analysis and the
+    /// mass solver; with `λ(t0)`.
+    fn new(
+        problem: &'a mut P,
+        loading: &'a L,
+        mass: &'a Mass,
+        (u0, t0): (&[f64], f64),
+        opts: &DynamicOptions,
+        extra: Vec<Box<dyn ViscousForce<P>>>,
+    ) -> Result<(Self, MassSolver, f64), DynamicsError> {
+        let n = u0.len();
+        let fixed: Vec<bool> = problem
+            .fixed_dofs()
+            .map(|f| f.to_vec())
+            .unwrap_or_else(|| vec![false; n]);
+        mass.validate(Some(&fixed))?;
+        let lambda0 = loading.apply(problem, t0);
+        let damping = Damping::new(opts.rayleigh, problem, u0, lambda0)?;
+        let viscous = combined_viscous(problem, opts, extra)?;
+        let pattern = problem.pattern();
+        let mut solver =
+            LdltSolver::new(&pattern).map_err(|e| DynamicsError::Linear(e.to_string()))?;
+        solver.set_parallel(false);
+        let msolver = MassSolver::new(mass, &fixed)?;
+        let force_scale = problem.force_scale();
+        let ctx = Context {
+            problem,
+            loading,
+            mass,
+            damping,
+            viscous,
+            fixed,
+            matrix: SymmetricMatrix::zeros(pattern),
+            solver,
+            low_rank: Vec::new(),
+            force_scale,
+            iterations: 0,
+            factorizations: 0,
+            reuse_rate: opts.tangent_reuse,
+            held: false,
+            refresh: false,
+            broyden: BroydenSteps::new(opts.broyden_memory),
+        };
+        Ok((ctx, msolver, lambda0))
+    }
+
+    /// The strain energy `U(u, λ)` where the problem splits its potential, else `pi`.
+    fn strain_energy(&self, u: &[f64], lambda: f64, pi: f64) -> f64 {
+        self.problem.strain_energy_of(u, lambda).unwrap_or(pi)
+    }
+
+    /// The kinetic energy `½ vᵀ M v` over the free DOFs.
+    fn kinetic_energy(&self, v: &[f64]) -> f64 {
+        0.5 * self.mass.quadratic(v, Some(&self.fixed))
+    }
+
+    /// One step of `h` from the run's state with its scheme.
+    fn try_step(
+        &mut self,
+        msolver: &MassSolver,
+        run: &Run<'_>,
+        h: f64,
+    ) -> Result<Converged, StepFailure> {
+        // a new step is a new set of equations: the Broyden history of the last one is void
+        self.broyden.clear();
+        let (opts, t, pi) = (run.opts, run.t, run.pi);
+        let (u, v, a) = (&run.u, &run.v, &run.a);
+        match opts.scheme {
+            Scheme::EnergyConsistent => self.midpoint_step(msolver, opts, t, h, u, v, a, pi),
+            s => self.alpha_step(&s, opts, t, h, u, v, a, pi),
         }
-        let wanted = h.min(max_step);
-        let mut h_try = wanted.min(t_end - t);
-        if let Some(&b) = ctx
-            .loading
+    }
+}
+
+/// The step to try next ([`Run::trial`]).
+struct Trial {
+    h: f64,
+    /// The step the controller wanted (at most the largest step).
+    wanted: f64,
+    /// `h` was shortened below `wanted` to land on the end time or a load breakpoint.
+    clipped: bool,
+}
+
+/// The state of a run between steps: the last accepted state, the step-size controller's
+/// next step, the counts and the energy audit.
+struct Run<'o> {
+    opts: &'o DynamicOptions,
+    t0: f64,
+    max_step: f64,
+    min_step: f64,
+    t: f64,
+    h: f64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    /// `Π(u, t)`
+    pi: f64,
+    audit: EnergyAudit,
+    steps: usize,
+    rejected: usize,
+    cuts: usize,
+    viscous_dissipated: f64,
+    stopped: bool,
+    failure: Option<DynamicsError>,
+}
+
+impl<'o> Run<'o> {
+    /// The initial state (fixed entries of `u0`, `v0` zero, the equilibrium acceleration, the
+    /// audit's start), shown to the observer as step 0.
+    fn start<P, L>(
+        ctx: &mut Context<'_, P, L>,
+        msolver: &MassSolver,
+        (u0, v0, t0): (&[f64], &[f64], f64),
+        lambda0: f64,
+        opts: &'o DynamicOptions,
+        observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+    ) -> Result<Self, DynamicsError>
+    where
+        P: DynamicProblem + ?Sized + 'static,
+        L: Loading<P> + ?Sized,
+    {
+        let u = ctx.masked(u0.to_vec());
+        let v = ctx.masked(v0.to_vec());
+        let (r0, with_residual, _) = ctx.eval(&u, t0).map_err(|f| start_error(f, t0))?;
+        let pi0 = ctx
+            .own_potential(&u, t0)
+            .map_err(|f| start_error(f, t0))?
+            .or(with_residual);
+        let a = ctx
+            .acceleration(msolver, &r0, &u, &v, lambda0)
+            .map_err(|f| start_error(f, t0))?;
+        let pi = pi0.unwrap_or(0.0);
+        let audit = EnergyAudit::new(
+            t0,
+            ctx.kinetic_energy(&v),
+            pi,
+            ctx.strain_energy(&u, lambda0, pi),
+        );
+        let stopped = observer(&StepRecord {
+            step: 0,
+            time: t0,
+            dt: 0.0,
+            lambda: lambda0,
+            u: &u,
+            v: &v,
+            a: &a,
+            energy: audit.current,
+            iterations: 0,
+            error_ratio: 0.0,
+        }) == Observation::Stop;
+        Ok(Run {
+            opts,
+            t0,
+            max_step: opts.adaptive.map(|a| a.max_step).unwrap_or(f64::INFINITY),
+            min_step: opts
+                .adaptive
+                .map(|a| a.min_step.max(opts.min_step))
+                .unwrap_or(opts.min_step),
+            t: t0,
+            h: opts.step,
+            u,
+            v,
+            a,
+            pi,
+            audit,
+            steps: 0,
+            rejected: 0,
+            cuts: 0,
+            viscous_dissipated: 0.0,
+            stopped,
+            failure: None,
+        })
+    }
+
+    /// Neither stopped by the observer nor (to round-off) at the end time.
+    fn goes_on(&self) -> bool {
+        let t_end = self.opts.end_time;
+        !self.stopped && self.t < t_end - 1e-12 * (t_end - self.t0)
+    }
+
+    /// Whether the run has taken its maximum number of steps (the failure then set).
+    fn out_of_steps(&mut self) -> bool {
+        if self.steps < self.opts.max_steps {
+            return false;
+        }
+        self.failure = Some(DynamicsError::NotConverged {
+            step: self.steps,
+            time: self.t,
+            dt: self.h,
+            residual: 0.0,
+            reason: format!("maximum number of steps {} reached", self.opts.max_steps),
+        });
+        true
+    }
+
+    /// The next step: the controller's, at most the largest step, shortened to end on the
+    /// end time or on the first load breakpoint inside it.
+    fn trial<P: ?Sized, L: Loading<P> + ?Sized>(&self, loading: &L) -> Trial {
+        let t = self.t;
+        let wanted = self.h.min(self.max_step);
+        let mut h_try = wanted.min(self.opts.end_time - t);
+        if let Some(&b) = loading
             .breakpoints(t, t + h_try)
             .iter()
             .find(|&&b| b > t + 1e-9 * h_try)
@@ -1076,103 +1474,130 @@ where
             h_try = b - t;
         }
         let clipped = h_try < wanted * (1.0 - 1e-12);
-        // a new step is a new set of equations: the Broyden history of the last one is void
-        ctx.broyden.clear();
-        let outcome = match opts.scheme {
-            Scheme::EnergyConsistent => ctx.midpoint_step(&msolver, opts, t, h_try, &u, &v, &a, pi),
-            s => ctx.alpha_step(&s, opts, t, h_try, &u, &v, &a, pi),
-        };
-        match outcome {
-            Err(fail) => {
-                log::debug!(
-                    "dynamics: step at t = {t:.6e} s, dt = {h_try:.3e} s cut: {} (residual {:.3e})",
-                    fail.reason,
-                    fail.residual
-                );
-                cuts += 1;
-                h = 0.25 * h_try;
-                if h < min_step {
-                    failure = Some(DynamicsError::NotConverged {
-                        step: steps + 1,
-                        time: t,
-                        dt: h_try,
-                        residual: fail.residual,
-                        reason: fail.reason,
-                    });
-                    break;
-                }
-            }
-            Ok(step) => {
-                let ratio = opts
-                    .adaptive
-                    .map(|ad| step.error / ad.tolerance)
-                    .unwrap_or(0.0);
-                if let Some(ad) = &opts.adaptive {
-                    if ratio > 1.0 && h_try > min_step * 1.0001 {
-                        rejected += 1;
-                        h = (h_try * ad.factor(ratio).min(1.0)).max(min_step);
-                        continue;
-                    }
-                }
-                steps += 1;
-                t += h_try;
-                u = step.u;
-                v = step.v;
-                a = step.a;
-                pi = step.potential;
-                viscous_dissipated += step.viscous_dissipation;
-                let st = strain(&ctx, &u, step.lambda, pi);
-                let rec = audit.record(
-                    t,
-                    t_kin(mass, &v, &ctx.fixed),
-                    pi,
-                    st,
-                    step.time_work,
-                    step.dissipation,
-                );
-                h = match &opts.adaptive {
-                    Some(ad) => {
-                        if clipped {
-                            // a step shortened to land on a load corner says little about
-                            // the step the solution allows: keep the one wanted
-                            wanted
-                        } else {
-                            h_try * ad.factor(ratio)
-                        }
-                    }
-                    // fixed steps: recover from cuts by doubling back to the nominal step
-                    None => (2.0 * h_try)
-                        .max(if clipped { wanted } else { 0.0 })
-                        .min(opts.step),
-                };
-                stopped = observer(&StepRecord {
-                    step: steps,
-                    time: t,
-                    dt: h_try,
-                    lambda: step.lambda,
-                    u: &u,
-                    v: &v,
-                    a: &a,
-                    energy: rec,
-                    iterations: step.iterations,
-                    error_ratio: ratio,
-                }) == Observation::Stop;
-            }
+        Trial {
+            h: h_try,
+            wanted,
+            clipped,
         }
     }
-    Ok(DynamicResult {
-        time: t,
-        u,
-        v,
-        a,
-        steps,
-        rejected,
-        cuts,
-        newton_iterations: ctx.iterations,
-        factorizations: ctx.factorizations,
-        audit,
-        viscous_dissipated,
-        stopped,
-        failure,
-    })
+
+    /// After the step `h_try` failed to converge: the next try is a quarter of it; below the
+    /// smallest step the run ends (true) with the failure set.
+    fn cut(&mut self, fail: StepFailure, h_try: f64) -> bool {
+        log::debug!(
+            "dynamics: step at t = {:.6e} s, dt = {h_try:.3e} s cut: {} (residual {:.3e})",
+            self.t,
+            fail.reason,
+            fail.residual
+        );
+        self.cuts += 1;
+        self.h = 0.25 * h_try;
+        if self.h < self.min_step {
+            self.failure = Some(DynamicsError::NotConverged {
+                step: self.steps + 1,
+                time: self.t,
+                dt: h_try,
+                residual: fail.residual,
+                reason: fail.reason,
+            });
+            return true;
+        }
+        false
+    }
+
+    /// Whether adaptive control rejects the converged step `h_try` with local error `ratio`
+    /// times the tolerance (above 1, unless the step is already the smallest); the next try
+    /// is then the controller's shorter step.
+    fn rejects(&mut self, ratio: f64, h_try: f64) -> bool {
+        if let Some(ad) = &self.opts.adaptive {
+            if ratio > 1.0 && h_try > self.min_step * 1.0001 {
+                self.rejected += 1;
+                self.h = (h_try * ad.factor(ratio).min(1.0)).max(self.min_step);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Takes the converged step into the state and the energy audit, chooses the next step
+    /// and shows the step to the observer.
+    fn accept<P, L>(
+        &mut self,
+        ctx: &Context<'_, P, L>,
+        step: Converged,
+        trial: &Trial,
+        ratio: f64,
+        observer: &mut dyn FnMut(&StepRecord<'_>) -> Observation,
+    ) where
+        P: DynamicProblem + ?Sized + 'static,
+        L: Loading<P> + ?Sized,
+    {
+        self.steps += 1;
+        self.t += trial.h;
+        self.u = step.u;
+        self.v = step.v;
+        self.a = step.a;
+        self.pi = step.potential;
+        self.viscous_dissipated += step.viscous_dissipation;
+        let st = ctx.strain_energy(&self.u, step.lambda, self.pi);
+        let rec = self.audit.record(
+            self.t,
+            ctx.kinetic_energy(&self.v),
+            self.pi,
+            st,
+            step.time_work,
+            step.dissipation,
+        );
+        self.h = self.next_step(trial, ratio);
+        self.stopped = observer(&StepRecord {
+            step: self.steps,
+            time: self.t,
+            dt: trial.h,
+            lambda: step.lambda,
+            u: &self.u,
+            v: &self.v,
+            a: &self.a,
+            energy: rec,
+            iterations: step.iterations,
+            error_ratio: ratio,
+        }) == Observation::Stop;
+    }
+
+    /// The step after an accepted `trial` with local error `ratio` times the tolerance.
+    fn next_step(&self, trial: &Trial, ratio: f64) -> f64 {
+        match &self.opts.adaptive {
+            Some(ad) => {
+                if trial.clipped {
+                    // a step shortened to land on a load corner says little about
+                    // the step the solution allows: keep the one wanted
+                    trial.wanted
+                } else {
+                    trial.h * ad.factor(ratio)
+                }
+            }
+            // fixed steps: recover from cuts by doubling back to the nominal step
+            None => (2.0 * trial.h)
+                .max(if trial.clipped { trial.wanted } else { 0.0 })
+                .min(self.opts.step),
+        }
+    }
+
+    /// The outcome: the last accepted state, the counts of the run and of `ctx`.
+    fn into_result<P: ?Sized, L: ?Sized>(self, ctx: &Context<'_, P, L>) -> DynamicResult {
+        DynamicResult {
+            time: self.t,
+            u: self.u,
+            v: self.v,
+            a: self.a,
+            steps: self.steps,
+            rejected: self.rejected,
+            cuts: self.cuts,
+            newton_iterations: ctx.iterations,
+            factorizations: ctx.factorizations,
+            audit: self.audit,
+            viscous_dissipated: self.viscous_dissipated,
+            stopped: self.stopped,
+            failure: self.failure,
+        }
+    }
 }
