@@ -6,7 +6,7 @@
 //! result keeps the last converged state.
 
 use manta_linalg::{solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix};
-use manta_model::ShellModel;
+use manta_model::{ShellModel, StructuralModel};
 use manta_solvers::{BroydenSteps, Problem, ProblemError};
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +23,8 @@ use crate::viscous::{shell_kelvin_voigt, ViscousForce, ViscousSum};
 /// A [`Problem`] that can split its potential into strain energy and load potential (for the
 /// energy audit). The default gives no split (`U = Π`).
 pub trait DynamicProblem: Problem {
+    /// The strain energy (mJ) of `(u, lambda)` for the audit, if the problem can tell it (a
+    /// structural model's [`StructuralModel::total_strain_energy`]).
     fn strain_energy_of(&self, _u: &[f64], _lambda: f64) -> Option<f64> {
         None
     }
@@ -49,7 +51,7 @@ pub trait DynamicProblem: Problem {
 
 impl DynamicProblem for ShellModel {
     fn strain_energy_of(&self, u: &[f64], lambda: f64) -> Option<f64> {
-        self.strain_energy(u, lambda).ok().map(|(m, b)| m + b)
+        self.total_strain_energy(u, lambda).ok()
     }
 
     fn potential_of(&self, u: &[f64], lambda: f64) -> Option<Result<f64, ProblemError>> {
