@@ -55,92 +55,76 @@ pub(crate) struct LineSearchResult<T> {
     pub used: bool,
 }
 
-/// Runs the line search. `phi0 = φ(0)`, `full` is the evaluation at `s = 1` (None if it
-/// failed), `eval(s)` evaluates `φ(s)` and a payload (None on failure).
-pub(crate) fn line_search<T>(
-    phi0: f64,
-    full: Option<(f64, T)>,
-    opts: &LineSearchOptions,
-    mut eval: impl FnMut(f64) -> Option<(f64, T)>,
-) -> Option<LineSearchResult<T>> {
-    let smax = opts.max_step.clamp(1e-3, 1.0);
-    let smin = opts.min_step.clamp(1e-6, smax);
-    let target = opts.ratio * phi0.abs();
-    let needs = match &full {
-        None => true,
-        Some((p1, _)) => !p1.is_finite() || p1.abs() > target,
-    };
-    if !opts.enabled || !needs || phi0 == 0.0 || !phi0.is_finite() {
-        return full.map(|(_, t)| LineSearchResult {
-            s: 1.0,
-            payload: t,
-            used: false,
-        });
-    }
-    let full_phi = full.as_ref().map(|(p, _)| p.abs()).unwrap_or(f64::INFINITY);
-    // best trial other than the full step
-    let mut best: Option<(f64, f64, T)> = None; // (|phi|, s, payload)
-    let mut evals = 0;
-    let consider = |s: f64, p: f64, t: T, best: &mut Option<(f64, f64, T)>| {
-        if p.is_finite() && best.as_ref().is_none_or(|b| p.abs() < b.0) {
-            *best = Some((p.abs(), s, t));
-        }
-    };
+/// A bracket `[s_lo, s_hi]` of a sign change of `φ`, with `φ(s_lo)` and `φ(s_hi)`.
+type Bracket = (f64, f64, f64, f64);
 
-    let mut bracket: Option<(f64, f64, f64, f64)> = None; // (s_lo, phi_lo, s_hi, phi_hi)
-    match &full {
-        Some((p1, _)) if p1.is_finite() && p1.signum() != phi0.signum() => {
-            bracket = Some((0.0, phi0, 1.0, *p1));
+/// The trials of one search: the evaluations spent and the best trial other than the full step.
+struct Search<T, F> {
+    phi0: f64,
+    /// `|φ|` at which a trial is accepted.
+    target: f64,
+    smin: f64,
+    smax: f64,
+    max_evaluations: usize,
+    evals: usize,
+    /// `(|φ|, s, payload)` of the trial with the smallest finite `|φ|`.
+    best: Option<(f64, f64, T)>,
+    eval: F,
+}
+
+impl<T, F: FnMut(f64) -> Option<(f64, T)>> Search<T, F> {
+    /// Evaluates `φ(s)`, keeping the trial when it is the best so far; `None` on failure.
+    fn trial(&mut self, s: f64) -> Option<f64> {
+        self.evals += 1;
+        let (p, t) = (self.eval)(s)?;
+        if p.is_finite() && self.best.as_ref().is_none_or(|b| p.abs() < b.0) {
+            self.best = Some((p.abs(), s, t));
         }
-        _ => {
-            // backtracking
-            let mut s = 1.0;
-            let mut last: Option<(f64, f64)> = None;
-            while evals < opts.max_evaluations {
-                s *= 0.5;
-                if s < smin {
-                    break;
-                }
-                evals += 1;
-                if let Some((p, t)) = eval(s) {
-                    let done = p.abs() <= target;
-                    let sign_change = p.is_finite() && p.signum() != phi0.signum();
-                    let lp = last;
-                    consider(s, p, t, &mut best);
-                    if done {
-                        break;
-                    }
-                    if sign_change {
-                        // root between 0 and s
-                        bracket = Some((0.0, phi0, s, p));
-                        break;
-                    }
-                    if let Some((ls, lpv)) = lp {
-                        if lpv.is_finite() && lpv.signum() != p.signum() {
-                            bracket = Some((s, p, ls, lpv));
-                            break;
-                        }
-                    }
-                    last = Some((s, p));
+        Some(p)
+    }
+
+    /// Halves the step from 1 until `|φ(s)| ≤ target`, or a sign change brackets a root
+    /// (against `φ(0)` or the previous trial), or `s < s_min`.
+    fn backtrack(&mut self) -> Option<Bracket> {
+        let mut s = 1.0;
+        let mut last: Option<(f64, f64)> = None;
+        while self.evals < self.max_evaluations {
+            s *= 0.5;
+            if s < self.smin {
+                break;
+            }
+            let Some(p) = self.trial(s) else { continue };
+            if p.abs() <= self.target {
+                break;
+            }
+            if p.is_finite() && p.signum() != self.phi0.signum() {
+                // root between 0 and s
+                return Some((0.0, self.phi0, s, p));
+            }
+            if let Some((ls, lpv)) = last {
+                if lpv.is_finite() && lpv.signum() != p.signum() {
+                    return Some((s, p, ls, lpv));
                 }
             }
+            last = Some((s, p));
         }
+        None
     }
-    if let Some((mut slo, mut plo, mut shi, mut phi)) = bracket {
+
+    /// Regula falsi with the Illinois modification on the bracket, until a trial meets the
+    /// target, the bracket is shorter than 1e-3 or the evaluations run out.
+    fn regula_falsi(&mut self, (mut slo, mut plo, mut shi, mut phi): Bracket) {
         let mut side = 0i32;
-        while evals < opts.max_evaluations {
-            if best.as_ref().is_some_and(|b| b.0 <= target) {
+        while self.evals < self.max_evaluations {
+            if self.best.as_ref().is_some_and(|b| b.0 <= self.target) {
                 break;
             }
             let denom = plo - phi;
             if denom == 0.0 || !denom.is_finite() {
                 break;
             }
-            let s = (slo - plo * (shi - slo) / (phi - plo)).clamp(smin, smax);
-            evals += 1;
-            let Some((p, t)) = eval(s) else { break };
-            let pf = p;
-            consider(s, p, t, &mut best);
+            let s = (slo - plo * (shi - slo) / (phi - plo)).clamp(self.smin, self.smax);
+            let Some(pf) = self.trial(s) else { break };
             if !pf.is_finite() {
                 break;
             }
@@ -164,32 +148,80 @@ pub(crate) fn line_search<T>(
             }
         }
     }
+}
+
+/// The full step unless the best trial improves on it (`|φ|` below the full step's).
+fn pick<T>(
+    best: Option<(f64, f64, T)>,
+    full: Option<(f64, T)>,
+    full_phi: f64,
+) -> Option<LineSearchResult<T>> {
+    let full_step = |payload| LineSearchResult {
+        s: 1.0,
+        payload,
+        used: false,
+    };
     match (best, full) {
-        (Some((bp, s, t)), Some((_, tf))) => {
-            if bp < full_phi {
-                Some(LineSearchResult {
-                    s,
-                    payload: t,
-                    used: true,
-                })
-            } else {
-                Some(LineSearchResult {
-                    s: 1.0,
-                    payload: tf,
-                    used: false,
-                })
+        (Some((bp, s, t)), Some((_, tf))) => Some(if bp < full_phi {
+            LineSearchResult {
+                s,
+                payload: t,
+                used: true,
             }
-        }
+        } else {
+            full_step(tf)
+        }),
         (Some((_, s, t)), None) => Some(LineSearchResult {
             s,
             payload: t,
             used: true,
         }),
-        (None, Some((_, tf))) => Some(LineSearchResult {
-            s: 1.0,
-            payload: tf,
-            used: false,
-        }),
+        (None, Some((_, tf))) => Some(full_step(tf)),
         (None, None) => None,
     }
+}
+
+/// Runs the line search. `phi0 = φ(0)`, `full` is the evaluation at `s = 1` (None if it
+/// failed), `eval(s)` evaluates `φ(s)` and a payload (None on failure).
+pub(crate) fn line_search<T>(
+    phi0: f64,
+    full: Option<(f64, T)>,
+    opts: &LineSearchOptions,
+    eval: impl FnMut(f64) -> Option<(f64, T)>,
+) -> Option<LineSearchResult<T>> {
+    let smax = opts.max_step.clamp(1e-3, 1.0);
+    let smin = opts.min_step.clamp(1e-6, smax);
+    let target = opts.ratio * phi0.abs();
+    let needs = match &full {
+        None => true,
+        Some((p1, _)) => !p1.is_finite() || p1.abs() > target,
+    };
+    if !opts.enabled || !needs || phi0 == 0.0 || !phi0.is_finite() {
+        return full.map(|(_, t)| LineSearchResult {
+            s: 1.0,
+            payload: t,
+            used: false,
+        });
+    }
+    let full_phi = full.as_ref().map(|(p, _)| p.abs()).unwrap_or(f64::INFINITY);
+    let mut search = Search {
+        phi0,
+        target,
+        smin,
+        smax,
+        max_evaluations: opts.max_evaluations,
+        evals: 0,
+        best: None,
+        eval,
+    };
+    let bracket = match &full {
+        Some((p1, _)) if p1.is_finite() && p1.signum() != phi0.signum() => {
+            Some((0.0, phi0, 1.0, *p1))
+        }
+        _ => search.backtrack(),
+    };
+    if let Some(b) = bracket {
+        search.regula_falsi(b);
+    }
+    pick(search.best, full, full_phi)
 }
