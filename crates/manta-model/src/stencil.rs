@@ -432,6 +432,46 @@ pub fn build_elements_with_creases(
     crease_penalty: f64,
 ) -> Result<(Vec<KlTriangle>, Vec<Crease>, StencilStats), ModelError> {
     let nt = mesh.triangles.len();
+    check_section_data(nt, thickness, material, region)?;
+    let region_of = |t: usize| region.map_or(0, |r| r[t]);
+    let mut stats = StencilStats::default();
+    let frames: Vec<TriangleFrame> = mesh
+        .triangles
+        .iter()
+        .map(|t| TriangleFrame::new([mesh.nodes[t[0]], mesh.nodes[t[1]], mesh.nodes[t[2]]]))
+        .collect::<Result<_, _>>()?;
+    let interior = interior_edge_weights(mesh, topo, &frames, &region_of, &mut stats);
+    let mut builder = ElementBuilder {
+        mesh,
+        topo,
+        frames: &frames,
+        interior: &interior,
+        thickness,
+        material,
+        edge_condition,
+        region,
+        stats,
+        crease_sides: CreaseSides::new(),
+    };
+    let mut elements = Vec::with_capacity(nt);
+    for e in 0..nt {
+        elements.push(builder.element(e)?);
+    }
+    let crease_sides = std::mem::take(&mut builder.crease_sides);
+    let mut creases = Vec::with_capacity(crease_sides.len());
+    for (edge, [w0, w1]) in crease_sides {
+        creases.push(builder.crease(edge, &w0, &w1, crease_penalty)?);
+    }
+    Ok((elements, creases, builder.stats))
+}
+
+/// Checks that there is one region id (if any), one thickness and one material per triangle.
+fn check_section_data(
+    nt: usize,
+    thickness: &[f64],
+    material: &[Material],
+    region: Option<&[usize]>,
+) -> Result<(), ModelError> {
     if let Some(r) = region {
         if r.len() != nt {
             return Err(ModelError::Mesh(format!(
@@ -440,7 +480,6 @@ pub fn build_elements_with_creases(
             )));
         }
     }
-    let region_of = |t: usize| region.map_or(0, |r| r[t]);
     if thickness.len() != nt || material.len() != nt {
         return Err(ModelError::Mesh(format!(
             "section data for {} / {} elements given, mesh has {nt}",
@@ -448,149 +487,206 @@ pub fn build_elements_with_creases(
             material.len()
         )));
     }
-    let mut stats = StencilStats::default();
-    let frames: Vec<TriangleFrame> = mesh
-        .triangles
-        .iter()
-        .map(|t| TriangleFrame::new([mesh.nodes[t[0]], mesh.nodes[t[1]], mesh.nodes[t[2]]]))
-        .collect::<Result<_, _>>()?;
-    let interior = interior_edge_weights(mesh, topo, &frames, &region_of, &mut stats);
-    let mut elements = Vec::with_capacity(nt);
-    // Per crease edge: the one-sided weights of (edge_triangles[0], edge_triangles[1]).
-    let mut crease_sides: std::collections::BTreeMap<usize, [Vec<(usize, f64)>; 2]> =
-        std::collections::BTreeMap::new();
-    for (e, tri) in mesh.triangles.iter().enumerate() {
-        let frame = &frames[e];
+    Ok(())
+}
+
+/// Per crease edge: the one-sided weights (global nodes) of
+/// `(edge_triangles[0], edge_triangles[1])`.
+type CreaseSides = std::collections::BTreeMap<usize, [Vec<(usize, f64)>; 2]>;
+
+/// Conormal-derivative weights (global nodes) of an edge and the unit vector it is projected
+/// on, if any.
+type WeightsAndProjector = (Vec<(usize, f64)>, Option<[f64; 3]>);
+
+/// Reference data shared by the elements and creases of one mesh while they are built, with
+/// the counts and crease sides collected on the way.
+struct ElementBuilder<'a> {
+    mesh: &'a TriMesh,
+    topo: &'a Topology,
+    frames: &'a [TriangleFrame],
+    /// Two-sided weights per interior edge (`None`: boundary or crease edge).
+    interior: &'a [Option<Vec<(usize, f64)>>],
+    thickness: &'a [f64],
+    material: &'a [Material],
+    edge_condition: &'a dyn Fn(usize) -> EdgeCondition,
+    region: Option<&'a [usize]>,
+    stats: StencilStats,
+    crease_sides: CreaseSides,
+}
+
+impl ElementBuilder<'_> {
+    /// Smooth-region id of triangle `t`.
+    fn region_of(&self, t: usize) -> usize {
+        self.region.map_or(0, |r| r[t])
+    }
+
+    /// The Kirchhoff–Love element of triangle `e`: its three edge stencils in local node
+    /// numbers, free-edge derivatives condensed, and the reference second fundamental form.
+    fn element(&mut self, e: usize) -> Result<KlTriangle, ModelError> {
+        let mesh = self.mesh;
+        let tri = &mesh.triangles[e];
+        let frame = &self.frames[e];
         // Stencils with global node numbers first, then localised.
         let mut global: Vec<EdgeStencil> = Vec::with_capacity(3);
         let mut free_betas: Vec<[f64; 3]> = Vec::new();
         for i in 0..3 {
-            let (a, b, l, t, nu) = frame.edge(i);
-            let alpha = [
-                t[0] * nu[0] / frame.area,
-                t[1] * nu[1] / frame.area,
-                (t[0] * nu[1] + t[1] * nu[0]) / frame.area,
-            ];
-            let beta = [
-                l * nu[0] * nu[0] / frame.area,
-                l * nu[1] * nu[1] / frame.area,
-                2.0 * l * nu[0] * nu[1] / frame.area,
-            ];
-            let edge = topo.triangle_edges[e][i];
-            let (weights, projector) = match &interior[edge] {
-                Some(w) => {
-                    let sign = if topo.edge_triangles[edge][0] == Some(e) {
-                        1.0
-                    } else {
-                        -1.0
-                    };
-                    (w.iter().map(|&(n, wk)| (n, sign * wk)).collect(), None)
-                }
-                None if topo.edge_triangles[edge][1].is_some() => {
-                    // crease: a one-sided fit on this element's side
-                    let re = region_of(e);
-                    let same = |t: usize| region_of(t) == re;
-                    let w = match one_sided_weights(mesh, topo, frame, (tri[a], tri[b]), nu, &same)
-                    {
-                        Some(w) => w,
-                        None => {
-                            stats.crease_fallbacks += 1;
-                            let cw = frame.conormal_weights(nu);
-                            (0..3).map(|v| (tri[v], cw[v])).collect()
-                        }
-                    };
-                    let side = usize::from(topo.edge_triangles[edge][0] != Some(e));
-                    crease_sides.entry(edge).or_default()[side] = w.clone();
-                    (w, None)
-                }
-                None => {
-                    stats.boundary_edges += 1;
-                    let condition = edge_condition(edge);
-                    let w: Vec<(usize, f64)> = if condition == EdgeCondition::Free {
-                        // the edge's conormal derivative is eliminated (natural condition)
-                        free_betas.push(beta);
-                        Vec::new()
-                    } else {
-                        let cw = frame.conormal_weights(nu);
-                        (0..3).map(|v| (tri[v], cw[v])).collect()
-                    };
-                    let re = region_of(e);
-                    let same = |t: usize| region_of(t) == re;
-                    let projector = match condition {
-                        EdgeCondition::Free => None,
-                        EdgeCondition::Clamped => Some(boundary_conormal(
-                            mesh, topo, frame, tri[a], tri[b], nu, &same,
-                        )),
-                        EdgeCondition::Symmetry { normal } => {
-                            let len = dot(normal, normal).sqrt();
-                            if !(len.is_finite() && len > 0.0) {
-                                return Err(ModelError::invalid(
-                                    "symmetry normal",
-                                    len,
-                                    "a non-zero vector",
-                                ));
-                            }
-                            Some(scale(normal, 1.0 / len))
-                        }
-                    };
-                    (w, projector)
-                }
-            };
-            global.push(EdgeStencil {
-                a,
-                b,
-                alpha,
-                beta,
-                weights,
-                projector,
-            });
+            global.push(self.edge_stencil(e, i, &mut free_betas)?);
         }
-        let mut nodes: Vec<usize> = tri.to_vec();
-        let mut others: Vec<usize> = global
-            .iter()
-            .flat_map(|g| g.weights.iter().map(|&(n, _)| n))
-            .filter(|n| !tri.contains(n))
-            .collect();
-        others.sort_unstable();
-        others.dedup();
-        nodes.extend(others);
-        let local = |n: usize| {
-            nodes
-                .iter()
-                .position(|&m| m == n)
-                .expect("stencil node listed")
-        };
-        let edges: Vec<EdgeStencil> = global
-            .into_iter()
-            .map(|mut g| {
-                g.weights = g.weights.iter().map(|&(n, wk)| (local(n), wk)).collect();
-                g
-            })
-            .collect();
-        stats.max_element_nodes = stats.max_element_nodes.max(nodes.len());
+        let (nodes, edges) = localise_stencils(tri, global);
+        self.stats.max_element_nodes = self.stats.max_element_nodes.max(nodes.len());
         let mut element = KlTriangle::new(
             nodes,
             frame.grad_n,
             frame.area,
-            thickness[e],
-            material[e],
+            self.thickness[e],
+            self.material[e],
             [edges[0].clone(), edges[1].clone(), edges[2].clone()],
         );
         element.condense_free_edges(&free_betas);
         let x_ref: Vec<[f64; 3]> = element.nodes.iter().map(|&n| mesh.nodes[n]).collect();
         element.b_ref = element.second_form(&x_ref)?;
-        elements.push(element);
+        Ok(element)
     }
-    let mut creases = Vec::with_capacity(crease_sides.len());
-    for (edge, [w0, w1]) in crease_sides {
-        let [a, b] = topo.edges[edge];
-        let [Some(t0), Some(t1)] = topo.edge_triangles[edge] else {
-            unreachable!("crease edges are interior edges")
+
+    /// Stencil (global node numbers) of edge `i` of triangle `e`: the membrane and bending
+    /// edge factors `alpha = (t_x nu_x, t_y nu_y, t_x nu_y + t_y nu_x) / A` and
+    /// `beta = l (nu_x^2, nu_y^2, 2 nu_x nu_y) / A`, and the conormal-derivative weights of an
+    /// interior, crease or boundary edge. A free edge's `beta` goes to `free_betas`.
+    fn edge_stencil(
+        &mut self,
+        e: usize,
+        i: usize,
+        free_betas: &mut Vec<[f64; 3]>,
+    ) -> Result<EdgeStencil, ModelError> {
+        let topo = self.topo;
+        let frame = &self.frames[e];
+        let (a, b, l, t, nu) = frame.edge(i);
+        let alpha = [
+            t[0] * nu[0] / frame.area,
+            t[1] * nu[1] / frame.area,
+            (t[0] * nu[1] + t[1] * nu[0]) / frame.area,
+        ];
+        let beta = [
+            l * nu[0] * nu[0] / frame.area,
+            l * nu[1] * nu[1] / frame.area,
+            2.0 * l * nu[0] * nu[1] / frame.area,
+        ];
+        let edge = topo.triangle_edges[e][i];
+        let (weights, projector) = match &self.interior[edge] {
+            Some(w) => {
+                let sign = if topo.edge_triangles[edge][0] == Some(e) {
+                    1.0
+                } else {
+                    -1.0
+                };
+                (w.iter().map(|&(n, wk)| (n, sign * wk)).collect(), None)
+            }
+            None if topo.edge_triangles[edge][1].is_some() => {
+                (self.crease_edge_weights(e, edge, (a, b), nu), None)
+            }
+            None => self.boundary_edge_weights(e, edge, (a, b), nu, beta, free_betas)?,
         };
+        Ok(EdgeStencil {
+            a,
+            b,
+            alpha,
+            beta,
+            weights,
+            projector,
+        })
+    }
+
+    /// One-sided conormal-derivative weights of crease `edge` on triangle `e`'s side (local
+    /// vertices `(a, b)`, conormal `nu`), the element's own `F nu` if that fit is
+    /// ill-conditioned; recorded as that side of the crease.
+    fn crease_edge_weights(
+        &mut self,
+        e: usize,
+        edge: usize,
+        (a, b): (usize, usize),
+        nu: [f64; 2],
+    ) -> Vec<(usize, f64)> {
+        let (mesh, topo) = (self.mesh, self.topo);
+        let tri = &mesh.triangles[e];
+        let frame = &self.frames[e];
+        let re = self.region_of(e);
+        let same = |t: usize| self.region_of(t) == re;
+        let w = match one_sided_weights(mesh, topo, frame, (tri[a], tri[b]), nu, &same) {
+            Some(w) => w,
+            None => {
+                self.stats.crease_fallbacks += 1;
+                let cw = frame.conormal_weights(nu);
+                (0..3).map(|v| (tri[v], cw[v])).collect()
+            }
+        };
+        let side = usize::from(topo.edge_triangles[edge][0] != Some(e));
+        self.crease_sides.entry(edge).or_default()[side] = w.clone();
+        w
+    }
+
+    /// Weights and projector of boundary `edge` of triangle `e` by its [`EdgeCondition`]: a
+    /// free edge has no weights (its derivative is condensed, `beta` pushed to `free_betas`);
+    /// otherwise the element's own `F nu`, projected on the reference surface conormal
+    /// (clamped) or on the unit plane normal (symmetry).
+    fn boundary_edge_weights(
+        &mut self,
+        e: usize,
+        edge: usize,
+        (a, b): (usize, usize),
+        nu: [f64; 2],
+        beta: [f64; 3],
+        free_betas: &mut Vec<[f64; 3]>,
+    ) -> Result<WeightsAndProjector, ModelError> {
+        let (mesh, topo) = (self.mesh, self.topo);
+        let tri = &mesh.triangles[e];
+        let frame = &self.frames[e];
+        self.stats.boundary_edges += 1;
+        let condition = (self.edge_condition)(edge);
+        let w: Vec<(usize, f64)> = if condition == EdgeCondition::Free {
+            // the edge's conormal derivative is eliminated (natural condition)
+            free_betas.push(beta);
+            Vec::new()
+        } else {
+            let cw = frame.conormal_weights(nu);
+            (0..3).map(|v| (tri[v], cw[v])).collect()
+        };
+        let re = self.region_of(e);
+        let same = |t: usize| self.region_of(t) == re;
+        let projector = match condition {
+            EdgeCondition::Free => None,
+            EdgeCondition::Clamped => Some(boundary_conormal(
+                mesh, topo, frame, tri[a], tri[b], nu, &same,
+            )),
+            EdgeCondition::Symmetry { normal } => {
+                let len = dot(normal, normal).sqrt();
+                if !(len.is_finite() && len > 0.0) {
+                    return Err(ModelError::invalid(
+                        "symmetry normal",
+                        len,
+                        "a non-zero vector",
+                    ));
+                }
+                Some(scale(normal, 1.0 / len))
+            }
+        };
+        Ok((w, projector))
+    }
+
+    /// The crease penalty of interior `edge` from its two one-sided weight lists `w0`, `w1`
+    /// (global nodes), in the crease's local node numbers (edge end points first).
+    fn crease(
+        &mut self,
+        edge: usize,
+        w0: &[(usize, f64)],
+        w1: &[(usize, f64)],
+        crease_penalty: f64,
+    ) -> Result<Crease, ModelError> {
+        let mesh = self.mesh;
+        let [a, b] = self.topo.edges[edge];
         let mut nodes = vec![a, b];
         let mut others: Vec<usize> = w0
             .iter()
-            .chain(&w1)
+            .chain(w1)
             .map(|&(n, _)| n)
             .filter(|&n| n != a && n != b)
             .collect();
@@ -600,8 +696,26 @@ pub fn build_elements_with_creases(
         let local = |n: usize| nodes.iter().position(|&m| m == n).expect("crease node");
         let side0: Vec<(usize, f64)> = w0.iter().map(|&(n, w)| (local(n), w)).collect();
         let side1: Vec<(usize, f64)> = w1.iter().map(|&(n, w)| (local(n), w)).collect();
-        // k = beta D / l, D = t^3 / 12 (lambda_s + 2 mu) averaged over the two sides, l the
-        // mean height of the two triangles over the edge; K = k L.
+        let stiffness = self.crease_stiffness(edge, crease_penalty);
+        let x_ref: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
+        let crease =
+            Crease::new(nodes.clone(), side0, side1, stiffness, &x_ref).ok_or_else(|| {
+                ModelError::Mesh(format!("degenerate crease stencil at edge ({a}, {b})"))
+            })?;
+        self.stats.crease_edges += 1;
+        self.stats.max_element_nodes = self.stats.max_element_nodes.max(crease.nodes.len());
+        Ok(crease)
+    }
+
+    /// Rotational stiffness `K = k L` of crease `edge` (length `L`), with `k = beta D / l`,
+    /// `D = t^3 / 12 (lambda_s + 2 mu)` averaged over the two sides and `l` the mean height of
+    /// the two triangles over the edge.
+    fn crease_stiffness(&self, edge: usize, crease_penalty: f64) -> f64 {
+        let mesh = self.mesh;
+        let [a, b] = self.topo.edges[edge];
+        let [Some(t0), Some(t1)] = self.topo.edge_triangles[edge] else {
+            unreachable!("crease edges are interior edges")
+        };
         let length = dot(
             sub(mesh.nodes[b], mesh.nodes[a]),
             sub(mesh.nodes[b], mesh.nodes[a]),
@@ -610,19 +724,38 @@ pub fn build_elements_with_creases(
         let mut d_mean = 0.0;
         let mut height = 0.0;
         for t in [t0, t1] {
-            let (ls, mu) = material[t].plane_stress_lame();
-            d_mean += 0.5 * thickness[t].powi(3) / 12.0 * (ls + 2.0 * mu);
-            height += 0.5 * 2.0 * frames[t].area / length;
+            let (ls, mu) = self.material[t].plane_stress_lame();
+            d_mean += 0.5 * self.thickness[t].powi(3) / 12.0 * (ls + 2.0 * mu);
+            height += 0.5 * 2.0 * self.frames[t].area / length;
         }
-        let stiffness = crease_penalty * d_mean / height * length;
-        let x_ref: Vec<[f64; 3]> = nodes.iter().map(|&n| mesh.nodes[n]).collect();
-        let crease =
-            Crease::new(nodes.clone(), side0, side1, stiffness, &x_ref).ok_or_else(|| {
-                ModelError::Mesh(format!("degenerate crease stencil at edge ({a}, {b})"))
-            })?;
-        stats.crease_edges += 1;
-        stats.max_element_nodes = stats.max_element_nodes.max(crease.nodes.len());
-        creases.push(crease);
+        crease_penalty * d_mean / height * length
     }
-    Ok((elements, creases, stats))
+}
+
+/// Element node list of triangle `tri` (its vertices, then the other stencil nodes in
+/// ascending order) and its edge stencils renumbered from global to those local nodes.
+fn localise_stencils(tri: &[usize; 3], global: Vec<EdgeStencil>) -> (Vec<usize>, Vec<EdgeStencil>) {
+    let mut nodes: Vec<usize> = tri.to_vec();
+    let mut others: Vec<usize> = global
+        .iter()
+        .flat_map(|g| g.weights.iter().map(|&(n, _)| n))
+        .filter(|n| !tri.contains(n))
+        .collect();
+    others.sort_unstable();
+    others.dedup();
+    nodes.extend(others);
+    let local = |n: usize| {
+        nodes
+            .iter()
+            .position(|&m| m == n)
+            .expect("stencil node listed")
+    };
+    let edges: Vec<EdgeStencil> = global
+        .into_iter()
+        .map(|mut g| {
+            g.weights = g.weights.iter().map(|&(n, wk)| (local(n), wk)).collect();
+            g
+        })
+        .collect();
+    (nodes, edges)
 }
