@@ -4,6 +4,8 @@
 
 use manta_linalg::SparsityPattern;
 
+use crate::ModelError;
+
 /// Sets `r[d] = 0` for every fixed DOF `d`.
 pub(crate) fn zero_fixed_residual(r: &mut [f64], fixed: &[bool]) {
     for (rd, &f) in r.iter_mut().zip(fixed) {
@@ -66,4 +68,48 @@ pub(crate) fn positions(
             p
         })
         .collect()
+}
+
+/// Fixed-DOF mask and prescribed displacements `ubar` (mm) of a model's `3 nn` DOFs.
+pub(crate) struct FixedDofs {
+    pub fixed: Vec<bool>,
+    pub prescribed: Vec<f64>,
+    /// Whether any `ubar` is non-zero.
+    pub any_prescribed: bool,
+}
+
+impl FixedDofs {
+    /// From `(node, component, ubar)` constraints on `nn` nodes; a DOF listed twice keeps the
+    /// last value.
+    pub(crate) fn from_constraints(
+        nn: usize,
+        constraints: &[(usize, usize, f64)],
+    ) -> Result<Self, ModelError> {
+        let mut fixed = vec![false; 3 * nn];
+        let mut prescribed = vec![0.0; 3 * nn];
+        for &(node, comp, value) in constraints {
+            if node >= nn || comp > 2 {
+                return Err(ModelError::invalid(
+                    "constraint",
+                    format!("node {node} component {comp}"),
+                    "an existing node and component 0..=2",
+                ));
+            }
+            if !value.is_finite() {
+                return Err(ModelError::invalid(
+                    "prescribed displacement",
+                    value,
+                    "a finite value (mm)",
+                ));
+            }
+            fixed[3 * node + comp] = true;
+            prescribed[3 * node + comp] = value;
+        }
+        let any_prescribed = prescribed.iter().any(|&v| v != 0.0);
+        Ok(FixedDofs {
+            fixed,
+            prescribed,
+            any_prescribed,
+        })
+    }
 }

@@ -12,6 +12,7 @@ pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;
 pub mod second_form;
+mod spec_check;
 pub mod stencil;
 
 pub use crease::{Crease, DEFAULT_CREASE_PENALTY};

@@ -16,9 +16,11 @@ use crate::cavity::{
     add_volume_gradient, for_each_volume_hessian_block, volume, Cavity, CavityControl,
 };
 use crate::crease::{Crease, DEFAULT_CREASE_PENALTY};
+use crate::fixed::FixedDofs;
 use crate::kl_triangle::{ElementOutput, KlTriangle};
 use crate::loads::{planar_angle, unwrapped_end_angles, Load};
 use crate::material::Material;
+use crate::spec_check::{check_density, per_element};
 use crate::stencil::{build_elements_with_creases, EdgeCondition, StencilStats};
 use crate::ModelError;
 
@@ -269,110 +271,75 @@ fn build_parts(
     Ok((topologies, elements, creases, stats))
 }
 
-fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, ModelError> {
-    match values.len() {
-        1 => Ok(vec![values[0]; n]),
-        m if m == n => Ok(values.to_vec()),
-        m => Err(ModelError::invalid(
-            field,
-            format!("{m} values"),
-            &format!("1 or {n} (one per element)"),
-        )),
+/// Validated per-triangle section data of a [`ShellSpec`]: thickness, material and part id.
+type Sections = (Vec<f64>, Vec<Material>, Vec<usize>);
+
+/// Checks the section data, density, parts, regions and crease penalty of `spec` for a mesh of
+/// `nt` triangles and expands one-for-all values to one per triangle.
+fn validated_sections(spec: &ShellSpec, nt: usize) -> Result<Sections, ModelError> {
+    let thickness = per_element(&spec.thickness, nt, "thickness")?;
+    for &t in &thickness {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(ModelError::invalid("thickness", t, "a finite value > 0 mm"));
+        }
     }
+    let material = per_element(&spec.material, nt, "material")?;
+    for m in &material {
+        m.validate()?;
+    }
+    check_density(spec.density)?;
+    let parts = match &spec.parts {
+        None => vec![0; nt],
+        Some(p) if p.len() == nt => p.clone(),
+        Some(p) => {
+            return Err(ModelError::invalid(
+                "parts",
+                format!("{} entries", p.len()),
+                &format!("one part id per triangle ({nt})"),
+            ))
+        }
+    };
+    if let Some(r) = &spec.regions {
+        if r.len() != nt {
+            return Err(ModelError::invalid(
+                "regions",
+                format!("{} entries", r.len()),
+                &format!("one region id per triangle ({nt})"),
+            ));
+        }
+    }
+    if !(spec.crease_penalty.is_finite() && spec.crease_penalty > 0.0) {
+        return Err(ModelError::invalid(
+            "crease_penalty",
+            spec.crease_penalty,
+            "a finite factor > 0",
+        ));
+    }
+    Ok((thickness, material, parts))
 }
 
-impl ShellModel {
-    pub fn new(spec: ShellSpec) -> Result<Self, ModelError> {
-        let mesh = spec.mesh;
-        let nt = mesh.triangles.len();
-        let nn = mesh.nodes.len();
-        if nt == 0 {
-            return Err(ModelError::Mesh("mesh has no triangles".into()));
-        }
-        let thickness = per_element(&spec.thickness, nt, "thickness")?;
-        for &t in &thickness {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(ModelError::invalid("thickness", t, "a finite value > 0 mm"));
-            }
-        }
-        let material = per_element(&spec.material, nt, "material")?;
-        for m in &material {
-            m.validate()?;
-        }
-        if !(spec.density.is_finite() && spec.density >= 0.0) {
-            return Err(ModelError::invalid(
-                "density",
-                spec.density,
-                "a finite value >= 0 tonne/mm^3",
-            ));
-        }
-        let parts = match &spec.parts {
-            None => vec![0; nt],
-            Some(p) if p.len() == nt => p.clone(),
-            Some(p) => {
-                return Err(ModelError::invalid(
-                    "parts",
-                    format!("{} entries", p.len()),
-                    &format!("one part id per triangle ({nt})"),
-                ))
-            }
-        };
-        if let Some(r) = &spec.regions {
-            if r.len() != nt {
-                return Err(ModelError::invalid(
-                    "regions",
-                    format!("{} entries", r.len()),
-                    &format!("one region id per triangle ({nt})"),
-                ));
-            }
-        }
-        if !(spec.crease_penalty.is_finite() && spec.crease_penalty > 0.0) {
-            return Err(ModelError::invalid(
-                "crease_penalty",
-                spec.crease_penalty,
-                "a finite factor > 0",
-            ));
-        }
-        let (topologies, elements, creases, stencil_stats) = build_parts(
-            &mesh,
-            &parts,
-            spec.regions.as_deref(),
-            spec.crease_penalty,
-            &thickness,
-            &material,
-            &spec.edge_rules,
-        )?;
+/// Element node lists for the sparsity pattern and what each entry after the shell elements
+/// is: shells, then creases, cavity triangles and moment row ends, in that order.
+struct AssemblyLists {
+    lists: Vec<Vec<usize>>,
+    extras: Vec<Extra>,
+}
 
-        let mut fixed = vec![false; 3 * nn];
-        let mut prescribed = vec![0.0; 3 * nn];
-        for &(node, comp, value) in &spec.constraints {
-            if node >= nn || comp > 2 {
-                return Err(ModelError::invalid(
-                    "constraint",
-                    format!("node {node} component {comp}"),
-                    "an existing node and component 0..=2",
-                ));
-            }
-            if !value.is_finite() {
-                return Err(ModelError::invalid(
-                    "prescribed displacement",
-                    value,
-                    "a finite value (mm)",
-                ));
-            }
-            fixed[3 * node + comp] = true;
-            prescribed[3 * node + comp] = value;
-        }
-        let any_prescribed = prescribed.iter().any(|&v| v != 0.0);
-
-        // Element node lists for the sparsity pattern: shells, cavity triangles, moment row ends.
+impl AssemblyLists {
+    /// Node lists of the shell elements and creases.
+    fn new(elements: &[KlTriangle], creases: &[Crease]) -> Self {
         let mut lists: Vec<Vec<usize>> = elements.iter().map(|e| e.nodes.clone()).collect();
         let mut extras = Vec::new();
         for (k, crease) in creases.iter().enumerate() {
             lists.push(crease.nodes.clone());
             extras.push(Extra::Crease(k));
         }
-        for (c, cavity) in spec.cavities.iter().enumerate() {
+        AssemblyLists { lists, extras }
+    }
+
+    /// Adds every cavity triangle, checking its nodes exist among `nn`.
+    fn add_cavity_triangles(&mut self, cavities: &[Cavity], nn: usize) -> Result<(), ModelError> {
+        for (c, cavity) in cavities.iter().enumerate() {
             for &t in &cavity.triangles {
                 if t.iter().any(|&n| n >= nn) {
                     return Err(ModelError::invalid(
@@ -381,14 +348,20 @@ impl ShellModel {
                         "existing node numbers",
                     ));
                 }
-                lists.push(t.to_vec());
-                extras.push(Extra::CavityTriangle {
+                self.lists.push(t.to_vec());
+                self.extras.push(Extra::CavityTriangle {
                     cavity: c,
                     triangle: t,
                 });
             }
         }
-        for (l, load) in spec.loads.iter().enumerate() {
+        Ok(())
+    }
+
+    /// Checks the loads' nodes (among `nn`) and adds the last three nodes of every row of
+    /// every row moment (the nodes its end angle depends on).
+    fn add_row_moment_ends(&mut self, loads: &[Load], nn: usize) -> Result<(), ModelError> {
+        for (l, load) in loads.iter().enumerate() {
             match load {
                 Load::NodalForce { node, .. } if *node >= nn => {
                     return Err(ModelError::invalid("force node", node, "an existing node"))
@@ -414,14 +387,40 @@ impl ShellModel {
                                 "rows of at least 3 existing nodes",
                             ));
                         }
-                        lists.push(row[row.len() - 3..].to_vec());
-                        extras.push(Extra::RowMomentEnd { load: l, row: r });
+                        self.lists.push(row[row.len() - 3..].to_vec());
+                        self.extras.push(Extra::RowMomentEnd { load: l, row: r });
                     }
                 }
                 _ => {}
             }
         }
-        let assembler = Assembler::new(nn, 3, lists);
+        Ok(())
+    }
+}
+
+impl ShellModel {
+    pub fn new(spec: ShellSpec) -> Result<Self, ModelError> {
+        let nt = spec.mesh.triangles.len();
+        let nn = spec.mesh.nodes.len();
+        if nt == 0 {
+            return Err(ModelError::Mesh("mesh has no triangles".into()));
+        }
+        let (thickness, material, parts) = validated_sections(&spec, nt)?;
+        let mesh = spec.mesh;
+        let (topologies, elements, creases, stencil_stats) = build_parts(
+            &mesh,
+            &parts,
+            spec.regions.as_deref(),
+            spec.crease_penalty,
+            &thickness,
+            &material,
+            &spec.edge_rules,
+        )?;
+        let fixed_dofs = FixedDofs::from_constraints(nn, &spec.constraints)?;
+        let mut lists = AssemblyLists::new(&elements, &creases);
+        lists.add_cavity_triangles(&spec.cavities, nn)?;
+        lists.add_row_moment_ends(&spec.loads, nn)?;
+        let assembler = Assembler::new(nn, 3, lists.lists);
 
         let mut model = ShellModel {
             reference_volumes: spec
@@ -435,15 +434,15 @@ impl ShellModel {
             creases,
             stencil_stats,
             density: spec.density,
-            fixed,
-            prescribed,
+            fixed: fixed_dofs.fixed,
+            prescribed: fixed_dofs.prescribed,
             loads: spec.loads,
             cavities: spec.cavities,
             assembler,
-            extras,
+            extras: lists.extras,
             f_scaled: vec![0.0; 3 * nn],
             f_dead: vec![0.0; 3 * nn],
-            any_prescribed,
+            any_prescribed: fixed_dofs.any_prescribed,
             force_scale: 1.0,
         };
         model.build_fixed_loads();

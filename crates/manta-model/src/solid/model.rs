@@ -21,6 +21,8 @@ use super::face_pressure::{
 use super::mass::{consistent_element_mass, element_volume_weights, lumped_element_mass};
 use super::material3d::SolidLaw;
 use super::tet10::FACES;
+use crate::fixed::FixedDofs;
+use crate::spec_check::{check_density, per_element};
 use crate::{CavityControl, CavityState, Load, Material, ModelError};
 
 /// A pressure acting on element faces: the gas lies on the side of the faces away from the
@@ -149,18 +151,6 @@ pub struct SolidModel {
     force_scale: f64,
 }
 
-fn per_element<T: Copy>(values: &[T], n: usize, field: &str) -> Result<Vec<T>, ModelError> {
-    match values.len() {
-        1 => Ok(vec![values[0]; n]),
-        m if m == n => Ok(values.to_vec()),
-        m => Err(ModelError::invalid(
-            field,
-            format!("{m} values"),
-            &format!("1 or {n} (one per element)"),
-        )),
-    }
-}
-
 impl SolidModel {
     pub fn new(spec: SolidSpec) -> Result<Self, ModelError> {
         let nn = spec.nodes.len();
@@ -180,13 +170,7 @@ impl SolidModel {
         for m in &material {
             laws.push(SolidLaw::from_material(m)?);
         }
-        if !(spec.density.is_finite() && spec.density >= 0.0) {
-            return Err(ModelError::invalid(
-                "density",
-                spec.density,
-                "a finite value >= 0 tonne/mm^3",
-            ));
-        }
+        check_density(spec.density)?;
         let mut elements = Vec::with_capacity(ne);
         for (e, t) in spec.tets.iter().enumerate() {
             if t.iter().any(|&n| n >= nn) {
@@ -204,27 +188,7 @@ impl SolidModel {
             elements.push(el);
         }
 
-        let mut fixed = vec![false; 3 * nn];
-        let mut prescribed = vec![0.0; 3 * nn];
-        for &(node, comp, value) in &spec.constraints {
-            if node >= nn || comp > 2 {
-                return Err(ModelError::invalid(
-                    "constraint",
-                    format!("node {node} component {comp}"),
-                    "an existing node and component 0..=2",
-                ));
-            }
-            if !value.is_finite() {
-                return Err(ModelError::invalid(
-                    "prescribed displacement",
-                    value,
-                    "a finite value (mm)",
-                ));
-            }
-            fixed[3 * node + comp] = true;
-            prescribed[3 * node + comp] = value;
-        }
-        let any_prescribed = prescribed.iter().any(|&v| v != 0.0);
+        let fixed_dofs = FixedDofs::from_constraints(nn, &spec.constraints)?;
 
         let mut lists: Vec<Vec<usize>> = spec.tets.iter().map(|t| t.to_vec()).collect();
         let mut extras = Vec::new();
@@ -296,8 +260,8 @@ impl SolidModel {
             nodes: spec.nodes,
             elements,
             density: spec.density,
-            fixed,
-            prescribed,
+            fixed: fixed_dofs.fixed,
+            prescribed: fixed_dofs.prescribed,
             pressures: spec.pressures,
             pressure_faces,
             open_rims,
@@ -306,7 +270,7 @@ impl SolidModel {
             extras,
             f_scaled,
             f_dead,
-            any_prescribed,
+            any_prescribed: fixed_dofs.any_prescribed,
             force_scale: 1.0,
         };
         model.force_scale = model.reference_force_scale()?;
