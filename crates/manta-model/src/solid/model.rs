@@ -151,45 +151,57 @@ pub struct SolidModel {
     force_scale: f64,
 }
 
-impl SolidModel {
-    pub fn new(spec: SolidSpec) -> Result<Self, ModelError> {
-        let nn = spec.nodes.len();
+/// Checks the nodes, materials and density of `spec` and builds its reference elements, in
+/// element order.
+fn solid_elements(spec: &SolidSpec) -> Result<Vec<Tet10>, ModelError> {
+    let nn = spec.nodes.len();
+    let ne = spec.tets.len();
+    if let Some(p) = spec
+        .nodes
+        .iter()
+        .position(|p| p.iter().any(|v| !v.is_finite()))
+    {
+        return Err(ModelError::invalid("node", p, "finite coordinates (mm)"));
+    }
+    let material = per_element(&spec.material, ne, "material")?;
+    let mut laws = Vec::with_capacity(ne);
+    for m in &material {
+        laws.push(SolidLaw::from_material(m)?);
+    }
+    check_density(spec.density)?;
+    let mut elements = Vec::with_capacity(ne);
+    for (e, t) in spec.tets.iter().enumerate() {
+        if t.iter().any(|&n| n >= nn) {
+            return Err(ModelError::invalid(
+                "tetrahedron",
+                format!("{e}: {t:?}"),
+                &format!("node numbers below {nn}"),
+            ));
+        }
+        let x: Vec<[f64; 3]> = t.iter().map(|&n| spec.nodes[n]).collect();
+        let el = Tet10::new(*t, &x, laws[e]).map_err(|err| ModelError::AtElement {
+            element: e,
+            message: err.to_string(),
+        })?;
+        elements.push(el);
+    }
+    Ok(elements)
+}
+
+/// The faces of every pressure set as 6 global nodes, their open rims, and the element node
+/// lists of the sparsity pattern (tetrahedra, then pressure faces) with the `(set, face)` of
+/// each entry after the elements.
+struct PressureAssembly {
+    pressure_faces: Vec<Vec<[usize; 6]>>,
+    open_rims: Vec<Vec<usize>>,
+    lists: Vec<Vec<usize>>,
+    extras: Vec<(usize, usize)>,
+}
+
+impl PressureAssembly {
+    /// Resolves the `(element, local face)` pairs of `spec`'s pressure sets.
+    fn new(spec: &SolidSpec) -> Result<Self, ModelError> {
         let ne = spec.tets.len();
-        if ne == 0 {
-            return Err(ModelError::Mesh("mesh has no tetrahedra".into()));
-        }
-        if let Some(p) = spec
-            .nodes
-            .iter()
-            .position(|p| p.iter().any(|v| !v.is_finite()))
-        {
-            return Err(ModelError::invalid("node", p, "finite coordinates (mm)"));
-        }
-        let material = per_element(&spec.material, ne, "material")?;
-        let mut laws = Vec::with_capacity(ne);
-        for m in &material {
-            laws.push(SolidLaw::from_material(m)?);
-        }
-        check_density(spec.density)?;
-        let mut elements = Vec::with_capacity(ne);
-        for (e, t) in spec.tets.iter().enumerate() {
-            if t.iter().any(|&n| n >= nn) {
-                return Err(ModelError::invalid(
-                    "tetrahedron",
-                    format!("{e}: {t:?}"),
-                    &format!("node numbers below {nn}"),
-                ));
-            }
-            let x: Vec<[f64; 3]> = t.iter().map(|&n| spec.nodes[n]).collect();
-            let el = Tet10::new(*t, &x, laws[e]).map_err(|err| ModelError::AtElement {
-                element: e,
-                message: err.to_string(),
-            })?;
-            elements.push(el);
-        }
-
-        let fixed_dofs = FixedDofs::from_constraints(nn, &spec.constraints)?;
-
         let mut lists: Vec<Vec<usize>> = spec.tets.iter().map(|t| t.to_vec()).collect();
         let mut extras = Vec::new();
         let mut pressure_faces = Vec::with_capacity(spec.pressures.len());
@@ -212,47 +224,73 @@ impl SolidModel {
             open_rims.push(open_rim_nodes(&faces));
             pressure_faces.push(faces);
         }
-        let assembler = Assembler::new(nn, 3, lists);
+        Ok(PressureAssembly {
+            pressure_faces,
+            open_rims,
+            lists,
+            extras,
+        })
+    }
+}
 
-        let mut f_scaled = vec![0.0; 3 * nn];
-        let mut f_dead = vec![0.0; 3 * nn];
-        for load in &spec.loads {
-            let target = if load.is_scaled() {
-                &mut f_scaled
-            } else {
-                &mut f_dead
-            };
-            match load {
-                Load::NodalForce { node, force, .. } => {
-                    if *node >= nn {
-                        return Err(ModelError::invalid("force node", node, "an existing node"));
-                    }
-                    for i in 0..3 {
-                        target[3 * node + i] += force[i];
-                    }
+/// The load-factor-scaled and dead nodal force vectors `(f_s, f_d)` of `spec`'s loads: nodal
+/// forces, and gravity `f_a = rho int N_a dV g` per element.
+fn solid_fixed_loads(spec: &SolidSpec) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let nn = spec.nodes.len();
+    let mut f_scaled = vec![0.0; 3 * nn];
+    let mut f_dead = vec![0.0; 3 * nn];
+    for load in &spec.loads {
+        let target = if load.is_scaled() {
+            &mut f_scaled
+        } else {
+            &mut f_dead
+        };
+        match load {
+            Load::NodalForce { node, force, .. } => {
+                if *node >= nn {
+                    return Err(ModelError::invalid("force node", node, "an existing node"));
                 }
-                Load::Gravity { acceleration, .. } => {
-                    for t in &spec.tets {
-                        let x: Vec<[f64; 3]> = t.iter().map(|&n| spec.nodes[n]).collect();
-                        let w = element_volume_weights(&x);
-                        for a in 0..NODES {
-                            for i in 0..3 {
-                                target[3 * t[a] + i] += spec.density * w[a] * acceleration[i];
-                            }
+                for i in 0..3 {
+                    target[3 * node + i] += force[i];
+                }
+            }
+            Load::Gravity { acceleration, .. } => {
+                for t in &spec.tets {
+                    let x: Vec<[f64; 3]> = t.iter().map(|&n| spec.nodes[n]).collect();
+                    let w = element_volume_weights(&x);
+                    for a in 0..NODES {
+                        for i in 0..3 {
+                            target[3 * t[a] + i] += spec.density * w[a] * acceleration[i];
                         }
                     }
                 }
-                other => {
-                    return Err(ModelError::invalid(
-                        "load",
-                        format!("{other:?}"),
-                        "NodalForce or Gravity for solid models",
-                    ))
-                }
+            }
+            other => {
+                return Err(ModelError::invalid(
+                    "load",
+                    format!("{other:?}"),
+                    "NodalForce or Gravity for solid models",
+                ))
             }
         }
+    }
+    Ok((f_scaled, f_dead))
+}
 
-        let reference_volumes = pressure_faces
+impl SolidModel {
+    pub fn new(spec: SolidSpec) -> Result<Self, ModelError> {
+        let nn = spec.nodes.len();
+        if spec.tets.is_empty() {
+            return Err(ModelError::Mesh("mesh has no tetrahedra".into()));
+        }
+        let elements = solid_elements(&spec)?;
+        let fixed_dofs = FixedDofs::from_constraints(nn, &spec.constraints)?;
+        let pressure = PressureAssembly::new(&spec)?;
+        let assembler = Assembler::new(nn, 3, pressure.lists);
+        let (f_scaled, f_dead) = solid_fixed_loads(&spec)?;
+
+        let reference_volumes = pressure
+            .pressure_faces
             .iter()
             .map(|faces| set_volume(&spec.nodes, faces))
             .collect();
@@ -263,11 +301,11 @@ impl SolidModel {
             fixed: fixed_dofs.fixed,
             prescribed: fixed_dofs.prescribed,
             pressures: spec.pressures,
-            pressure_faces,
-            open_rims,
+            pressure_faces: pressure.pressure_faces,
+            open_rims: pressure.open_rims,
             reference_volumes,
             assembler,
-            extras,
+            extras: pressure.extras,
             f_scaled,
             f_dead,
             any_prescribed: fixed_dofs.any_prescribed,
