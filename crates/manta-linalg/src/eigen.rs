@@ -135,7 +135,39 @@ pub fn eigenvalues_near_zero_of(
     iters: usize,
 ) -> Result<EigenEstimate, LinalgError> {
     let _phase = crate::phases::enter(crate::Phase::Eigen);
-    let free: Vec<bool> = match fixed {
+    let free = free_dofs(n, fixed)?;
+    let m = masked_mass(n, mass_diag, &free)?;
+    let n_free = free.iter().filter(|&&f| f).count();
+    let k = k.min(n_free);
+    if k == 0 {
+        return Ok(EigenEstimate::default());
+    }
+    let p = n_free.min((k + 2).max(2 * k));
+    let anorm = diagonal
+        .iter()
+        .zip(&free)
+        .filter(|(_, &f)| f)
+        .fold(0.0f64, |s, (v, _)| s.max(v.abs()));
+
+    let mut block = SubspaceBlock::new(n, p, &free, &m);
+    for it in 0..=iters {
+        if it > 0 {
+            block.inverse_step(solve)?;
+        }
+        block.rayleigh_ritz(apply);
+        if block.res[..k]
+            .iter()
+            .all(|&r| r <= 1e-14 * anorm.max(f64::MIN_POSITIVE))
+        {
+            break;
+        }
+    }
+    Ok(block.lowest(k))
+}
+
+/// Free-DOF mask: the complement of `fixed` (all free when `None`), checked to have length `n`.
+fn free_dofs(n: usize, fixed: Option<&[bool]>) -> Result<Vec<bool>, LinalgError> {
+    Ok(match fixed {
         Some(f) => {
             if f.len() != n {
                 return Err(LinalgError::DimensionMismatch {
@@ -146,8 +178,17 @@ pub fn eigenvalues_near_zero_of(
             f.iter().map(|b| !b).collect()
         }
         None => vec![true; n],
-    };
-    let m: Vec<f64> = match mass_diag {
+    })
+}
+
+/// The mass diagonal (identity when `None`) with the fixed DOFs zeroed, after checking it has
+/// length `n`, finite entries and positive entries on the free DOFs.
+fn masked_mass(
+    n: usize,
+    mass_diag: Option<&[f64]>,
+    free: &[bool],
+) -> Result<Vec<f64>, LinalgError> {
+    Ok(match mass_diag {
         Some(md) => {
             if md.len() != n {
                 return Err(LinalgError::DimensionMismatch {
@@ -169,63 +210,87 @@ pub fn eigenvalues_near_zero_of(
                 }
             }
             md.iter()
-                .zip(&free)
+                .zip(free)
                 .map(|(&v, &f)| if f { v } else { 0.0 })
                 .collect()
         }
         None => free.iter().map(|&f| if f { 1.0 } else { 0.0 }).collect(),
-    };
-    let n_free = free.iter().filter(|&&f| f).count();
-    let k = k.min(n_free);
-    if k == 0 {
-        return Ok(EigenEstimate::default());
+    })
+}
+
+/// State of the block inverse iteration: `p` vectors `X` (zero on fixed DOFs), `A X`, and
+/// the Ritz values and residual norms of the last Rayleigh–Ritz step, nearest zero first.
+struct SubspaceBlock<'a> {
+    n: usize,
+    p: usize,
+    free: &'a [bool],
+    m: &'a [f64],
+    x: Vec<Vec<f64>>,
+    ax: Vec<Vec<f64>>,
+    theta: Vec<f64>,
+    res: Vec<f64>,
+    /// Column-major `n x p` workspace of the block solve.
+    buf: Vec<f64>,
+    /// Re-seed counter of the orthonormalisation.
+    salt: u64,
+}
+
+impl<'a> SubspaceBlock<'a> {
+    /// Deterministic pseudo-random start block on the free DOFs.
+    fn new(n: usize, p: usize, free: &'a [bool], m: &'a [f64]) -> Self {
+        let x: Vec<Vec<f64>> = (0..p)
+            .map(|j| {
+                (0..n)
+                    .map(|i| {
+                        if free[i] {
+                            det_rand(((j as u64) << 40) ^ i as u64)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        SubspaceBlock {
+            n,
+            p,
+            free,
+            m,
+            x,
+            ax: vec![vec![0.0; n]; p],
+            theta: vec![0.0; p],
+            res: vec![0.0; p],
+            buf: vec![0.0; n * p],
+            salt: 0,
+        }
     }
-    let p = n_free.min((k + 2).max(2 * k));
-    let anorm = diagonal
-        .iter()
-        .zip(&free)
-        .filter(|(_, &f)| f)
-        .fold(0.0f64, |s, (v, _)| s.max(v.abs()));
 
-    let mut salt = 0u64;
-    let mut x: Vec<Vec<f64>> = (0..p)
-        .map(|j| {
-            (0..n)
-                .map(|i| {
-                    if free[i] {
-                        det_rand(((j as u64) << 40) ^ i as u64)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    let mut ax = vec![vec![0.0; n]; p];
-    let mut theta = vec![0.0; p];
-    let mut res = vec![0.0; p];
-    let mut buf = vec![0.0; n * p];
-
-    for it in 0..=iters {
-        if it > 0 {
-            // X <- K^{-1} M X
-            for (j, xj) in x.iter().enumerate() {
-                for i in 0..n {
-                    buf[j * n + i] = m[i] * xj[i];
-                }
-            }
-            solve(&mut buf, p)?;
-            for (j, xj) in x.iter_mut().enumerate() {
-                for i in 0..n {
-                    xj[i] = if free[i] { buf[j * n + i] } else { 0.0 };
-                }
+    /// One inverse-iteration step `X <- A^{-1} M X`, the fixed DOFs zeroed.
+    fn inverse_step(&mut self, solve: &mut BlockSolve<'_>) -> Result<(), LinalgError> {
+        let (n, m, free) = (self.n, self.m, self.free);
+        for (j, xj) in self.x.iter().enumerate() {
+            for i in 0..n {
+                self.buf[j * n + i] = m[i] * xj[i];
             }
         }
-        m_orthonormalize(&mut x, &m, &free, &mut salt);
-        // Rayleigh–Ritz: H = X^T A X (X is M-orthonormal)
-        for (xj, axj) in x.iter().zip(ax.iter_mut()) {
+        solve(&mut self.buf, self.p)?;
+        for (j, xj) in self.x.iter_mut().enumerate() {
+            for i in 0..n {
+                xj[i] = if free[i] { self.buf[j * n + i] } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+
+    /// M-orthonormalises `X`, then Rayleigh–Ritz: the eigenpairs `(theta, q)` of
+    /// `H = X^T A X` rotate `X` and `A X` to the Ritz vectors ordered by `|theta|`, with
+    /// residuals `|A x - theta M x|`.
+    fn rayleigh_ritz(&mut self, apply: &dyn Fn(&[f64], &mut [f64])) {
+        let (n, p, m, free) = (self.n, self.p, self.m, self.free);
+        m_orthonormalize(&mut self.x, m, free, &mut self.salt);
+        for (xj, axj) in self.x.iter().zip(self.ax.iter_mut()) {
             apply(xj, axj);
-            for (v, &f) in axj.iter_mut().zip(&free) {
+            for (v, &f) in axj.iter_mut().zip(free) {
                 if !f {
                     *v = 0.0;
                 }
@@ -234,7 +299,7 @@ pub fn eigenvalues_near_zero_of(
         let mut h = vec![0.0; p * p];
         for a in 0..p {
             for b in a..p {
-                let v: f64 = x[a].iter().zip(&ax[b]).map(|(u, w)| u * w).sum();
+                let v: f64 = self.x[a].iter().zip(&self.ax[b]).map(|(u, w)| u * w).sum();
                 h[a * p + b] = v;
                 h[b * p + a] = v;
             }
@@ -243,31 +308,14 @@ pub fn eigenvalues_near_zero_of(
         // order Ritz pairs by |theta| (nearest zero first)
         let mut order: Vec<usize> = (0..p).collect();
         order.sort_by(|&a, &b| w[a].abs().total_cmp(&w[b].abs()).then(a.cmp(&b)));
-        let rotate = |vs: &[Vec<f64>]| -> Vec<Vec<f64>> {
-            order
-                .iter()
-                .map(|&c| {
-                    let mut out = vec![0.0; n];
-                    for (r, v) in vs.iter().enumerate() {
-                        let coef = q[r * p + c];
-                        if coef != 0.0 {
-                            for (o, vi) in out.iter_mut().zip(v) {
-                                *o += coef * vi;
-                            }
-                        }
-                    }
-                    out
-                })
-                .collect()
-        };
-        x = rotate(&x);
-        ax = rotate(&ax);
+        self.x = rotate_block(&self.x, &order, &q, n, p);
+        self.ax = rotate_block(&self.ax, &order, &q, n, p);
         for (j, &c) in order.iter().enumerate() {
-            theta[j] = w[c];
-            res[j] = x[j]
+            self.theta[j] = w[c];
+            self.res[j] = self.x[j]
                 .iter()
-                .zip(&ax[j])
-                .zip(&m)
+                .zip(&self.ax[j])
+                .zip(m)
                 .map(|((xi, ai), mi)| {
                     let r = ai - w[c] * mi * xi;
                     r * r
@@ -275,18 +323,35 @@ pub fn eigenvalues_near_zero_of(
                 .sum::<f64>()
                 .sqrt();
         }
-        if res[..k]
-            .iter()
-            .all(|&r| r <= 1e-14 * anorm.max(f64::MIN_POSITIVE))
-        {
-            break;
+    }
+
+    /// The `k` Ritz pairs nearest zero, in ascending order of eigenvalue.
+    fn lowest(&self, k: usize) -> EigenEstimate {
+        let mut sel: Vec<usize> = (0..k).collect();
+        sel.sort_by(|&a, &b| self.theta[a].total_cmp(&self.theta[b]));
+        EigenEstimate {
+            values: sel.iter().map(|&j| self.theta[j]).collect(),
+            vectors: sel.iter().map(|&j| self.x[j].clone()).collect(),
+            residuals: sel.iter().map(|&j| self.res[j]).collect(),
         }
     }
-    let mut sel: Vec<usize> = (0..k).collect();
-    sel.sort_by(|&a, &b| theta[a].total_cmp(&theta[b]));
-    Ok(EigenEstimate {
-        values: sel.iter().map(|&j| theta[j]).collect(),
-        vectors: sel.iter().map(|&j| x[j].clone()).collect(),
-        residuals: sel.iter().map(|&j| res[j]).collect(),
-    })
+}
+
+/// Vectors `sum_r q[r, c] v_r` for the columns `c` of the `p x p` row-major `q` in `order`.
+fn rotate_block(vs: &[Vec<f64>], order: &[usize], q: &[f64], n: usize, p: usize) -> Vec<Vec<f64>> {
+    order
+        .iter()
+        .map(|&c| {
+            let mut out = vec![0.0; n];
+            for (r, v) in vs.iter().enumerate() {
+                let coef = q[r * p + c];
+                if coef != 0.0 {
+                    for (o, vi) in out.iter_mut().zip(v) {
+                        *o += coef * vi;
+                    }
+                }
+            }
+            out
+        })
+        .collect()
 }
