@@ -37,7 +37,9 @@
 
 use manta_linalg::{Assembler, LocalContribution};
 
+use crate::kl_triangle::KlTriangle;
 use crate::model::ShellModel;
+use crate::second_form::SecondForm;
 use crate::ModelError;
 
 /// Kelvin–Voigt viscosity of a [`ShellModel`] with relaxation time `tau` (s).
@@ -247,33 +249,77 @@ impl KelvinVoigt {
         want: &Want,
     ) -> Result<ElementViscous, ModelError> {
         let el = &model.elements[e];
-        let nl = el.nodes.len();
-        let nd = 3 * nl;
-        let tau = self.tau;
-        let xl: Vec<[f64; 3]> = el.nodes.iter().map(|&n| x[n]).collect();
-        let vl: Vec<f64> = el
-            .nodes
-            .iter()
-            .flat_map(|&n| [v[3 * n], v[3 * n + 1], v[3 * n + 2]])
-            .collect();
-        let need_blocks = want.tangent.is_some() || want.dense;
+        let nd = 3 * el.nodes.len();
+        let state = ElementState {
+            el,
+            xl: el.nodes.iter().map(|&n| x[n]).collect(),
+            vl: el
+                .nodes
+                .iter()
+                .flat_map(|&n| [v[3 * n], v[3 * n + 1], v[3 * n + 2]])
+                .collect(),
+            nd,
+            tau: self.tau,
+            need_blocks: want.tangent.is_some() || want.dense,
+            dense: want.dense,
+        };
         let mut out = ElementViscous {
             force: vec![0.0; nd],
             ..Default::default()
         };
-        let mut sym = if need_blocks {
-            vec![0.0; nd * nd]
-        } else {
-            Vec::new()
-        };
-        let mut vel = sym.clone();
-        let mut unsym = if want.dense {
-            vec![0.0; nd * nd]
-        } else {
-            Vec::new()
-        };
+        if state.need_blocks {
+            out.sym = vec![0.0; nd * nd];
+            out.vel = out.sym.clone();
+        }
+        if want.dense {
+            out.unsym = vec![0.0; nd * nd];
+        }
+        state.add_membrane(&mut out);
+        state.add_bending(&mut out)?;
+        if let Some((c_x, c_v)) = want.tangent {
+            out.tangent = out
+                .sym
+                .iter()
+                .zip(&out.vel)
+                .map(|(s, w)| c_x * s + c_v * w)
+                .collect();
+        }
+        if !want.dense {
+            out.sym = Vec::new();
+            out.vel = Vec::new();
+        }
+        Ok(out)
+    }
+}
 
-        // ---------------- membrane: rows of B_m = dE/dx on the three vertices
+/// One element's inputs to the viscous kernels: local positions and velocities.
+struct ElementState<'a> {
+    el: &'a KlTriangle,
+    xl: Vec<[f64; 3]>,
+    vl: Vec<f64>,
+    nd: usize,
+    tau: f64,
+    /// Tangent blocks `sym` and `vel` wanted.
+    need_blocks: bool,
+    /// The unsymmetric block wanted too.
+    dense: bool,
+}
+
+/// `h_c(j, k)` of the membrane strain `E_c = 1/2 sum_jk h_c(j, k) x_j . x_k`, from the
+/// shape-function gradients `g`.
+fn membrane_hessian_coefficient(g: &[[f64; 2]; 3], c: usize, j: usize, k: usize) -> f64 {
+    match c {
+        0 => g[j][0] * g[k][0],
+        1 => g[j][1] * g[k][1],
+        _ => g[j][0] * g[k][1] + g[j][1] * g[k][0],
+    }
+}
+
+impl ElementState<'_> {
+    /// Membrane part: with `B_m = dE/dx` on the three vertices and `C` scaled by `A t`, the
+    /// stress `S_v = tau C B_m v` and force `B_mᵀ S_v`, then its tangent blocks.
+    fn add_membrane(&self, out: &mut ElementViscous) {
+        let (el, xl, vl, tau) = (self.el, &self.xl, &self.vl, self.tau);
         let g = el.grad_n;
         let mut f = [[0.0; 3]; 2];
         for k in 0..3 {
@@ -292,12 +338,6 @@ impl KelvinVoigt {
                 bm[2][3 * k + i] = g[k][0] * f[1][i] + g[k][1] * f[0][i];
             }
         }
-        // h_c(j, k): E_c = 1/2 sum_jk h_c(j, k) x_j . x_k
-        let hm = |c: usize, j: usize, k: usize| match c {
-            0 => g[j][0] * g[k][0],
-            1 => g[j][1] * g[k][1],
-            _ => g[j][0] * g[k][1] + g[j][1] * g[k][0],
-        };
         let cm = {
             let c = el.material.linear_tangent();
             let w = el.area * el.thickness;
@@ -311,42 +351,60 @@ impl KelvinVoigt {
         for a in 0..9 {
             out.force[a] += sig_m[0] * bm[0][a] + sig_m[1] * bm[1][a] + sig_m[2] * bm[2][a];
         }
-        if need_blocks {
-            // C B_m rows
-            let cbm: [[f64; 9]; 3] = std::array::from_fn(|c| {
-                std::array::from_fn(|a| (0..3).map(|d| cm[c][d] * bm[d][a]).sum())
-            });
-            for a in 0..9 {
-                for b in 0..9 {
-                    vel[a * nd + b] += tau * (0..3).map(|c| bm[c][a] * cbm[c][b]).sum::<f64>();
-                }
+        if self.need_blocks {
+            self.add_membrane_blocks(&bm, &cm, &sig_m, out);
+        }
+    }
+
+    /// Membrane tangent blocks: `vel += tau B_mᵀ C B_m`, `sym += sum_c S_c H_c` and (dense)
+    /// `unsym += tau (C B_m)ᵀ [H v]`.
+    fn add_membrane_blocks(
+        &self,
+        bm: &[[f64; 9]; 3],
+        cm: &[[f64; 3]; 3],
+        sig_m: &[f64; 3],
+        out: &mut ElementViscous,
+    ) {
+        let (g, vl, tau, nd) = (&self.el.grad_n, &self.vl, self.tau, self.nd);
+        let hm = |c: usize, j: usize, k: usize| membrane_hessian_coefficient(g, c, j, k);
+        // C B_m rows
+        let cbm: [[f64; 9]; 3] = std::array::from_fn(|c| {
+            std::array::from_fn(|a| (0..3).map(|d| cm[c][d] * bm[d][a]).sum())
+        });
+        for a in 0..9 {
+            for b in 0..9 {
+                out.vel[a * nd + b] += tau * (0..3).map(|c| bm[c][a] * cbm[c][b]).sum::<f64>();
             }
-            for j in 0..3 {
-                for k in 0..3 {
-                    let s = (0..3).map(|c| sig_m[c] * hm(c, j, k)).sum::<f64>();
-                    for p in 0..3 {
-                        sym[(3 * j + p) * nd + 3 * k + p] += s;
-                    }
-                }
-            }
-            if want.dense {
-                // (H_d v) at (k, q) = sum_l h_d(k, l) v_l[q]
-                let hv: [[f64; 9]; 3] = std::array::from_fn(|d| {
-                    std::array::from_fn(|kq| {
-                        (0..3).map(|l| hm(d, kq / 3, l) * vl[3 * l + kq % 3]).sum()
-                    })
-                });
-                for a in 0..9 {
-                    for b in 0..9 {
-                        unsym[a * nd + b] +=
-                            tau * (0..3).map(|d| cbm[d][a] * hv[d][b]).sum::<f64>();
-                    }
+        }
+        for j in 0..3 {
+            for k in 0..3 {
+                let s = (0..3).map(|c| sig_m[c] * hm(c, j, k)).sum::<f64>();
+                for p in 0..3 {
+                    out.sym[(3 * j + p) * nd + 3 * k + p] += s;
                 }
             }
         }
+        if self.dense {
+            // (H_d v) at (k, q) = sum_l h_d(k, l) v_l[q]
+            let hv: [[f64; 9]; 3] = std::array::from_fn(|d| {
+                std::array::from_fn(|kq| {
+                    (0..3).map(|l| hm(d, kq / 3, l) * vl[3 * l + kq % 3]).sum()
+                })
+            });
+            for a in 0..9 {
+                for b in 0..9 {
+                    out.unsym[a * nd + b] +=
+                        tau * (0..3).map(|d| cbm[d][a] * hv[d][b]).sum::<f64>();
+                }
+            }
+        }
+    }
 
-        // ---------------- bending: rows of B_b = db/dx, the elastic element's own
-        let form = el.second_form_derivatives(&xl)?;
+    /// Bending part, with the elastic element's own `B_b = db/dx` and moduli `D~` scaled by
+    /// `A t^3 / 12`: moments `m_v = tau D~ B_b v`, force `B_bᵀ m_v`, then its tangent blocks.
+    fn add_bending(&self, out: &mut ElementViscous) -> Result<(), ModelError> {
+        let (el, vl, tau) = (self.el, &self.vl, self.tau);
+        let form = el.second_form_derivatives(&self.xl)?;
         let wb = el.area * el.thickness.powi(3) / 12.0;
         let db = el.bending_moduli.map(|r| r.map(|x| wb * x));
         let rate_b: [f64; 3] = std::array::from_fn(|c| {
@@ -360,54 +418,55 @@ impl KelvinVoigt {
             tau * (db[c][0] * rate_b[0] + db[c][1] * rate_b[1] + db[c][2] * rate_b[2])
         });
         form.add_weighted_gradient(m, &mut out.force);
-        if need_blocks {
-            let rows: [Vec<f64>; 3] =
-                std::array::from_fn(|c| (0..nd).map(|a| form.gradient[a / 3][c][a % 3]).collect());
-            let drows: Vec<Vec<f64>> = (0..3)
-                .map(|c| {
-                    (0..nd)
-                        .map(|a| (0..3).map(|d| db[c][d] * rows[d][a]).sum())
-                        .collect()
-                })
-                .collect();
-            for a in 0..nd {
-                for bb in 0..nd {
-                    vel[a * nd + bb] +=
-                        tau * (0..3).map(|c| rows[c][a] * drows[c][bb]).sum::<f64>();
-                }
+        if self.need_blocks {
+            self.add_bending_blocks(&form, &db, m, out);
+        }
+        Ok(())
+    }
+
+    /// Bending tangent blocks: `vel += tau B_bᵀ D~ B_b`, `sym += sum_c m_c d²b_c` and (dense)
+    /// `unsym += tau (D~ B_b)ᵀ [H v]`.
+    fn add_bending_blocks(
+        &self,
+        form: &SecondForm,
+        db: &[[f64; 3]; 3],
+        m: [f64; 3],
+        out: &mut ElementViscous,
+    ) {
+        let (el, vl, tau, nd) = (self.el, &self.vl, self.tau, self.nd);
+        let rows: [Vec<f64>; 3] =
+            std::array::from_fn(|c| (0..nd).map(|a| form.gradient[a / 3][c][a % 3]).collect());
+        let drows: Vec<Vec<f64>> = (0..3)
+            .map(|c| {
+                (0..nd)
+                    .map(|a| (0..3).map(|d| db[c][d] * rows[d][a]).sum())
+                    .collect()
+            })
+            .collect();
+        for a in 0..nd {
+            for bb in 0..nd {
+                out.vel[a * nd + bb] +=
+                    tau * (0..3).map(|c| rows[c][a] * drows[c][bb]).sum::<f64>();
             }
-            form.add_weighted_hessian(el, m, &mut sym);
-            if want.dense {
-                for d in 0..3 {
-                    let mut unit = [0.0; 3];
-                    unit[d] = 1.0;
-                    let mut hd = vec![0.0; nd * nd];
-                    form.add_weighted_hessian(el, unit, &mut hd);
-                    // (H_d v)
-                    let hv: Vec<f64> = (0..nd)
-                        .map(|bb| (0..nd).map(|l| hd[bb * nd + l] * vl[l]).sum())
-                        .collect();
-                    for a in 0..nd {
-                        for bb in 0..nd {
-                            unsym[a * nd + bb] += tau * drows[d][a] * hv[bb];
-                        }
+        }
+        form.add_weighted_hessian(el, m, &mut out.sym);
+        if self.dense {
+            for d in 0..3 {
+                let mut unit = [0.0; 3];
+                unit[d] = 1.0;
+                let mut hd = vec![0.0; nd * nd];
+                form.add_weighted_hessian(el, unit, &mut hd);
+                // (H_d v)
+                let hv: Vec<f64> = (0..nd)
+                    .map(|bb| (0..nd).map(|l| hd[bb * nd + l] * vl[l]).sum())
+                    .collect();
+                for a in 0..nd {
+                    for bb in 0..nd {
+                        out.unsym[a * nd + bb] += tau * drows[d][a] * hv[bb];
                     }
                 }
             }
         }
-        if let Some((c_x, c_v)) = want.tangent {
-            out.tangent = sym
-                .iter()
-                .zip(&vel)
-                .map(|(s, w)| c_x * s + c_v * w)
-                .collect();
-        }
-        if want.dense {
-            out.sym = sym;
-            out.vel = vel;
-            out.unsym = unsym;
-        }
-        Ok(out)
     }
 }
 
