@@ -2,6 +2,7 @@
 //! independent of which design it is.
 
 pub mod burst;
+pub mod indentation;
 pub mod inflation;
 pub mod limit;
 pub mod medium;

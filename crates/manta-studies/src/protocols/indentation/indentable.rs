@@ -3,7 +3,7 @@
 
 use manta_model::{ShellModel, StructuralModel};
 
-/// A cell model the indentation test can drive (see [`super::indentation::run_model`]).
+/// A cell model the indentation test can drive (see [`super::run_model`]).
 pub trait Indentable: StructuralModel {
     /// Displacement of the shell mid-surface nodes (3 per node of the cell's `DesignMesh`),
     /// for the result files.
