@@ -16,7 +16,7 @@ use manta_output::{
 use serde::Serialize;
 
 use super::cell::DomeCell;
-use super::dynamic::{DynamicDomeResult, Protocol};
+use super::dynamic::{DynamicDomeResult, Protocol, Sample};
 
 /// The JSON summary of a dynamic test: the headline numbers, the whole result (without its
 /// history, frames and mesh) and the files written.
@@ -68,7 +68,18 @@ pub fn write_outputs(
     cell: &DomeCell,
     out: &Path,
 ) -> Result<Vec<PathBuf>, OutputError> {
-    let mut files = Vec::new();
+    let mut files = vec![write_history_csv(r, out)?];
+    for (plot, name) in plots(r, cell) {
+        let p = out.join(name);
+        write_plot(&plot, &p, None)?;
+        files.push(p);
+    }
+    files.push(write_animation(r, out)?);
+    Ok(files)
+}
+
+/// Writes `history.csv`, one row per step of `r`, and returns its path.
+fn write_history_csv(r: &DynamicDomeResult, out: &Path) -> Result<PathBuf, OutputError> {
     let mut t = Table::new(&[
         "time_s",
         "pressure_kpa",
@@ -97,115 +108,96 @@ pub fn write_outputs(
     }
     let csv = out.join("history.csv");
     t.write_csv(&csv)?;
-    files.push(csv);
-    let ms = |x: f64| 1e3 * x;
-    let line = |label: &str, pts: Vec<(f64, f64)>| Series {
+    Ok(csv)
+}
+
+/// A default-styled series named `label` through `points`.
+fn line(label: &str, points: Vec<(f64, f64)>) -> Series {
+    Series {
         label: label.into(),
-        points: pts,
+        points,
         style: SeriesStyle::default(),
-    };
+    }
+}
+
+/// A series named `label` of `value` per sample against the time in ms.
+fn against_time(r: &DynamicDomeResult, label: &str, value: impl Fn(&Sample) -> f64) -> Series {
+    line(
+        label,
+        r.history
+            .iter()
+            .map(|s| (1e3 * s.time_s, value(s)))
+            .collect(),
+    )
+}
+
+/// The plots of `r` with their file names, in the order they are written: apex, pressure and
+/// energy against time, and pressure against apex for the quasi-static protocol.
+fn plots(r: &DynamicDomeResult, cell: &DomeCell) -> Vec<(LinePlot, &'static str)> {
     let apex = LinePlot {
         title: format!("apex displacement, h = {} mm", cell.height),
         x_label: "time [ms]".into(),
         y_label: "apex displacement (down) [mm]".into(),
-        series: vec![line(
-            "apex",
-            r.history
-                .iter()
-                .map(|s| (ms(s.time_s), s.apex_displacement_mm))
-                .collect(),
-        )],
+        series: vec![against_time(r, "apex", |s| s.apex_displacement_mm)],
         hlines: vec![(cell.height, "sheet plane".into())],
         ..LinePlot::default()
     };
-    let p = out.join("apex.png");
-    write_plot(&apex, &p, None)?;
-    files.push(p);
     let pressure = LinePlot {
         title: "chamber pressure".into(),
         x_label: "time [ms]".into(),
         y_label: "pressure [kPa]".into(),
-        series: vec![line(
-            "pressure",
-            r.history
-                .iter()
-                .map(|s| (ms(s.time_s), s.pressure_kpa))
-                .collect(),
-        )],
+        series: vec![against_time(r, "pressure", |s| s.pressure_kpa)],
         ..LinePlot::default()
     };
-    let p = out.join("pressure.png");
-    write_plot(&pressure, &p, None)?;
-    files.push(p);
     let energy = LinePlot {
         title: "energy audit".into(),
         x_label: "time [ms]".into(),
         y_label: "energy [mJ]".into(),
         series: vec![
-            line(
-                "kinetic",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.kinetic))
-                    .collect(),
-            ),
-            line(
-                "strain",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.strain))
-                    .collect(),
-            ),
-            line(
-                "work of pressure",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.external_work))
-                    .collect(),
-            ),
-            line(
-                "dissipated",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.dissipated))
-                    .collect(),
-            ),
-            line(
-                "balance",
-                r.history
-                    .iter()
-                    .map(|s| (ms(s.time_s), s.energy.balance))
-                    .collect(),
-            ),
+            against_time(r, "kinetic", |s| s.energy.kinetic),
+            against_time(r, "strain", |s| s.energy.strain),
+            against_time(r, "work of pressure", |s| s.energy.external_work),
+            against_time(r, "dissipated", |s| s.energy.dissipated),
+            against_time(r, "balance", |s| s.energy.balance),
         ],
         ..LinePlot::default()
     };
-    let p = out.join("energy.png");
-    write_plot(&energy, &p, None)?;
-    files.push(p);
+    let mut plots = vec![
+        (apex, "apex.png"),
+        (pressure, "pressure.png"),
+        (energy, "energy.png"),
+    ];
     if r.protocol == Protocol::QuasiStatic {
-        let path = LinePlot {
-            title: "quasi-static dynamics: pressure vs apex".into(),
-            x_label: "apex displacement (down) [mm]".into(),
-            y_label: "pressure [kPa]".into(),
-            series: vec![line(
-                "quasi-static",
-                r.history
-                    .iter()
-                    .map(|s| (s.apex_displacement_mm, s.pressure_kpa))
-                    .collect(),
-            )],
-            hlines: r
-                .static_inversion_pressure_kpa
-                .map(|p| vec![(p, "static inversion (arc-length)".into())])
-                .unwrap_or_default(),
-            ..LinePlot::default()
-        };
-        let p = out.join("pressure_apex.png");
-        write_plot(&path, &p, None)?;
-        files.push(p);
+        plots.push((pressure_apex_plot(r), "pressure_apex.png"));
     }
-    // animation
+    plots
+}
+
+/// The quasi-static path: pressure against apex displacement, with the static inversion
+/// pressure (when known) as a reference line.
+fn pressure_apex_plot(r: &DynamicDomeResult) -> LinePlot {
+    LinePlot {
+        title: "quasi-static dynamics: pressure vs apex".into(),
+        x_label: "apex displacement (down) [mm]".into(),
+        y_label: "pressure [kPa]".into(),
+        series: vec![line(
+            "quasi-static",
+            r.history
+                .iter()
+                .map(|s| (s.apex_displacement_mm, s.pressure_kpa))
+                .collect(),
+        )],
+        hlines: r
+            .static_inversion_pressure_kpa
+            .map(|p| vec![(p, "static inversion (arc-length)".into())])
+            .unwrap_or_default(),
+        ..LinePlot::default()
+    }
+}
+
+/// Writes the animation of the deformed mid-surface (`dome_dynamic.pvd` and its frames) and
+/// returns the `.pvd` path.
+fn write_animation(r: &DynamicDomeResult, out: &Path) -> Result<PathBuf, OutputError> {
     let mesh = &r.mesh.mesh;
     let mut pvd = PvdSeries::new(out, "dome_dynamic")?;
     for (time, u) in &r.frames {
@@ -229,6 +221,5 @@ pub fn write_outputs(
             },
         )?;
     }
-    files.push(pvd.finish()?);
-    Ok(files)
+    pvd.finish()
 }
