@@ -7,7 +7,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use manta_dynamics::scheme::DEFAULT_RHO_INF;
 use manta_dynamics::Scheme;
-use manta_studies::dome::dynamic::{self, DynamicDomeOptions, MassKind, Protocol};
+use manta_output::OutputDir;
+use manta_studies::dome::dynamic::{
+    self, DynamicDomeOptions, DynamicDomeResult, MassKind, Protocol,
+};
 use manta_studies::dome::dynamic_report::{self, DynamicSummary};
 use manta_studies::dome::DomeCell;
 
@@ -159,17 +162,61 @@ struct Config {
     dynamic: DynamicDomeOptions,
 }
 
+/// `manta dome dynamic`: flags and `--config` to options, the run, its files, the summary
+/// (table or `--json`); exit code 1 when the run records a failure.
 pub fn run(args: &DynamicArgs) -> Result<i32> {
-    let cfg: Config = match &args.config {
+    let cfg = read_config(args.config.as_ref())?;
+    let cell = args.cell.apply(cfg.dome);
+    let o = options(args, cfg.dynamic);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
+    // everything that needs no computation before the output directory, that before the run
+    o.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    cell.validate(true).map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::cost::check_cell(&cell, true, args.cell.force)?;
+    let dir = crate::outdir::open(&out)?;
+    let bar = crate::progress::spinner(args.quiet || args.json);
+    bar.set_message(format!("dome dynamic, h = {} mm", cell.height));
+    let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"));
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => return Err(crate::outdir::abandon(dir, e)),
+    };
+    let json = match write_files(&result, &cell, &dir) {
+        Ok(j) => j,
+        Err(e) => return Err(crate::outdir::abandon(dir, e)),
+    };
+    if args.json {
+        println!("{json}");
+    } else {
+        print_summary(&result, &cell);
+        println!("files written to {}", out.display());
+    }
+    Ok(crate::outdir::finish(
+        dir,
+        if result.failure.is_some() { 1 } else { 0 },
+    ))
+}
+
+/// The `--config` file's cell and options, or the defaults without one.
+fn read_config(path: Option<&PathBuf>) -> Result<Config> {
+    Ok(match path {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             toml::from_str(&text).with_context(|| format!("parsing {}", p.display()))?
         }
         None => Config::default(),
-    };
-    let cell = args.cell.apply(cfg.dome);
-    let mut o = cfg.dynamic;
+    })
+}
+
+/// The options of the run: `base` (the defaults or the `--config` file's) with the flags given
+/// on top.
+fn options(args: &DynamicArgs, base: DynamicDomeOptions) -> DynamicDomeOptions {
+    let mut o = base;
     if args.pulse_pressure.is_some() {
         o.pulse_pressure_kpa = args.pulse_pressure;
     }
@@ -202,120 +249,97 @@ pub fn run(args: &DynamicArgs) -> Result<i32> {
     if args.quasi_static {
         o.protocol = Protocol::QuasiStatic;
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
-    // everything that needs no computation before the output directory, that before the run
-    o.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    cell.validate(true).map_err(|e| anyhow::anyhow!("{e}"))?;
-    crate::cost::check_cell(&cell, true, args.cell.force)?;
-    let dir = crate::outdir::open(&out)?;
-    let bar = crate::progress::spinner(args.quiet || args.json);
-    bar.set_message(format!("dome dynamic, h = {} mm", cell.height));
-    let result = dynamic::run(&cell, &o).map_err(|e| anyhow::anyhow!("{e}"));
-    bar.finish_and_clear();
-    let result = match result {
-        Ok(r) => r,
-        Err(e) => return Err(crate::outdir::abandon(dir, e)),
-    };
-    let files = match dynamic_report::write_outputs(&result, &cell, dir.path()) {
-        Ok(f) => f,
-        Err(e) => return Err(crate::outdir::abandon(dir, e.into())),
-    };
+    o
+}
+
+/// Writes the result files and `summary.json` into the staging directory `dir`; returns the
+/// summary's JSON text.
+fn write_files(result: &DynamicDomeResult, cell: &DomeCell, dir: &OutputDir) -> Result<String> {
+    let files = dynamic_report::write_outputs(result, cell, dir.path())?;
     let files = files
         .iter()
         .map(|f| dir.final_path(f).display().to_string())
         .collect();
-    let summary = DynamicSummary::new(&result, &cell, files);
-    let json = match dynamic_report::write_summary(&summary, dir.path()) {
-        Ok(j) => j,
-        Err(e) => return Err(crate::outdir::abandon(dir, e.into())),
-    };
-    if args.json {
-        println!("{json}");
-    } else {
-        let f =
-            |v: Option<f64>, unit: &str| v.map(|x| format!("{x:.4e} {unit}")).unwrap_or("-".into());
+    let summary = DynamicSummary::new(result, cell, files);
+    Ok(dynamic_report::write_summary(&summary, dir.path())?)
+}
+
+/// Prints the human summary of `result` on `cell`.
+fn print_summary(result: &DynamicDomeResult, cell: &DomeCell) {
+    let f = |v: Option<f64>, unit: &str| v.map(|x| format!("{x:.4e} {unit}")).unwrap_or("-".into());
+    println!(
+        "dome dynamic (h = {} mm, t = {} mm, {:?})",
+        cell.height, cell.thickness, result.protocol
+    );
+    println!("  scheme                 {}", result.scheme);
+    println!(
+        "  first frequency        {:.1} Hz (flat state)",
+        result.first_frequency_hz
+    );
+    println!(
+        "  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s",
+        result.rayleigh.alpha, result.rayleigh.beta
+    );
+    if result.viscous_tau_s > 0.0 {
         println!(
-            "dome dynamic (h = {} mm, t = {} mm, {:?})",
-            cell.height, cell.thickness, result.protocol
+            "  Kelvin-Voigt tau       {:.4e} s (dissipated {:.4e} mJ)",
+            result.viscous_tau_s, result.viscous_dissipated_mj
         );
-        println!("  scheme                 {}", result.scheme);
-        println!(
-            "  first frequency        {:.1} Hz (flat state)",
-            result.first_frequency_hz
-        );
-        println!(
-            "  Rayleigh alpha, beta   {:.4e} 1/s, {:.4e} s",
-            result.rayleigh.alpha, result.rayleigh.beta
-        );
-        if result.viscous_tau_s > 0.0 {
-            println!(
-                "  Kelvin-Voigt tau       {:.4e} s (dissipated {:.4e} mJ)",
-                result.viscous_tau_s, result.viscous_dissipated_mj
-            );
-        }
-        println!(
-            "  static inversion       {}",
-            f(result.static_inversion_pressure_kpa, "kPa")
-        );
-        println!(
-            "  peak pressure          {:.3} kPa",
-            result.peak_pressure_kpa
-        );
-        println!("  snap time              {}", f(result.snap_time_s, "s"));
-        println!(
-            "  snap duration          {}",
-            f(result.snap_duration_s, "s")
-        );
-        println!(
-            "  snap pressure          {}",
-            f(result.snap_pressure_kpa, "kPa")
-        );
-        println!(
-            "  snap-back pressure     {}",
-            f(result.snap_back_pressure_kpa, "kPa")
-        );
-        println!(
-            "  peak apex velocity     {:.4e} mm/s",
-            result.peak_apex_velocity_mm_s
-        );
-        println!(
-            "  ringing                {} , damping ratio {}",
-            f(result.ringing_frequency_hz, "Hz"),
-            result
-                .ringing_damping_ratio
-                .map(|z| format!("{z:.4}"))
-                .unwrap_or("-".into())
-        );
-        println!(
-            "  final state            {} (apex {:.4} mm down)",
-            result.final_state, result.final_apex_displacement_mm
-        );
-        println!(
-            "  energy balance error   {:.3e} (work {:.4e} mJ, dissipated {:.4e} mJ)",
-            result.energy_balance_error, result.external_work_mj, result.dissipated_mj
-        );
-        println!(
-            "  steps                  {} ({} rejected, {} cuts, {} Newton iterations), {} DOFs",
-            result.steps,
-            result.rejected_steps,
-            result.step_cuts,
-            result.newton_iterations,
-            result.dofs
-        );
-        println!(
-            "  wall                   {:.2} s ({:.1} steps/s)",
-            result.wall_s, result.steps_per_second
-        );
-        if let Some(fl) = &result.failure {
-            println!("  FAILURE                {fl}");
-        }
-        println!("files written to {}", out.display());
     }
-    Ok(crate::outdir::finish(
-        dir,
-        if result.failure.is_some() { 1 } else { 0 },
-    ))
+    println!(
+        "  static inversion       {}",
+        f(result.static_inversion_pressure_kpa, "kPa")
+    );
+    println!(
+        "  peak pressure          {:.3} kPa",
+        result.peak_pressure_kpa
+    );
+    println!("  snap time              {}", f(result.snap_time_s, "s"));
+    println!(
+        "  snap duration          {}",
+        f(result.snap_duration_s, "s")
+    );
+    println!(
+        "  snap pressure          {}",
+        f(result.snap_pressure_kpa, "kPa")
+    );
+    println!(
+        "  snap-back pressure     {}",
+        f(result.snap_back_pressure_kpa, "kPa")
+    );
+    println!(
+        "  peak apex velocity     {:.4e} mm/s",
+        result.peak_apex_velocity_mm_s
+    );
+    println!(
+        "  ringing                {} , damping ratio {}",
+        f(result.ringing_frequency_hz, "Hz"),
+        result
+            .ringing_damping_ratio
+            .map(|z| format!("{z:.4}"))
+            .unwrap_or("-".into())
+    );
+    println!(
+        "  final state            {} (apex {:.4} mm down)",
+        result.final_state, result.final_apex_displacement_mm
+    );
+    println!(
+        "  energy balance error   {:.3e} (work {:.4e} mJ, dissipated {:.4e} mJ)",
+        result.energy_balance_error, result.external_work_mj, result.dissipated_mj
+    );
+    println!(
+        "  steps                  {} ({} rejected, {} cuts, {} Newton iterations), {} DOFs",
+        result.steps,
+        result.rejected_steps,
+        result.step_cuts,
+        result.newton_iterations,
+        result.dofs
+    );
+    println!(
+        "  wall                   {:.2} s ({:.1} steps/s)",
+        result.wall_s, result.steps_per_second
+    );
+    if let Some(fl) = &result.failure {
+        println!("  FAILURE                {fl}");
+    }
 }
