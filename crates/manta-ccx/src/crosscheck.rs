@@ -26,7 +26,7 @@
 //! `dome_ccx.log`), `manta_curve.csv`, `calculix_curve.csv` (`displacement_mm,force_N`),
 //! `crosscheck.png`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use manta_inp::writer::{render_with, ExportMaterial};
 use manta_output::{write_plot, LinePlot, Series, SeriesStyle};
@@ -36,7 +36,7 @@ use manta_studies::dome::{curve_features, DomeCell, MaterialLaw};
 use serde::Serialize;
 
 use crate::calculix::{ccx_available, run_ccx};
-use crate::export::{dome_deck, DeckElement, DomeDeckOptions, DEFAULT_INCREMENTS};
+use crate::export::{dome_deck, DeckElement, DomeDeck, DomeDeckOptions, DEFAULT_INCREMENTS};
 use crate::CcxError;
 
 /// Name of the deck (and of CalculiX's result files) in the output directory.
@@ -171,127 +171,25 @@ pub fn run(
     shown_dir: &Path,
 ) -> Result<CrosscheckSummary, CcxError> {
     opts.validate(cell)?;
-    let shown = |p: &Path| match p.strip_prefix(out) {
-        Ok(rel) => shown_dir.join(rel).display().to_string(),
-        Err(_) => p.display().to_string(),
+    let c = Crosscheck {
+        cell,
+        opts,
+        out,
+        shown_dir,
+        quadratic: opts.element == DeckElement::Shell,
+        neo_hookean: cell.material == MaterialLaw::NeoHookean,
     };
-    let quadratic = opts.element == DeckElement::Shell;
-    let neo_hookean = cell.material == MaterialLaw::NeoHookean;
-    // the deck is built for the St. Venant-Kirchhoff twin of the cell (same moduli) and the
-    // material card is chosen when it is written
-    let svk_twin = DomeCell {
-        material: MaterialLaw::Svk,
-        ..cell.clone()
-    };
-    let deck_opts = DomeDeckOptions {
-        element: opts.element,
-        quadratic,
-        layers: opts.layers,
-        increments: opts.increments,
-    };
-    let mut d = dome_deck(&svk_twin, &deck_opts)?;
-    let material = if neo_hookean {
-        for h in &mut d.deck.heading {
-            *h = h.replace(
-                "St.Venant-Kirchhoff",
-                "neo-Hookean, *HYPERELASTIC NEO HOOKE",
-            );
-        }
-        ExportMaterial::NeoHooke
-    } else {
-        ExportMaterial::StVenantKirchhoff
-    };
-    if let Some(m) = opts.ccx_min_increment {
-        d.deck.min_increment = Some(m);
-        d.deck.max_increments = 20 * opts.increments;
-    }
-    let deck_path = out.join(format!("{DECK_NAME}.inp"));
-    manta_output::write_file_atomic(&deck_path, render_with(&d.deck, material).as_bytes())?;
-
-    // manta on the same model
-    let res = match opts.element {
-        DeckElement::Shell => indentation::run(cell, &IndentationOptions::default())?,
-        DeckElement::Solid => {
-            solid::run(cell, opts.layers, &IndentationOptions::default())
-                .map_err(|e| CcxError::Invalid(e.to_string()))?
-                .0
-        }
-    };
-    let curve: Vec<(f64, f64)> = res
-        .curve
-        .iter()
-        .map(|p| (p.displacement_mm, p.force_n))
-        .collect();
-    let manta = side(
-        curve,
-        &res.jump_ends,
-        res.wall_s,
-        res.path_end.completed(),
-        format!(
-            "{} ({} DOFs, {} Newton iterations)",
-            res.termination, res.dofs, res.newton_iterations
-        ),
-    );
-
+    let (d, deck_path) = c.write_deck()?;
+    let (manta, nodes_manta) = c.run_manta()?;
     let mut notes = Vec::new();
     let calculix = if ccx_available() {
-        let run = run_ccx(out, DECK_NAME, d.depth_mm, opts.ccx_threads, shown_dir)?;
-        let mut note = run.note;
-        if !run.completed && quadratic && !neo_hookean {
-            note.push_str("; the S6 expansion is 3D St. Venant-Kirchhoff, which loses ellipticity where the outer surface is compressed (at the patch circle): --material neo-hookean runs both sides neo-Hookean");
-        }
-        Some(side(run.curve, &[], run.wall_s, run.completed, note))
+        Some(c.run_calculix(&d)?)
     } else {
-        notes.push(format!("ccx (CalculiX) is not installed: only the manta side was run; install calculix-ccx and rerun, or run {} yourself", shown(&deck_path)));
+        notes.push(format!("ccx (CalculiX) is not installed: only the manta side was run; install calculix-ccx and rerun, or run {} yourself", c.shown(&deck_path)));
         None
     };
-    let mut plot = LinePlot {
-        title: format!(
-            "dome cell indentation, h = {} mm: manta vs CalculiX",
-            cell.height
-        ),
-        x_label: "apex displacement [mm]".into(),
-        y_label: "indenter force [N]".into(),
-        hlines: vec![(0.0, String::new())],
-        ..Default::default()
-    };
-    plot.series.push(Series {
-        label: match (quadratic, neo_hookean) {
-            (true, false) => "manta (KL shell)",
-            (true, true) => "manta (KL shell, neo-Hookean)",
-            (false, _) => "manta (C3D10)",
-        }
-        .into(),
-        points: manta.curve.clone(),
-        style: SeriesStyle::Solid,
-    });
-    if let Some(c) = &calculix {
-        let label = match (quadratic, neo_hookean) {
-            (true, false) => "CalculiX S6 (NLGEOM)",
-            (true, true) => "CalculiX S6 (NLGEOM, NEO HOOKE)",
-            (false, _) => "CalculiX C3D10 (NLGEOM)",
-        };
-        plot.series.push(Series {
-            label: label.into(),
-            points: c.curve.clone(),
-            style: SeriesStyle::Dashed,
-        });
-    }
-    // both curves as tables
-    for (name, s) in [("manta", Some(&manta)), ("calculix", calculix.as_ref())] {
-        let Some(s) = s else { continue };
-        let mut text = String::from("displacement_mm,force_N\n");
-        for (x, y) in &s.curve {
-            text.push_str(&format!("{x},{y}\n"));
-        }
-        let path = out.join(format!("{name}_curve.csv"));
-        manta_output::write_file_atomic(&path, text.as_bytes()).map_err(|source| {
-            CcxError::Write {
-                what: format!("writing {}", shown(&path)),
-                source,
-            }
-        })?;
-    }
+    let plot = c.plot(&manta, calculix.as_ref());
+    c.write_curves(&manta, calculix.as_ref())?;
     let png = out.join("crosscheck.png");
     write_plot(&plot, &png, None)?;
     Ok(CrosscheckSummary {
@@ -299,7 +197,7 @@ pub fn run(
             DeckElement::Shell => "shell".into(),
             DeckElement::Solid => "solid".into(),
         },
-        material: if neo_hookean { "neo-hookean" } else { "svk" }.into(),
+        material: if c.neo_hookean { "neo-hookean" } else { "svk" }.into(),
         speedup: calculix.as_ref().map(|c| c.wall_s / manta.wall_s),
         peak_force_rel_diff: calculix
             .as_ref()
@@ -315,12 +213,171 @@ pub fn run(
                     .collect()
             })
             .unwrap_or_default(),
-        deck: shown(&deck_path),
-        plot: Some(shown(&png)),
-        nodes_manta: res.nodes,
+        deck: c.shown(&deck_path),
+        plot: Some(c.shown(&png)),
+        nodes_manta,
         nodes_calculix: d.deck.nodes.len(),
         manta,
         calculix,
         notes,
     })
+}
+
+/// What every step of one cross-check shares: its inputs and the model variant they select.
+struct Crosscheck<'a> {
+    cell: &'a DomeCell,
+    opts: &'a CrosscheckOptions,
+    out: &'a Path,
+    shown_dir: &'a Path,
+    /// S6 shells (CalculiX's side of manta's KL triangle) rather than C3D10 solids.
+    quadratic: bool,
+    neo_hookean: bool,
+}
+
+impl Crosscheck<'_> {
+    /// `p` as the user will find it: under `shown_dir` in place of `out`.
+    fn shown(&self, p: &Path) -> String {
+        match p.strip_prefix(self.out) {
+            Ok(rel) => self.shown_dir.join(rel).display().to_string(),
+            Err(_) => p.display().to_string(),
+        }
+    }
+
+    /// Builds the CalculiX deck of the cell and writes it into `out`; returns it and its path.
+    fn write_deck(&self) -> Result<(DomeDeck, PathBuf), CcxError> {
+        let opts = self.opts;
+        // the deck is built for the St. Venant-Kirchhoff twin of the cell (same moduli) and the
+        // material card is chosen when it is written
+        let svk_twin = DomeCell {
+            material: MaterialLaw::Svk,
+            ..self.cell.clone()
+        };
+        let deck_opts = DomeDeckOptions {
+            element: opts.element,
+            quadratic: self.quadratic,
+            layers: opts.layers,
+            increments: opts.increments,
+        };
+        let mut d = dome_deck(&svk_twin, &deck_opts)?;
+        let material = if self.neo_hookean {
+            for h in &mut d.deck.heading {
+                *h = h.replace(
+                    "St.Venant-Kirchhoff",
+                    "neo-Hookean, *HYPERELASTIC NEO HOOKE",
+                );
+            }
+            ExportMaterial::NeoHooke
+        } else {
+            ExportMaterial::StVenantKirchhoff
+        };
+        if let Some(m) = opts.ccx_min_increment {
+            d.deck.min_increment = Some(m);
+            d.deck.max_increments = 20 * opts.increments;
+        }
+        let deck_path = self.out.join(format!("{DECK_NAME}.inp"));
+        manta_output::write_file_atomic(&deck_path, render_with(&d.deck, material).as_bytes())?;
+        Ok((d, deck_path))
+    }
+
+    /// Runs manta's indentation test on the same model; returns its side and its node count.
+    fn run_manta(&self) -> Result<(Side, usize), CcxError> {
+        let cell = self.cell;
+        let res = match self.opts.element {
+            DeckElement::Shell => indentation::run(cell, &IndentationOptions::default())?,
+            DeckElement::Solid => {
+                solid::run(cell, self.opts.layers, &IndentationOptions::default())
+                    .map_err(|e| CcxError::Invalid(e.to_string()))?
+                    .0
+            }
+        };
+        let curve: Vec<(f64, f64)> = res
+            .curve
+            .iter()
+            .map(|p| (p.displacement_mm, p.force_n))
+            .collect();
+        let manta = side(
+            curve,
+            &res.jump_ends,
+            res.wall_s,
+            res.path_end.completed(),
+            format!(
+                "{} ({} DOFs, {} Newton iterations)",
+                res.termination, res.dofs, res.newton_iterations
+            ),
+        );
+        Ok((manta, res.nodes))
+    }
+
+    /// Runs `ccx` on the deck `d` written into `out`; returns CalculiX's side.
+    fn run_calculix(&self, d: &DomeDeck) -> Result<Side, CcxError> {
+        let run = run_ccx(
+            self.out,
+            DECK_NAME,
+            d.depth_mm,
+            self.opts.ccx_threads,
+            self.shown_dir,
+        )?;
+        let mut note = run.note;
+        if !run.completed && self.quadratic && !self.neo_hookean {
+            note.push_str("; the S6 expansion is 3D St. Venant-Kirchhoff, which loses ellipticity where the outer surface is compressed (at the patch circle): --material neo-hookean runs both sides neo-Hookean");
+        }
+        Ok(side(run.curve, &[], run.wall_s, run.completed, note))
+    }
+
+    /// The plot of both curves (CalculiX's when it ran).
+    fn plot(&self, manta: &Side, calculix: Option<&Side>) -> LinePlot {
+        let (quadratic, neo_hookean) = (self.quadratic, self.neo_hookean);
+        let mut plot = LinePlot {
+            title: format!(
+                "dome cell indentation, h = {} mm: manta vs CalculiX",
+                self.cell.height
+            ),
+            x_label: "apex displacement [mm]".into(),
+            y_label: "indenter force [N]".into(),
+            hlines: vec![(0.0, String::new())],
+            ..Default::default()
+        };
+        plot.series.push(Series {
+            label: match (quadratic, neo_hookean) {
+                (true, false) => "manta (KL shell)",
+                (true, true) => "manta (KL shell, neo-Hookean)",
+                (false, _) => "manta (C3D10)",
+            }
+            .into(),
+            points: manta.curve.clone(),
+            style: SeriesStyle::Solid,
+        });
+        if let Some(c) = calculix {
+            let label = match (quadratic, neo_hookean) {
+                (true, false) => "CalculiX S6 (NLGEOM)",
+                (true, true) => "CalculiX S6 (NLGEOM, NEO HOOKE)",
+                (false, _) => "CalculiX C3D10 (NLGEOM)",
+            };
+            plot.series.push(Series {
+                label: label.into(),
+                points: c.curve.clone(),
+                style: SeriesStyle::Dashed,
+            });
+        }
+        plot
+    }
+
+    /// Writes `manta_curve.csv` and (when CalculiX ran) `calculix_curve.csv` into `out`.
+    fn write_curves(&self, manta: &Side, calculix: Option<&Side>) -> Result<(), CcxError> {
+        for (name, s) in [("manta", Some(manta)), ("calculix", calculix)] {
+            let Some(s) = s else { continue };
+            let mut text = String::from("displacement_mm,force_N\n");
+            for (x, y) in &s.curve {
+                text.push_str(&format!("{x},{y}\n"));
+            }
+            let path = self.out.join(format!("{name}_curve.csv"));
+            manta_output::write_file_atomic(&path, text.as_bytes()).map_err(|source| {
+                CcxError::Write {
+                    what: format!("writing {}", self.shown(&path)),
+                    source,
+                }
+            })?;
+        }
+        Ok(())
+    }
 }
