@@ -305,12 +305,51 @@ fn free_norm(v: &[f64], fixed: &[bool]) -> f64 {
         .sqrt()
 }
 
+/// Benchmarks one size: mesh and model for `target_dofs`, symbolic analysis, the deformed
+/// state, the timed Newton iterations (medians over `repeats`), the sequential against the
+/// parallel factorisation (small sizes) and the assembly breakdown; `log` hears progress.
 fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<BenchRow> {
     let repeats = repeats.max(1);
     let mut row = BenchRow {
         target_dofs,
         ..Default::default()
     };
+    let model = mesh_and_model(&mut row, log)?;
+    let solver = symbolic_analysis(&model, repeats, &mut row)?;
+    let n = model.num_dofs();
+    let mut ws = Workspace {
+        model,
+        solver,
+        values: vec![0.0; row.nnz],
+        r: vec![0.0; n],
+        q: vec![0.0; n],
+    };
+    let (u, lambda) = ws.deformed_state(&mut row)?;
+    ws.time_newton(&u, lambda, repeats, &mut row, log)?;
+    if target_dofs <= COMPARE_PAR_UP_TO {
+        ws.compare_factorizations(repeats, &mut row);
+    }
+    let Workspace {
+        mut model, solver, ..
+    } = ws;
+    drop(solver);
+
+    // ---- assembly breakdown
+    row.breakdown = breakdown(
+        &mut model,
+        &u,
+        lambda,
+        repeats,
+        row.assembly_residual_s,
+        row.assembly_tangent_s,
+    )?;
+    Ok(row)
+}
+
+/// Meshes the cap for `row.target_dofs` and builds its model, recording sizes and times in
+/// `row`.
+fn mesh_and_model(row: &mut BenchRow, log: &dyn Fn(&str)) -> Result<ShellModel> {
+    let target_dofs = row.target_dofs;
     let target_nodes = target_dofs.div_ceil(3);
     let (mesh, mesh_s) = timed(|| mesh_for_nodes(target_nodes));
     let mesh = mesh?.map(cap);
@@ -318,19 +357,23 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
     row.nodes = mesh.nodes.len();
     row.triangles = mesh.triangles.len();
     let (model, build_s) = timed(|| build_model(mesh));
-    let mut model = model?;
+    let model = model?;
     row.model_build_s = build_s;
     let n = model.num_dofs();
     row.dofs = n;
     row.free_dofs = model.fixed.iter().filter(|f| !**f).count();
-    let pattern = model.pattern();
-    row.nnz = pattern.nnz();
+    row.nnz = model.pattern().nnz();
     log(&format!(
         "[bench] target {target_dofs}: {} nodes, {} triangles, {} dofs, nnz {} (mesh {:.1}s, model {:.1}s)",
         row.nodes, row.triangles, n, row.nnz, mesh_s, build_s
     ));
+    Ok(model)
+}
 
-    // ---- symbolic analysis (AMD + elimination tree), once per pattern
+/// The symbolic analysis (AMD + elimination tree) of the model's pattern, timed `repeats`
+/// times; returns the solver, set to factorise in parallel.
+fn symbolic_analysis(model: &ShellModel, repeats: usize, row: &mut BenchRow) -> Result<LdltSolver> {
+    let pattern = model.pattern();
     let mut sym = Vec::new();
     let mut solver = None;
     for _ in 0..repeats {
@@ -345,85 +388,129 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
     row.supernodal = solver.is_supernodal();
     solver.set_parallel(true);
     row.parallel_factorization = true;
+    Ok(solver)
+}
 
-    // ---- deformed state: linear solution (first Newton step from u = 0) scaled to w_max = t
-    let mut values = vec![0.0; row.nnz];
-    let mut r = vec![0.0; n];
-    let mut q = vec![0.0; n];
-    let zero = vec![0.0; n];
-    tangent(&mut model, &zero, 1.0, &mut values)?;
-    solver
-        .factorize(&values)
-        .context("factorising the linear stiffness")?;
-    model.residual(&zero, 1.0, &mut r, &mut q)?;
-    let mut u_lin: Vec<f64> = r.iter().map(|v| -v).collect();
-    solver.solve_in_place(&mut u_lin)?;
-    let w_max = (0..model.num_nodes())
-        .map(|k| u_lin[3 * k + 2].abs())
-        .fold(0.0, f64::max);
-    if !(w_max.is_finite() && w_max > 0.0) {
-        bail!("linear solution has no deflection");
-    }
-    let s = THICKNESS / w_max;
-    let u: Vec<f64> = u_lin.iter().map(|v| s * v).collect();
-    let lambda = s;
-    row.max_deflection_mm = THICKNESS;
-    model.residual(&u, lambda, &mut r, &mut q)?;
-    row.relative_residual = free_norm(&r, &model.fixed) / model.force_scale().max(1e-300) / lambda;
-    drop(u_lin);
+/// The model and solver of one size with the work vectors of a Newton iteration.
+struct Workspace {
+    model: ShellModel,
+    solver: LdltSolver,
+    /// Tangent values in the pattern's order.
+    values: Vec<f64>,
+    r: Vec<f64>,
+    q: Vec<f64>,
+}
 
-    // ---- timed Newton iterations at (u, lambda)
-    let (mut t_res, mut t_tan, mut t_fac, mut t_sol, mut t_upd, mut t_all) =
-        (vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mut du = vec![0.0; n];
-    let mut u_new = vec![0.0; n];
-    for rep in 0..repeats {
-        let start = Instant::now();
-        let t0 = Instant::now();
-        model.residual(&u, lambda, &mut r, &mut q)?;
-        let t1 = Instant::now();
-        tangent(&mut model, &u, lambda, &mut values)?;
-        let t2 = Instant::now();
+impl Workspace {
+    /// The timed state `(u, lambda)`: the linear solution (first Newton step from u = 0)
+    /// scaled so that the largest deflection is the thickness; records its residual in `row`.
+    fn deformed_state(&mut self, row: &mut BenchRow) -> Result<(Vec<f64>, f64)> {
+        let Workspace {
+            model,
+            solver,
+            values,
+            r,
+            q,
+        } = self;
+        let n = model.num_dofs();
+        let zero = vec![0.0; n];
+        tangent(model, &zero, 1.0, values)?;
         solver
-            .factorize(&values)
-            .context("factorising the tangent at the deformed state")?;
-        let t3 = Instant::now();
-        du.iter_mut().zip(&r).for_each(|(d, x)| *d = -x);
-        solver.solve_in_place(&mut du)?;
-        let t4 = Instant::now();
-        let phi0: f64 = du.iter().zip(&r).map(|(a, b)| a * b).sum();
-        u_new
-            .iter_mut()
-            .zip(u.iter().zip(&du))
-            .for_each(|(o, (a, b))| *o = a + b);
-        std::hint::black_box((&u_new, phi0));
-        let t5 = Instant::now();
-        t_all.push(start.elapsed().as_secs_f64());
-        t_res.push((t1 - t0).as_secs_f64());
-        t_tan.push((t2 - t1).as_secs_f64());
-        t_fac.push((t3 - t2).as_secs_f64());
-        t_sol.push((t4 - t3).as_secs_f64());
-        t_upd.push((t5 - t4).as_secs_f64());
-        log(&format!(
-            "[bench]   rep {rep}: residual {:.3}s tangent {:.3}s factor {:.3}s solve {:.3}s -> newton {:.3}s",
-            t_res[rep], t_tan[rep], t_fac[rep], t_sol[rep], t_all[rep]
-        ));
+            .factorize(values)
+            .context("factorising the linear stiffness")?;
+        model.residual(&zero, 1.0, r, q)?;
+        let mut u_lin: Vec<f64> = r.iter().map(|v| -v).collect();
+        solver.solve_in_place(&mut u_lin)?;
+        let w_max = (0..model.num_nodes())
+            .map(|k| u_lin[3 * k + 2].abs())
+            .fold(0.0, f64::max);
+        if !(w_max.is_finite() && w_max > 0.0) {
+            bail!("linear solution has no deflection");
+        }
+        let s = THICKNESS / w_max;
+        let u: Vec<f64> = u_lin.iter().map(|v| s * v).collect();
+        let lambda = s;
+        row.max_deflection_mm = THICKNESS;
+        model.residual(&u, lambda, r, q)?;
+        row.relative_residual =
+            free_norm(r, &model.fixed) / model.force_scale().max(1e-300) / lambda;
+        Ok((u, lambda))
     }
-    row.assembly_residual_s = median(t_res);
-    row.assembly_tangent_s = median(t_tan);
-    row.factorization_s = median(t_fac);
-    row.solve_s = median(t_sol);
-    row.vector_update_s = median(t_upd);
-    row.newton_iteration_s = median(t_all);
-    row.ratio_newton_over_factorization = row.newton_iteration_s / row.factorization_s;
 
-    // ---- faer sequential vs parallel numeric factorisation
-    if target_dofs <= COMPARE_PAR_UP_TO {
+    /// Times `repeats` full Newton iterations at `(u, lambda)`, phase by phase, and records
+    /// the medians in `row`.
+    fn time_newton(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        repeats: usize,
+        row: &mut BenchRow,
+        log: &dyn Fn(&str),
+    ) -> Result<()> {
+        let Workspace {
+            model,
+            solver,
+            values,
+            r,
+            q,
+        } = self;
+        let n = model.num_dofs();
+        let (mut t_res, mut t_tan, mut t_fac, mut t_sol, mut t_upd, mut t_all) =
+            (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut du = vec![0.0; n];
+        let mut u_new = vec![0.0; n];
+        for rep in 0..repeats {
+            let start = Instant::now();
+            let t0 = Instant::now();
+            model.residual(u, lambda, r, q)?;
+            let t1 = Instant::now();
+            tangent(model, u, lambda, values)?;
+            let t2 = Instant::now();
+            solver
+                .factorize(values)
+                .context("factorising the tangent at the deformed state")?;
+            let t3 = Instant::now();
+            du.iter_mut().zip(r.iter()).for_each(|(d, x)| *d = -x);
+            solver.solve_in_place(&mut du)?;
+            let t4 = Instant::now();
+            let phi0: f64 = du.iter().zip(r.iter()).map(|(a, b)| a * b).sum();
+            u_new
+                .iter_mut()
+                .zip(u.iter().zip(&du))
+                .for_each(|(o, (a, b))| *o = a + b);
+            std::hint::black_box((&u_new, phi0));
+            let t5 = Instant::now();
+            t_all.push(start.elapsed().as_secs_f64());
+            t_res.push((t1 - t0).as_secs_f64());
+            t_tan.push((t2 - t1).as_secs_f64());
+            t_fac.push((t3 - t2).as_secs_f64());
+            t_sol.push((t4 - t3).as_secs_f64());
+            t_upd.push((t5 - t4).as_secs_f64());
+            log(&format!(
+                "[bench]   rep {rep}: residual {:.3}s tangent {:.3}s factor {:.3}s solve {:.3}s -> newton {:.3}s",
+                t_res[rep], t_tan[rep], t_fac[rep], t_sol[rep], t_all[rep]
+            ));
+        }
+        row.assembly_residual_s = median(t_res);
+        row.assembly_tangent_s = median(t_tan);
+        row.factorization_s = median(t_fac);
+        row.solve_s = median(t_sol);
+        row.vector_update_s = median(t_upd);
+        row.newton_iteration_s = median(t_all);
+        row.ratio_newton_over_factorization = row.newton_iteration_s / row.factorization_s;
+        Ok(())
+    }
+
+    /// Times faer's sequential against its parallel numeric factorisation of the tangent
+    /// values; leaves the solver parallel.
+    fn compare_factorizations(&mut self, repeats: usize, row: &mut BenchRow) {
+        let solver = &mut self.solver;
+        let values = &self.values;
         for parallel in [false, true] {
             solver.set_parallel(parallel);
             let mut ts = Vec::new();
             for _ in 0..repeats {
-                ts.push(timed(|| solver.factorize(&values)).1);
+                ts.push(timed(|| solver.factorize(values)).1);
             }
             let m = median(ts);
             if parallel {
@@ -434,18 +521,6 @@ fn bench_one(target_dofs: usize, repeats: usize, log: &dyn Fn(&str)) -> Result<B
         }
         solver.set_parallel(true);
     }
-    drop(solver);
-
-    // ---- assembly breakdown
-    row.breakdown = breakdown(
-        &mut model,
-        &u,
-        lambda,
-        repeats,
-        row.assembly_residual_s,
-        row.assembly_tangent_s,
-    )?;
-    Ok(row)
 }
 
 /// Plain-text table of the rows.
