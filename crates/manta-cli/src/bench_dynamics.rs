@@ -92,26 +92,10 @@ fn apex_of(r: &DynamicDomeResult) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
+/// `manta bench dynamics`: the reference, adaptive and fixed-step runs, their errors against
+/// the reference (table or `--json`) and the adaptive run's saving in steps.
 pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
-    if args.steps_per_period.is_empty()
-        || args
-            .steps_per_period
-            .iter()
-            .any(|&s| !(s.is_finite() && s >= 4.0))
-    {
-        bail!("invalid --steps-per-period: every value must be >= 4");
-    }
-    if !(args.reference_steps.is_finite()
-        && args
-            .steps_per_period
-            .iter()
-            .all(|&s| s < args.reference_steps))
-    {
-        bail!(
-            "invalid --reference-steps = {}: must exceed every --steps-per-period value",
-            args.reference_steps
-        );
-    }
+    check_args(args)?;
     let cell = args.cell.apply(DomeCell {
         mesh_size: 1.6,
         height: 3.2,
@@ -138,9 +122,57 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
         frames: 1,
         ..DynamicDomeOptions::default()
     };
+    let (reference, runs) = run_all(args, &cell, &base, tolerance)?;
+    let against = Reference::new(&reference);
+    let mut rows = vec![against.row(
+        &format!("reference, fixed T1/{}", args.reference_steps),
+        &reference,
+    )];
+    rows.extend(runs.iter().map(|(l, r)| against.row(l, r)));
+    if args.json {
+        println!("{}", manta_output::to_json_pretty(&rows));
+        return Ok(0);
+    }
+    print_table(args, &cell, &reference, p_inv, &rows);
+    print_saving(&rows);
+    Ok(0)
+}
+
+/// Rejects `--steps-per-period` and `--reference-steps` values the benchmark cannot use.
+fn check_args(args: &BenchDynamicsArgs) -> Result<()> {
+    if args.steps_per_period.is_empty()
+        || args
+            .steps_per_period
+            .iter()
+            .any(|&s| !(s.is_finite() && s >= 4.0))
+    {
+        bail!("invalid --steps-per-period: every value must be >= 4");
+    }
+    if !(args.reference_steps.is_finite()
+        && args
+            .steps_per_period
+            .iter()
+            .all(|&s| s < args.reference_steps))
+    {
+        bail!(
+            "invalid --reference-steps = {}: must exceed every --steps-per-period value",
+            args.reference_steps
+        );
+    }
+    Ok(())
+}
+
+/// Runs the reference, then the adaptive run and the fixed-step runs (labelled, in that
+/// order) on `base`; a run that records a failure is an error.
+fn run_all(
+    args: &BenchDynamicsArgs,
+    cell: &DomeCell,
+    base: &DynamicDomeOptions,
+    tolerance: f64,
+) -> Result<(DynamicDomeResult, Vec<(String, DynamicDomeResult)>)> {
     let run_with = |label: String, o: DynamicDomeOptions| -> Result<(String, DynamicDomeResult)> {
         eprintln!("bench dynamics: {label} ...");
-        let r = dynamic::run(&cell, &o)?;
+        let r = dynamic::run(cell, &o)?;
         if let Some(f) = &r.failure {
             bail!("{label}: {f}");
         }
@@ -165,19 +197,38 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
     for &spp in &args.steps_per_period {
         runs.push(run_with(format!("fixed T1/{spp}"), fixed(spp))?);
     }
-    // the reference apex history, linearly interpolated between its steps
-    let (tr, xr) = apex_of(&reference);
-    let reference_apex = History::Table {
-        points: tr.into_iter().zip(xr.iter().copied()).collect(),
-    };
-    let row = |label: &str, r: &DynamicDomeResult| {
+    Ok((reference, runs))
+}
+
+/// The reference run as the errors of the other runs need it.
+struct Reference<'a> {
+    result: &'a DynamicDomeResult,
+    /// The reference apex history, linearly interpolated between its steps.
+    apex: History,
+    final_apex_mm: f64,
+}
+
+impl<'a> Reference<'a> {
+    fn new(result: &'a DynamicDomeResult) -> Self {
+        let (tr, xr) = apex_of(result);
+        Reference {
+            result,
+            apex: History::Table {
+                points: tr.into_iter().zip(xr.iter().copied()).collect(),
+            },
+            final_apex_mm: xr.last().copied().unwrap_or(0.0),
+        }
+    }
+
+    /// The row of run `r` named `label`, with its errors against the reference.
+    fn row(&self, label: &str, r: &DynamicDomeResult) -> BenchDynamicsRow {
         let (t, x) = apex_of(r);
         let history_error = t
             .iter()
             .zip(&x)
-            .map(|(&ti, &xi)| (xi - reference_apex.value(ti)).abs())
+            .map(|(&ti, &xi)| (xi - self.apex.value(ti)).abs())
             .fold(0.0, f64::max);
-        let end = |x: &[f64]| x.last().copied().unwrap_or(0.0);
+        let final_apex = x.last().copied().unwrap_or(0.0);
         BenchDynamicsRow {
             run: label.to_string(),
             steps: r.steps,
@@ -189,23 +240,24 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
             snap_time_s: r.snap_time_s,
             snap_time_error_s: r
                 .snap_time_s
-                .zip(reference.snap_time_s)
+                .zip(self.result.snap_time_s)
                 .map(|(a, b)| (a - b).abs()),
-            final_apex_mm: end(&x),
-            final_apex_error_mm: (end(&x) - end(&xr)).abs(),
+            final_apex_mm: final_apex,
+            final_apex_error_mm: (final_apex - self.final_apex_mm).abs(),
             history_error_mm: history_error,
             final_state: r.final_state.clone(),
         }
-    };
-    let mut rows = vec![row(
-        &format!("reference, fixed T1/{}", args.reference_steps),
-        &reference,
-    )];
-    rows.extend(runs.iter().map(|(l, r)| row(l, r)));
-    if args.json {
-        println!("{}", manta_output::to_json_pretty(&rows));
-        return Ok(0);
     }
+}
+
+/// Prints the header (the cell, the pulse, the scheme) and one table line per run.
+fn print_table(
+    args: &BenchDynamicsArgs,
+    cell: &DomeCell,
+    reference: &DynamicDomeResult,
+    p_inv: f64,
+    rows: &[BenchDynamicsRow],
+) {
     println!(
         "dome cell pulse: h = {} mm, t = {} mm, mesh {} mm, {} DOFs, f1 = {:.1} Hz, peak {:.2} kPa \
          (1.5 x static inversion {:.2} kPa), scheme {}, Kelvin–Voigt tau {} s",
@@ -240,7 +292,7 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
         "state"
     );
     let ad_wall = rows[1].wall_s;
-    for r in &rows {
+    for r in rows {
         println!(
             "{:<28} {:>7} {:>6} {:>6} {:>8} {:>9.2} {:>8.2} {:>10} {:>11} {:>10.3e} {:>10.3e} {:>7.2} {:>9}",
             r.run,
@@ -262,6 +314,11 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
             r.final_state
         );
     }
+}
+
+/// Prints the fixed step count of the adaptive run's history error (interpolated log-log
+/// between the bracketing fixed runs) and the adaptive run's saving factor in steps.
+fn print_saving(rows: &[BenchDynamicsRow]) {
     // fixed step of the adaptive run's accuracy (log-log in history error vs steps)
     let ad = &rows[1];
     let mut fixed_rows: Vec<&BenchDynamicsRow> = rows[2..].iter().collect();
@@ -295,5 +352,4 @@ pub fn run(args: &BenchDynamicsArgs) -> Result<i32> {
             ad.history_error_mm
         ),
     }
-    Ok(0)
 }
