@@ -344,16 +344,16 @@ pub fn mesh_design(design: &SheetDesign, sizing: &Sizing) -> Result<DesignMesh, 
     }
     let apex_nodes = fill_apex_holes(&mut sheet, &domes)?;
     let chambers = mesh_chambers(sizing, &domes, &sizes, &mut circles.chambers, &mut sheet)?;
-    assemble(
+    let parts = Parts {
         design,
-        sizing,
-        &domes,
-        &circles.rims,
-        &circles.chambers,
+        domes: &domes,
+        rims: &circles.rims,
+        chamber_circles: &circles.chambers,
         sheet,
         chambers,
         apex_nodes,
-    )
+    };
+    assemble(parts, sizing)
 }
 
 /// The mesher's sizes of `sizing` (refined), the circle size clamped to the sizes of the
@@ -761,28 +761,118 @@ fn split_edge(tris: &mut Vec<[usize; 3]>, a: usize, b: usize, mids: &[usize]) ->
     count
 }
 
-#[allow(clippy::too_many_arguments)]
-fn assemble(
-    design: &SheetDesign,
-    sizing: &Sizing,
-    domes: &[DomeGeo],
-    rims: &[Circle],
-    chamber_circles: &[Option<Circle>],
+/// The meshed parts of a design before they are joined: the sheet in its parameter plane,
+/// the chambers, the circles that join them and the apex nodes.
+struct Parts<'a> {
+    design: &'a SheetDesign,
+    domes: &'a [DomeGeo],
+    rims: &'a [Circle],
+    chamber_circles: &'a [Option<Circle>],
     sheet: TriMesh,
     chambers: Vec<Option<TriMesh>>,
     apex_nodes: Vec<usize>,
-) -> Result<DesignMesh, DesignError> {
-    let nd = domes.len();
-    let rim_lookup: Vec<HashMap<[u64; 2], usize>> = rims.iter().map(Circle::lookup).collect();
-    let ch_lookup: Vec<Option<HashMap<[u64; 2], usize>>> = chamber_circles
-        .iter()
-        .map(|c| c.as_ref().map(Circle::lookup))
+}
+
+/// The vertices of the base and chamber circles by their parameter-plane position.
+struct CircleLookups {
+    rims: Vec<HashMap<[u64; 2], usize>>,
+    chambers: Vec<Option<HashMap<[u64; 2], usize>>>,
+}
+
+impl CircleLookups {
+    fn of(rims: &[Circle], chamber_circles: &[Option<Circle>]) -> Self {
+        CircleLookups {
+            rims: rims.iter().map(Circle::lookup).collect(),
+            chambers: chamber_circles
+                .iter()
+                .map(|c| c.as_ref().map(Circle::lookup))
+                .collect(),
+        }
+    }
+}
+
+/// The sheet's nodes in 3-D and the sheet node of every base- and chamber-circle vertex.
+struct LiftedSheet {
+    nodes: Vec<[f64; 3]>,
+    rim_nodes: Vec<Vec<usize>>,
+    chamber_rim_nodes: Vec<Vec<usize>>,
+}
+
+/// The joined mesh while the chambers are added: nodes, triangles, their part and region,
+/// and each chamber's cavity triangles.
+struct Joined {
+    nodes: Vec<[f64; 3]>,
+    triangles: Vec<[usize; 3]>,
+    part: Vec<usize>,
+    region: Vec<usize>,
+    cavities: Vec<(usize, Vec<[usize; 3]>)>,
+}
+
+/// Joins the parts into the design mesh: the sheet lifted onto its dome caps, the chambers
+/// attached at their circles, the parts, regions, cavities and outline recorded.
+fn assemble(parts: Parts<'_>, sizing: &Sizing) -> Result<DesignMesh, DesignError> {
+    let lookups = CircleLookups::of(parts.rims, parts.chamber_circles);
+    let lifted = lift_sheet_nodes(&parts, &lookups)?;
+    let n_sheet_nodes = lifted.nodes.len();
+    let sheet = &parts.sheet;
+    let mut joined = Joined {
+        nodes: lifted.nodes,
+        triangles: sheet.triangles.clone(),
+        part: vec![0usize; sheet.triangles.len()],
+        region: sheet_regions(sheet, parts.domes),
+        cavities: chamber_cavities(sheet, parts.domes),
+    };
+    join_chambers(&parts, &lookups, &lifted.chamber_rim_nodes, &mut joined)?;
+    if joined.nodes.len() > sizing.max_nodes {
+        return Err(DesignError::Mesh(
+            manta_mesh::MeshError::NodeBudgetExceeded {
+                max_nodes: sizing.max_nodes,
+                needed: joined.nodes.len(),
+                stage: "design assembly",
+            },
+        ));
+    }
+    let mesh = TriMesh::new(joined.nodes, joined.triangles);
+    let outline_nodes = outline_nodes(parts.design, &mesh, n_sheet_nodes, sheet)?;
+    let cavities = joined
+        .cavities
+        .into_iter()
+        .map(|(d, triangles)| CavityMesh {
+            dome: d,
+            inlet: parts.design.domes[d].inlet,
+            triangles,
+        })
         .collect();
-    let mut rim_nodes: Vec<Vec<usize>> = rims
+    let quality = mesh.quality();
+    Ok(DesignMesh {
+        min_angle_deg: quality.min_angle_deg,
+        quality,
+        mesh,
+        part: joined.part,
+        region: joined.region,
+        cavities,
+        apex_nodes: parts.apex_nodes,
+        outline_nodes,
+        rim_nodes: lifted.rim_nodes,
+        chamber_rim_nodes: lifted.chamber_rim_nodes,
+    })
+}
+
+/// The sheet's parameter-plane nodes in 3-D: circle vertices stay in the plane (and are
+/// recorded), nodes inside a dome's base circle go onto its cap, the others stay flat.
+fn lift_sheet_nodes(
+    parts: &Parts<'_>,
+    lookups: &CircleLookups,
+) -> Result<LiftedSheet, DesignError> {
+    let (sheet, domes) = (&parts.sheet, parts.domes);
+    let nd = domes.len();
+    let mut rim_nodes: Vec<Vec<usize>> = parts
+        .rims
         .iter()
         .map(|c| vec![usize::MAX; c.angles.len()])
         .collect();
-    let mut chamber_rim_nodes: Vec<Vec<usize>> = chamber_circles
+    let mut chamber_rim_nodes: Vec<Vec<usize>> = parts
+        .chamber_circles
         .iter()
         .map(|c| {
             c.as_ref()
@@ -794,12 +884,12 @@ fn assemble(
         let p = [q[0], q[1]];
         let k = key(p);
         for d in 0..nd {
-            if let Some(&i) = rim_lookup[d].get(&k) {
+            if let Some(&i) = lookups.rims[d].get(&k) {
                 rim_nodes[d][i] = ni;
                 nodes.push([p[0], p[1], 0.0]);
                 continue 'node;
             }
-            if let Some(&i) = ch_lookup[d].as_ref().and_then(|l| l.get(&k)) {
+            if let Some(&i) = lookups.chambers[d].as_ref().and_then(|l| l.get(&k)) {
                 chamber_rim_nodes[d][i] = ni;
                 nodes.push([p[0], p[1], 0.0]);
                 continue 'node;
@@ -824,12 +914,18 @@ fn assemble(
             "a base/chamber circle vertex is missing from the sheet mesh".into(),
         ));
     }
-    let n_sheet_nodes = nodes.len();
-    let mut triangles = sheet.triangles.clone();
-    let mut part = vec![0usize; triangles.len()];
-    // Regions of the sheet triangles from their parameter-plane centroids (a base circle is
-    // a chain of mesh edges, so no triangle straddles it).
-    let mut region: Vec<usize> = sheet
+    Ok(LiftedSheet {
+        nodes,
+        rim_nodes,
+        chamber_rim_nodes,
+    })
+}
+
+/// The region of every sheet triangle from its parameter-plane centroid: 0 flat sheet,
+/// `1 + d` the cap of dome `d` (a base circle is a chain of mesh edges, so no triangle
+/// straddles it).
+fn sheet_regions(sheet: &TriMesh, domes: &[DomeGeo]) -> Vec<usize> {
+    sheet
         .triangles
         .iter()
         .map(|t| {
@@ -842,9 +938,13 @@ fn assemble(
                 })
                 .map_or(0, |d| 1 + d)
         })
-        .collect();
-    // Sheet triangles inside each chamber circle (dome cap + annulus): all three
-    // parameter-plane vertices within r <= Rc (the circle is a chain of mesh edges).
+        .collect()
+}
+
+/// The sheet triangles inside each chamber circle (dome cap + annulus: all three
+/// parameter-plane vertices within `r <= Rc`, the circle a chain of mesh edges), reversed to
+/// face the cavity, per dome with a chamber.
+fn chamber_cavities(sheet: &TriMesh, domes: &[DomeGeo]) -> Vec<(usize, Vec<[usize; 3]>)> {
     let mut cavities = Vec::new();
     for (d, g) in domes.iter().enumerate() {
         let Some(cc) = &g.chamber else { continue };
@@ -861,13 +961,24 @@ fn assemble(
             .collect();
         cavities.push((d, tris));
     }
-    // Chamber parts: boundary nodes are the sheet's chamber-circle nodes.
-    for (d, m) in chambers.iter().enumerate() {
+    cavities
+}
+
+/// Adds each chamber part: its boundary nodes are the sheet's chamber-circle nodes, its
+/// other nodes go onto the chamber cap; its triangles join the dome's cavity.
+fn join_chambers(
+    parts: &Parts<'_>,
+    lookups: &CircleLookups,
+    chamber_rim_nodes: &[Vec<usize>],
+    joined: &mut Joined,
+) -> Result<(), DesignError> {
+    let nd = parts.domes.len();
+    for (d, m) in parts.chambers.iter().enumerate() {
         let (Some(m), Some(circle), Some(ccap), Some(lookup)) = (
             m,
-            &chamber_circles[d],
-            &domes[d].chamber,
-            ch_lookup[d].as_ref(),
+            &parts.chamber_circles[d],
+            &parts.domes[d].chamber,
+            lookups.chambers[d].as_ref(),
         ) else {
             continue;
         };
@@ -884,31 +995,33 @@ fn assemble(
                         "chamber[{d}] boundary node at {p:?} is not a chamber-circle vertex"
                     )));
                 }
-                index.push(nodes.len());
-                nodes.push(chart_point(ccap, circle.centre, p));
+                index.push(joined.nodes.len());
+                joined.nodes.push(chart_point(ccap, circle.centre, p));
             }
         }
-        let first = triangles.len();
+        let first = joined.triangles.len();
         for t in &m.triangles {
-            triangles.push([index[t[0]], index[t[1]], index[t[2]]]);
-            part.push(1 + d);
-            region.push(1 + nd + d);
+            joined
+                .triangles
+                .push([index[t[0]], index[t[1]], index[t[2]]]);
+            joined.part.push(1 + d);
+            joined.region.push(1 + nd + d);
         }
-        if let Some(cav) = cavities.iter_mut().find(|c| c.0 == d) {
-            cav.1.extend_from_slice(&triangles[first..]);
+        if let Some(cav) = joined.cavities.iter_mut().find(|c| c.0 == d) {
+            cav.1.extend_from_slice(&joined.triangles[first..]);
         }
     }
-    if nodes.len() > sizing.max_nodes {
-        return Err(DesignError::Mesh(
-            manta_mesh::MeshError::NodeBudgetExceeded {
-                max_nodes: sizing.max_nodes,
-                needed: nodes.len(),
-                stage: "design assembly",
-            },
-        ));
-    }
-    let mesh = TriMesh::new(nodes, triangles);
-    // Outline nodes: the boundary loop of the sheet part (the only one).
+    Ok(())
+}
+
+/// The outline nodes: the boundary loop of the sheet part (the only one), in the outline's
+/// orientation, starting at the outline's first vertex.
+fn outline_nodes(
+    design: &SheetDesign,
+    mesh: &TriMesh,
+    n_sheet_nodes: usize,
+    sheet: &TriMesh,
+) -> Result<Vec<usize>, DesignError> {
     let sheet_mesh = TriMesh {
         nodes: mesh.nodes[..n_sheet_nodes].to_vec(),
         triangles: sheet.triangles.clone(),
@@ -932,27 +1045,7 @@ fn assemble(
     {
         outline_nodes.rotate_left(pos);
     }
-    let cavities = cavities
-        .into_iter()
-        .map(|(d, triangles)| CavityMesh {
-            dome: d,
-            inlet: design.domes[d].inlet,
-            triangles,
-        })
-        .collect();
-    let quality = mesh.quality();
-    Ok(DesignMesh {
-        min_angle_deg: quality.min_angle_deg,
-        quality,
-        mesh,
-        part,
-        region,
-        cavities,
-        apex_nodes,
-        outline_nodes,
-        rim_nodes,
-        chamber_rim_nodes,
-    })
+    Ok(outline_nodes)
 }
 
 #[cfg(test)]
