@@ -49,8 +49,9 @@ pub(crate) fn full_displacement(
         .collect()
 }
 
-/// Current positions `X + u` of `nodes`, the fixed DOFs at `lambda * prescribed`.
-pub(crate) fn positions(
+/// Current positions `X + u` of `nodes`, the fixed DOFs at `lambda * prescribed` (for callers
+/// that hold a model's nodes and supports apart from the model, e.g. while it is borrowed).
+pub fn positions(
     nodes: &[[f64; 3]],
     fixed: &[bool],
     prescribed: &[f64],

@@ -8,6 +8,7 @@
 pub mod crease;
 pub mod error;
 mod fixed;
+pub use fixed::positions;
 pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;

@@ -181,8 +181,8 @@ impl PulsePlan {
     /// A guess of the run's end time (s), for spacing the animation frames.
     fn end_guess(&self, opts: &DynamicDomeOptions, setup: &PulseSetup) -> f64 {
         if self.quasi {
-            let ramp = opts.quasi_static_periods * setup.period;
-            2.0 * ramp + 5.0 * setup.period
+            // the one slow phase's end
+            self.phases(opts, setup)[0].1
         } else {
             opts.rise_s + opts.max_hold_s + opts.vent_s + opts.ring_periods * setup.period
         }

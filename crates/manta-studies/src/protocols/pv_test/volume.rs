@@ -30,23 +30,7 @@ impl VolumeEval {
 
     /// Volume of cavity 0 at `(u, lambda)` (mm^3).
     pub(super) fn volume(&self, u: &[f64], lambda: f64) -> f64 {
-        let x: Vec<[f64; 3]> = self
-            .nodes
-            .iter()
-            .enumerate()
-            .map(|(n, p)| {
-                let mut q = *p;
-                for (i, qi) in q.iter_mut().enumerate() {
-                    let d = 3 * n + i;
-                    *qi += if self.fixed[d] {
-                        lambda * self.prescribed[d]
-                    } else {
-                        u[d]
-                    };
-                }
-                q
-            })
-            .collect();
+        let x = manta_model::positions(&self.nodes, &self.fixed, &self.prescribed, u, lambda);
         cavity::volume(&x, &self.triangles)
     }
 }
