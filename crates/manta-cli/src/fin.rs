@@ -6,11 +6,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Result};
 use manta_output::ResumableDir;
 use manta_studies::fin::{self, write_fin, FinDesign, FinOptions, FinResult, FinState, FinSummary};
+use manta_studies::protocols::SnapModel;
 use manta_studies::StudyError;
 use serde::{Deserialize, Serialize};
 
 use crate::dome::set;
 use crate::outdir;
+use crate::snap::SnapArgs;
 
 /// Flags of `manta fin`.
 #[derive(clap::Args, Clone, Debug)]
@@ -69,6 +71,8 @@ pub struct FinArgs {
     /// Highest pressure (kPa) if not every dome has inverted before.
     #[arg(long, allow_hyphen_values = true)]
     max_pressure: Option<f64>,
+    #[command(flatten)]
+    snap: SnapArgs,
     /// Write the design as a printable solid (binary STL, mm; one closed shell of thickness
     /// t per part: the sheet with its domes, each chamber) at --mesh-size and exit.
     #[arg(long, value_name = "FILE.stl")]
@@ -135,6 +139,7 @@ impl FinArgs {
         let mut o = FinOptions::default();
         set(&mut o.inflation.step_kpa, self.pressure_step);
         set(&mut o.inflation.max_pressure_kpa, self.max_pressure);
+        o.inflation.snap = self.snap.model();
         o.jobs = self.jobs;
         if let Some(s) = &self.subsets {
             o.subsets = parse_subsets(s)?;
@@ -198,8 +203,9 @@ fn print_table(s: &FinSummary) {
         show(s.f_literal),
         show(s.f_distance)
     );
+    let snaps = crate::snap::describe(s.snap);
     println!(
-        "{} DOFs, {} factorisations, {:.1} s",
+        "{} DOFs, {} factorisations, {:.1} s; {snaps}",
         s.dofs, s.factorizations, s.wall_s
     );
 }
@@ -227,6 +233,9 @@ struct RunKey {
     design: FinDesign,
     step_kpa: f64,
     max_pressure_kpa: f64,
+    /// Absent in directories of earlier builds, which all minimised.
+    #[serde(default)]
+    snap: SnapModel,
 }
 
 const RUN_FILE: &str = "fin_run.json";
@@ -308,6 +317,7 @@ pub(crate) fn study(
             design: design.clone(),
             step_kpa: opts.inflation.step_kpa,
             max_pressure_kpa: opts.inflation.max_pressure_kpa,
+            snap: opts.inflation.snap,
         },
     )?;
     let before = finished(dir.path());

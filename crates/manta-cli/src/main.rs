@@ -22,6 +22,7 @@ mod pulse;
 mod reproduce;
 mod robot;
 mod row;
+mod snap;
 mod solve;
 mod stl;
 mod sweep;

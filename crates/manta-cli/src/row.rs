@@ -12,6 +12,7 @@ use serde::Deserialize;
 use crate::dome::set;
 use crate::outdir;
 use crate::progress::spinner;
+use crate::snap::SnapArgs;
 
 /// Flags of `manta row`.
 #[derive(clap::Args, Clone, Debug)]
@@ -61,6 +62,8 @@ pub struct RowArgs {
     /// regulator: snapping domes jump).
     #[arg(long, value_enum)]
     control: Option<ControlArg>,
+    #[command(flatten)]
+    snap: SnapArgs,
     /// Write the design as a printable solid (binary STL, mm; one closed shell of thickness
     /// t per part: the sheet with its domes, each chamber) at --mesh-size and exit.
     #[arg(long, value_name = "FILE.stl")]
@@ -133,6 +136,7 @@ impl RowArgs {
                 ControlArg::Pressure => RiseControl::Pressure,
             };
         }
+        o.inflation.snap = self.snap.model();
         if let Some(a) = &self.actuate {
             o.actuate = a.clone();
         }
@@ -192,8 +196,11 @@ fn print_table(s: &RowSummary) {
         println!("failed: {f}");
     }
     println!(
-        "{} DOFs, {} factorisations, {:.1} s",
-        s.dofs, s.factorizations, s.wall_s
+        "{} DOFs, {} factorisations, {:.1} s; {}",
+        s.dofs,
+        s.factorizations,
+        s.wall_s,
+        crate::snap::describe(s.snap)
     );
 }
 

@@ -12,6 +12,7 @@ use manta_studies::sweep::{
 
 use crate::dome::set;
 use crate::outdir;
+use crate::snap::SnapArgs;
 
 /// `manta sweep` and its `merge`.
 #[derive(clap::Args)]
@@ -83,6 +84,8 @@ pub struct SweepArgs {
     /// Highest pressure (kPa) if not every dome has inverted before.
     #[arg(long, allow_hyphen_values = true)]
     max_pressure: Option<f64>,
+    #[command(flatten)]
+    snap: SnapArgs,
     /// Which form of F picks the optimum among fully multistable designs.
     #[arg(long, value_enum, default_value_t)]
     optimum_by: OptimumFlag,
@@ -158,6 +161,7 @@ impl SweepArgs {
         spec.all_states = self.all_states;
         set(&mut spec.step_kpa, self.pressure_step);
         set(&mut spec.max_pressure_kpa, self.max_pressure);
+        spec.snap = self.snap.model();
         spec.validate()?;
         Ok(spec)
     }

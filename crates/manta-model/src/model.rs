@@ -637,9 +637,20 @@ impl ShellModel {
 
     /// Lumped (row-sum) mass per DOF (tonne).
     pub fn lumped_mass(&self) -> Vec<f64> {
+        self.lumped_per_dof(self.density)
+    }
+
+    /// Lumped sheet volume per DOF (mm^3): the lumped mass at unit density, a mass-like metric
+    /// where no density is set.
+    pub fn lumped_volume(&self) -> Vec<f64> {
+        self.lumped_per_dof(1.0)
+    }
+
+    /// `scale t A / 3` of every triangle at each of its vertices, per DOF.
+    fn lumped_per_dof(&self, scale: f64) -> Vec<f64> {
         let mut m = vec![0.0; 3 * self.num_nodes()];
         for (e, el) in self.elements.iter().enumerate() {
-            let share = self.density * el.thickness * el.area / 3.0;
+            let share = scale * el.thickness * el.area / 3.0;
             for &v in &self.mesh.triangles[e] {
                 for i in 0..3 {
                     m[3 * v + i] += share;

@@ -10,6 +10,8 @@
 //! * [`stability_certificate`]: inertia and near-zero eigenvalues at an equilibrium;
 //! * [`minimize_energy`]: shifted Newton to a local minimum of the potential (jumps to the
 //!   next stable state);
+//! * [`flow_to_rest`]: the overdamped snap, a gradient flow with error control to the
+//!   stable state it rests in (jumps whose landing does not depend on the minimiser's steps);
 //! * [`follow_stable_path`]: the stable path of a quasi-static test (load steps, leaving
 //!   unstable states, snap-back traces, jumps), with a typed end.
 
@@ -19,6 +21,7 @@ pub mod constraint;
 pub mod critical;
 mod eigen;
 pub mod error;
+pub mod flow;
 pub mod fold;
 mod lbfgs;
 pub mod line_search;
@@ -39,6 +42,7 @@ pub use constraint::{
 };
 pub use critical::{CriticalKind, CriticalPoint, Detection};
 pub use error::{ProblemError, SolveError};
+pub use flow::{flow_to_rest, FlowOptions, FlowReport};
 pub use fold::FoldAnticipation;
 pub use line_search::LineSearchOptions;
 pub use linear::linear_response;

@@ -97,12 +97,27 @@ impl Tangent {
         u: &[f64],
         lambda: f64,
     ) -> Result<(), TangentFailure> {
+        self.assemble_plus_diagonal(problem, u, lambda, &[])
+    }
+
+    /// Assembles the tangent at `(u, λ)`, adds `d` to the value at position `k` for every
+    /// `(k, d)` of `diagonal` (diagonal entries of the sparse part), and factorises it.
+    pub(crate) fn assemble_plus_diagonal<P: Problem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        u: &[f64],
+        lambda: f64,
+        diagonal: &[(usize, f64)],
+    ) -> Result<(), TangentFailure> {
         self.factorized = false;
         self.low_rank.clear();
         self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
         problem
             .tangent(u, lambda, &mut self.matrix.values, &mut self.low_rank)
             .map_err(TangentFailure::Problem)?;
+        for &(k, d) in diagonal {
+            self.matrix.values[k] += d;
+        }
         if let Some(i) = self.matrix.values.iter().position(|v| !v.is_finite()) {
             return Err(TangentFailure::Linear(LinalgError::NotFinite {
                 what: "tangent value",

@@ -26,6 +26,7 @@
 //! found and says where and why it stopped ([`StablePathEnd::Stuck`]).
 
 use crate::error::SolveError;
+use crate::flow::{flow_to_rest, FlowOptions};
 use crate::fold::FoldAnticipation;
 use crate::linear::linear_response;
 use crate::minimize::{minimize_energy, MinimizeOptions};
@@ -73,6 +74,10 @@ pub struct StablePathOptions {
     pub snap_back: Option<SnapBackTracing>,
     /// Energy minimisation of the jumps.
     pub jump: MinimizeOptions,
+    /// Jumps as overdamped snaps: the gradient flow from the start of the jump comes to rest
+    /// first, and the minimisation only polishes the minimum it rests at ([`crate::flow`]).
+    /// `None`: the minimisation alone decides where a jump lands.
+    pub flow: Option<FlowOptions>,
     /// Leave states that a load step finds unstable (see the module docs).
     pub leave_unstable: bool,
 }
@@ -108,6 +113,7 @@ impl StablePathOptions {
                 max_iter: 600,
                 ..MinimizeOptions::default()
             },
+            flow: None,
             leave_unstable: true,
         }
     }
@@ -307,19 +313,55 @@ fn most_unstable_mode<P: Problem + ?Sized>(
     Ok(phi.iter().map(|p| p * largest.signum() / n).collect())
 }
 
-/// Energy minimisation from `start` at the first load of `targets` where it converges.
-/// Returns the state, its load and the iterations spent; the error says why, with the
-/// iterations spent.
+/// The overdamped snap from `u` at `lambda` (where `flow` is given): `u` moves to where the
+/// flow comes to rest, or, where it fails, to its last state (the minimisation goes on from
+/// there). Returns the Newton corrections spent.
+fn flow_first<P: Problem + ?Sized>(
+    problem: &mut P,
+    u: &mut [f64],
+    lambda: f64,
+    flow: Option<&FlowOptions>,
+) -> usize {
+    let Some(flow) = flow else {
+        return 0;
+    };
+    match flow_to_rest(problem, u, lambda, flow) {
+        Ok(report) => {
+            log::debug!(
+                "stable path: overdamped snap at {lambda:.5} came to rest after {} steps \
+                 ({} rejected, {} factorisations), {:.4} travelled",
+                report.steps,
+                report.rejected,
+                report.factorizations,
+                report.travel
+            );
+            report.iterations
+        }
+        Err(e) => {
+            log::debug!("stable path: {e}; the minimisation goes on from its last state");
+            match e {
+                SolveError::NotConverged { iteration, .. } => iteration,
+                _ => 0,
+            }
+        }
+    }
+}
+
+/// Energy minimisation (after the overdamped snap, where `flow` is given) from `start` at the
+/// first load of `targets` where it converges. Returns the state, its load and the iterations
+/// spent; the error says why, with the iterations spent.
 fn minimize_at_first<P: Problem + ?Sized>(
     problem: &mut P,
     start: &[f64],
     targets: &[f64],
     opts: &MinimizeOptions,
+    flow: Option<&FlowOptions>,
 ) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
     let mut iterations = 0;
     let mut last_error = String::from("no target load");
     for &target in targets {
         let mut v = start.to_vec();
+        iterations += flow_first(problem, &mut v, target, flow);
         match minimize_energy(problem, &mut v, target, opts) {
             Ok(report) => return Ok((v, target, iterations + report.iterations)),
             Err(e) => {
@@ -343,10 +385,11 @@ pub(crate) fn leave_unstable_state<P: Problem + ?Sized>(
     eta: f64,
     targets: &[f64],
     opts: &MinimizeOptions,
+    flow: Option<&FlowOptions>,
 ) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
     let phi = most_unstable_mode(problem, u, lambda).map_err(|e| (e, 0))?;
     let start: Vec<f64> = u.iter().zip(&phi).map(|(a, p)| a + eta * p).collect();
-    minimize_at_first(problem, &start, targets, opts)
+    minimize_at_first(problem, &start, targets, opts, flow)
 }
 
 /// The next loads `λ + k step` (`k` in `multiples`), not beyond `end`, without repeats.
@@ -476,6 +519,7 @@ impl Walker<'_> {
             eta,
             &targets,
             &opts.jump,
+            opts.flow.as_ref(),
         ) {
             Ok((u, lambda, iterations)) => {
                 log::debug!(
@@ -590,7 +634,7 @@ impl Walker<'_> {
         let opts = self.opts;
         let last = self.last().clone();
         let targets = targets_from(last.lambda, opts.step, opts.end, &[1.0, 2.0, 4.0]);
-        match minimize_at_first(problem, &last.u, &targets, &opts.jump) {
+        match minimize_at_first(problem, &last.u, &targets, &opts.jump, opts.flow.as_ref()) {
             Ok((u, lambda, iterations)) => {
                 log::debug!(
                     "stable path: jump from {:.5} to {lambda:.5} ({iterations} iterations)",
@@ -785,7 +829,15 @@ mod tests {
         eta: f64,
         targets: &[f64],
     ) -> Result<(Vec<f64>, f64, usize), (String, usize)> {
-        leave_unstable_state(problem, u, 0.0, eta, targets, &MinimizeOptions::default())
+        leave_unstable_state(
+            problem,
+            u,
+            0.0,
+            eta,
+            targets,
+            &MinimizeOptions::default(),
+            None,
+        )
     }
 
     #[test]

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::design::FinDome;
 use super::planform::chord_at;
 use super::study::{FinResult, FinState};
+use crate::protocols::SnapModel;
 use crate::sheet_report::{write_plot_pair as plot, write_states_pvd, StateFrame};
 use crate::StudyError;
 
@@ -43,6 +44,8 @@ pub struct FinSummary<'a> {
     pub factorizations: u64,
     pub mesh_size_mm: f64,
     pub gravity: bool,
+    /// How the snaps under pressure control landed.
+    pub snap: SnapModel,
     pub wall_s: f64,
 }
 
@@ -72,6 +75,7 @@ impl<'a> FinSummary<'a> {
             factorizations: r.factorizations,
             mesh_size_mm: d.mesh_size,
             gravity: d.gravity,
+            snap: r.snap,
             wall_s: r.wall_s,
         }
     }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::design::{FinDesign, FinDome};
 use crate::parallel::{run_jobs, thread_count};
-use crate::protocols::{inflate_and_vent, relax_to_stable, InflationOptions};
+use crate::protocols::{inflate_and_vent, relax_to_stable, InflationOptions, SnapModel};
 use crate::sheet::Sheet;
 use crate::StudyError;
 
@@ -90,6 +90,8 @@ pub struct FinResult {
     pub f_literal: Option<f64>,
     pub f_distance: Option<f64>,
     pub dofs: usize,
+    /// How the snaps under pressure control landed.
+    pub snap: SnapModel,
     pub factorizations: u64,
     pub wall_s: f64,
 }
@@ -312,6 +314,7 @@ pub fn run(
         states,
         f_literal,
         f_distance,
+        snap: opts.inflation.snap,
         factorizations: manta_linalg::phases::snapshot()
             .since(&before)
             .factorizations,

@@ -15,10 +15,10 @@
 use manta_model::{ShellModel, VolumeControl};
 use manta_solvers::{
     follow_stable_path, stability_certificate, trace_path, ConstraintFactory, CustomStep,
-    NewtonOptions, PathControl, PathOptions, StabilityOptions, StablePathEnd, StablePathOptions,
-    StepConstraint, StepDecision, Termination,
+    FlowOptions, NewtonOptions, PathControl, PathOptions, StabilityOptions, StablePathEnd,
+    StablePathOptions, StepConstraint, StepDecision, Termination,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::relax::relax_to_stable;
 use crate::sheet::Sheet;
@@ -34,6 +34,24 @@ pub enum RiseControl {
     /// A pressure regulator: the stable path of pressure control, a snapping dome jumps to
     /// its next stable state at the pressure just past its limit.
     Pressure,
+}
+
+/// How a snap under pressure control (a jump of the stable path) decides where it lands.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SnapModel {
+    /// Energy minimisation from the last stable state: the landing depends on the
+    /// minimiser's steps where several stable states lie below the start of the snap.
+    #[default]
+    Minimize,
+    /// The overdamped snap ([`manta_solvers::flow`]): the gradient flow in the sheet's lumped
+    /// mass (mass-proportional damping dominating inertia) comes to rest, with the local
+    /// error per step below `tolerance_mm` (mass-weighted RMS displacement); the minimisation
+    /// only polishes the minimum it rests at.
+    Overdamped {
+        /// Local error per step (mm).
+        tolerance_mm: f64,
+    },
 }
 
 /// Options of [`inflate_and_vent`].
@@ -54,6 +72,8 @@ pub struct InflationOptions {
     pub hold_fraction: f64,
     /// Vent every plateau (the state after each inversion event) to its stable state.
     pub vent_plateaus: bool,
+    /// How snaps under pressure control land.
+    pub snap: SnapModel,
 }
 
 impl Default for InflationOptions {
@@ -65,6 +85,7 @@ impl Default for InflationOptions {
             max_pressure_kpa: 300.0,
             hold_fraction: 0.1,
             vent_plateaus: false,
+            snap: SnapModel::default(),
         }
     }
 }
@@ -78,6 +99,15 @@ impl InflationOptions {
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(StudyError::invalid(field, v, "a finite value > 0 kPa"));
+            }
+        }
+        if let SnapModel::Overdamped { tolerance_mm } = self.snap {
+            if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
+                return Err(StudyError::invalid(
+                    "snap tolerance",
+                    tolerance_mm,
+                    "a finite value > 0 mm",
+                ));
             }
         }
         if !(self.hold_fraction.is_finite() && (0.0..=1.0).contains(&self.hold_fraction)) {
@@ -167,6 +197,8 @@ pub struct Inflation {
     /// What failed (a vent that did not reach zero pressure): the states it would have given
     /// are missing.
     pub failures: Vec<String>,
+    /// How the snaps under pressure control landed.
+    pub snap: SnapModel,
 }
 
 /// Pairs of the Broyden correction of held factorisations ([`NewtonOptions::secant_memory`]):
@@ -174,8 +206,17 @@ pub struct Inflation {
 /// step is stale on them.
 const SECANT_PAIRS: usize = 8;
 
-fn with_secant(mut opts: StablePathOptions) -> StablePathOptions {
+/// The stable path's settings of the rise and the vent: Broyden-corrected load steps, no
+/// snap-back traces, and jumps as `snap` says.
+fn sheet_path(sheet: &Sheet, end: f64, step: f64, snap: SnapModel) -> StablePathOptions {
+    let mut opts = StablePathOptions {
+        snap_back: None,
+        ..StablePathOptions::new(end, step)
+    };
     opts.newton.secant_memory = SECANT_PAIRS;
+    if let SnapModel::Overdamped { tolerance_mm } = snap {
+        opts.flow = Some(FlowOptions::new(sheet.model.lumped_volume(), tolerance_mm));
+    }
     opts
 }
 
@@ -215,7 +256,7 @@ fn vent(
     cavities: &[usize],
     u: &[f64],
     p: f64,
-    step: f64,
+    opts: &InflationOptions,
     iterations: &mut usize,
 ) -> Result<VentedState, StudyError> {
     let mut path = vec![];
@@ -227,11 +268,8 @@ fn vent(
         // down the as-made branch), which an arc-length trace does not pass within its budget:
         // on a three-dome fin all 9 traces of the vent failed after 30 steps each, 39 % of
         // the run. So the vent jumps at once.
-        let opts = StablePathOptions {
-            snap_back: None,
-            ..with_secant(StablePathOptions::new(0.0, -step))
-        };
-        let res = follow_stable_path(&mut sheet.model, u, p, &opts, &mut |_| {
+        let path_opts = sheet_path(sheet, 0.0, -opts.step_kpa, opts.snap);
+        let res = follow_stable_path(&mut sheet.model, u, p, &path_opts, &mut |_| {
             StepDecision::Continue
         });
         *iterations += res.iterations;
@@ -492,10 +530,7 @@ fn rise(
     // under pressure control from the start the start point is not shown to the observer
     stop.previous
         .get_or_insert_with(|| sheet.frames.inverted(&last.u));
-    let path_opts = StablePathOptions {
-        snap_back: None,
-        ..with_secant(StablePathOptions::new(opts.max_pressure_kpa, opts.step_kpa))
-    };
+    let path_opts = sheet_path(sheet, opts.max_pressure_kpa, opts.step_kpa, opts.snap);
     let res = follow_stable_path(
         &mut sheet.model,
         &last.u,
@@ -593,9 +628,8 @@ pub fn inflate_and_vent(
     let events = events(&rise);
     let top = rise.last().expect("the start point");
     let all_inverted = actuated.iter().all(|&d| top.dome_heights_mm[d] < 0.0);
-    let step = opts.step_kpa;
     let (top_u, top_p) = (top.u.clone(), top.pressure_kpa);
-    let vented = match vent(sheet, &cavities, &top_u, top_p, step, &mut iterations) {
+    let vented = match vent(sheet, &cavities, &top_u, top_p, opts, &mut iterations) {
         Ok(v) => Some(v),
         Err(e) => {
             failures.push(format!("venting from {top_p:.2} kPa failed: {e}"));
@@ -608,7 +642,7 @@ pub fn inflate_and_vent(
         for ev in events.iter().take(events.len().saturating_sub(1)) {
             let p = &rise[ev.point];
             let (u, pressure) = (p.u.clone(), p.pressure_kpa);
-            match vent(sheet, &cavities, &u, pressure, step, &mut iterations) {
+            match vent(sheet, &cavities, &u, pressure, opts, &mut iterations) {
                 Ok(v) => plateaus.push(v),
                 Err(e) => failures.push(format!(
                     "venting the plateau at {pressure:.2} kPa failed: {e}"
@@ -628,5 +662,6 @@ pub fn inflate_and_vent(
         iterations,
         notes,
         failures,
+        snap: opts.snap,
     })
 }

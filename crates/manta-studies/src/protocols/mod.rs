@@ -17,7 +17,7 @@ pub use burst::{
 };
 pub use inflation::{
     first_inversion_events, inflate_and_vent, Inflation, InflationOptions, InversionEvent,
-    PressurePoint, RiseControl, VentedState,
+    PressurePoint, RiseControl, SnapModel, VentedState,
 };
 pub use limit::{first_critical_pressure, FirstCritical};
 pub use medium::{Liquid, Medium, Surroundings, WATER_DENSITY};

@@ -9,7 +9,7 @@ use manta_output::{write_json_pretty, LinePlot, Series, SeriesStyle, Table};
 use serde::Serialize;
 
 use super::study::{RowClass, RowResult, RowState};
-use crate::protocols::inflation::PressurePoint;
+use crate::protocols::inflation::{PressurePoint, SnapModel};
 use crate::sheet_report::{write_plot_pair as plot, write_states_pvd, StateFrame};
 use crate::StudyError;
 
@@ -31,6 +31,8 @@ pub struct RowSummary<'a> {
     pub dofs: usize,
     pub factorizations: u64,
     pub mesh_size_mm: f64,
+    /// How the snaps under pressure control landed.
+    pub snap: SnapModel,
     pub wall_s: f64,
 }
 
@@ -50,6 +52,7 @@ impl<'a> RowSummary<'a> {
             dofs: r.dofs,
             factorizations: r.factorizations,
             mesh_size_mm: r.design.mesh_size,
+            snap: r.inflation.snap,
             wall_s: r.wall_s,
         }
     }

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::grid::{design_at, grid_points, Shard, SweepParam};
 use super::record::{DesignRecord, DesignStatus, RECORD_COLUMNS};
 use crate::fin::{self, FinDesign, FinOptions};
-use crate::protocols::InflationOptions;
+use crate::protocols::{InflationOptions, SnapModel};
 use crate::resumable::{run_grid, GridFiles, GridRecord, GridStore, PointIndex};
 use crate::StudyError;
 
@@ -33,6 +33,10 @@ pub struct SweepSpec {
     /// Nominal pressure step and highest pressure of the actuation (kPa).
     pub step_kpa: f64,
     pub max_pressure_kpa: f64,
+    /// How the snaps under pressure control land (absent in directories of earlier builds,
+    /// which all minimised).
+    #[serde(default)]
+    pub snap: SnapModel,
 }
 
 impl SweepSpec {
@@ -48,6 +52,7 @@ impl SweepSpec {
             all_states: false,
             step_kpa: inflation.step_kpa,
             max_pressure_kpa: inflation.max_pressure_kpa,
+            snap: inflation.snap,
         }
     }
 
@@ -55,6 +60,7 @@ impl SweepSpec {
         InflationOptions {
             step_kpa: self.step_kpa,
             max_pressure_kpa: self.max_pressure_kpa,
+            snap: self.snap,
             ..InflationOptions::default()
         }
     }
