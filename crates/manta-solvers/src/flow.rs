@@ -12,26 +12,30 @@
 //! Only the ratios of `M` matter: a common factor rescales time, not the path.
 //!
 //! Implicit Euler: a step of size `τ` from `u_n` solves `M (z − u_n)/τ + r(z, λ) = 0`, the
-//! stationarity of the proximal potential `Φ(z) = Π(z, λ) + ‖z − u_n‖²_M / (2τ)`, by Newton
+//! stationarity of the proximal potential `Φ(z) = Π(z, λ) + (z − u_n)ᵀ M (z − u_n) / (2τ)`, by Newton
 //! with the matrix `K(z) + M/τ` (chord corrections on one factorisation while they contract
 //! by 4). The step is rejected and `τ` halved where that matrix has a negative pivot (`Φ`
 //! is then not locally convex and Newton could leave the flow), where Newton does not
 //! converge, or where `Φ(z) > Π(u_n)`. The local error estimate is `½ |z − z_pred|_M`, with
-//! the predictor `z_pred = u_n + τ v_n` extrapolating the last velocity (explicit Euler at the
-//! start), so that the difference is `τ² ü` to leading order; a step whose estimate exceeds
+//! the predictor `z_pred = u_n + τ v_n` extrapolating the last velocity (`v_n = −M⁻¹ r(u_n)`
+//! for an implicit Euler step, so the predictor is the explicit Euler step), so that the
+//! difference is `τ² ü` to leading order and half of it the implicit Euler local error
+//! `τ² ü / 2`; a step whose estimate exceeds
 //! the tolerance is rejected, and `τ` is scaled by `0.8 √(tol / err)`, within [0.2, 2]. A
 //! fresh Newton correction longer than twice the one before counts as divergence. After a
 //! rejection the next accepted step does not grow `τ`; where the controller asks for a
 //! scaling within [0.85, 1.6], `τ` stays, and the next step starts its chord corrections on
 //! the held factorisation of `K + M/τ` (refactorised at once where they do not contract).
-//! `|x|_M = √(Σ M_i x_i² / Σ M_i)` over the free DOFs: a displacement RMS, in the problem's
-//! length unit.
+//! `|x|_M = √(Σ M_i x_i² / Σ M_i)` over the free DOFs: a mass-weighted RMS of the
+//! displacement components, in the problem's length unit.
 //!
 //! Rest: where `‖r_free‖ ≤ rest_rtol · force_scale`, the unshifted tangent is factorised, and
-//! the flow has come to rest when it is positive definite and its Newton step is shorter than
-//! the tolerance: the state is then in the basin of that minimum. (Just past a fold the
-//! residual is small as well, but the tangent is nearly singular or indefinite and its Newton
-//! step long.) The caller polishes the minimum ([`crate::minimize_energy`]) and certifies it.
+//! the flow has come to rest when it is positive definite, its Newton step `δ` is shorter than
+//! the tolerance, and that step contracts the residual tenfold (`|r(u − δ)| ≤ 0.1 |r(u)|`, the
+//! quadratic convergence of Newton on a minimum). Near the ghost of a fold the residual is
+//! small and the Newton step can be short as well, but Newton there only halves the residual
+//! (`r ≈ −(a s² + ε)` in the fold's coordinate `s`), so the ghost is not taken for rest. The
+//! caller polishes the minimum ([`crate::minimize_energy`]) and certifies it.
 
 use std::sync::Arc;
 
@@ -119,6 +123,8 @@ struct Flow<'a, P: Problem + ?Sized> {
     /// `M_i` on free DOFs, 0 on fixed ones.
     m: Vec<f64>,
     m_sum: f64,
+    /// `‖r_free‖` of a converged equilibrium, `1e-8 · force_scale` (as [`crate::MinimizeOptions`]).
+    converged_residual: f64,
     diag_pos: Vec<usize>,
     tangent: Tangent,
     /// `τ` of the positive definite `K + M/τ` the tangent holds (of an earlier iterate),
@@ -162,6 +168,7 @@ impl<'a, P: Problem + ?Sized> Flow<'a, P> {
         if let Some(i) = (0..n).find(|&i| !is_fixed(i) && !valid(m[i])) {
             return Err(format!("metric entry {i} is {}, not finite and > 0", m[i]));
         }
+        let problem_scale = problem.force_scale().max(1e-300);
         let pattern = problem.pattern();
         let diag_pos = (0..n)
             .map(|i| pattern.position(i, i).expect("diagonal in the pattern"))
@@ -174,6 +181,7 @@ impl<'a, P: Problem + ?Sized> Flow<'a, P> {
             opts,
             m,
             m_sum,
+            converged_residual: 1e-8 * problem_scale,
             diag_pos,
             tangent,
             held_tau: None,
@@ -281,16 +289,33 @@ impl<'a, P: Problem + ?Sized> Flow<'a, P> {
         Ok(end)
     }
 
-    /// Whether `z` (residual `r`) is in the basin of a minimum within the tolerance.
+    /// Whether `z` (residual `r`) has come to rest: the unshifted tangent is positive definite,
+    /// its Newton step `δ` is shorter than the tolerance, and the residual at `z − δ` is below
+    /// [`REST_CONTRACTION`] of the one at `z` (Newton converging quadratically on a minimum:
+    /// near the ghost of a fold the step is short too, but the residual only halves) or below
+    /// the minimiser's convergence test (where round-off stops the contraction).
     fn at_rest(&mut self, z: &[f64], r: &[f64]) -> bool {
         self.held_tau = None;
         if !self.factorize(z, &[]) {
             return false;
         }
         let mut newton = r.to_vec();
-        self.tangent.solve(&mut newton).is_ok() && self.m_norm(&newton) <= self.opts.tolerance
+        if self.tangent.solve(&mut newton).is_err() || self.m_norm(&newton) > self.opts.tolerance {
+            return false;
+        }
+        let next: Vec<f64> = z.iter().zip(&newton).map(|(a, d)| a - d).collect();
+        let mut r_next = vec![0.0; z.len()];
+        if self.evaluate(&next, &mut r_next).is_err() {
+            return false;
+        }
+        let fixed = self.fixed.as_deref();
+        let after = free_norm(&r_next, fixed);
+        after <= REST_CONTRACTION * free_norm(r, fixed) || after <= self.converged_residual
     }
 }
+
+/// Residual ratio over the Newton step that the rest test asks for.
+const REST_CONTRACTION: f64 = 0.1;
 
 /// The step size `τ` and how it changes (see the module docs).
 struct StepSize {

@@ -315,7 +315,8 @@ fn most_unstable_mode<P: Problem + ?Sized>(
 
 /// The overdamped snap from `u` at `lambda` (where `flow` is given): `u` moves to where the
 /// flow comes to rest, or, where it fails, to its last state (the minimisation goes on from
-/// there). Returns the Newton corrections spent.
+/// there, with a warning). Returns the Newton corrections spent (its accepted and rejected
+/// steps where it failed).
 fn flow_first<P: Problem + ?Sized>(
     problem: &mut P,
     u: &mut [f64],
@@ -338,7 +339,8 @@ fn flow_first<P: Problem + ?Sized>(
             report.iterations
         }
         Err(e) => {
-            log::debug!("stable path: {e}; the minimisation goes on from its last state");
+            // the run's summary says the flow landed the snaps: this one it did not
+            log::warn!("stable path: {e}; the minimisation goes on from its last state");
             match e {
                 SolveError::NotConverged { iteration, .. } => iteration,
                 _ => 0,

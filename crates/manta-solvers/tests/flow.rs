@@ -130,6 +130,32 @@ fn the_ghost_of_a_fold_is_not_rest() {
     assert!(report.factorizations < 200, "{report:?}");
 }
 
+/// The left equilibrium of [`Fold`] at `lambda` (below the fold), by Newton from `x = -1`.
+fn left_equilibrium(lambda: f64) -> f64 {
+    let mut x: f64 = -1.0;
+    for _ in 0..50 {
+        x -= (x.powi(3) - x - lambda) / (3.0 * x * x - 1.0);
+    }
+    x
+}
+
+#[test]
+fn just_past_the_fold_the_flow_crawls_through_its_ghost_and_rests_beyond() {
+    // the equilibrium a little below the fold, loaded a hair past it: on the way to the ghost
+    // the residual falls and the Newton step shortens below the tolerance, and only the
+    // contraction of that step tells the ghost from a minimum
+    let fold = 2.0 / (3.0 * 3.0_f64.sqrt());
+    let mut p = Dense::new(Fold);
+    let mut u = vec![left_equilibrium(fold - 1e-3)];
+    let lambda = fold + 1e-7;
+    let report = flow_to_rest(&mut p, &mut u, lambda, &FlowOptions::new(vec![1.0], 1e-3)).unwrap();
+    let x = u[0];
+    assert!(
+        x > 1.1 && (x.powi(3) - x - lambda).abs() < 1e-2,
+        "rested at {x}, {report:?}"
+    );
+}
+
 #[test]
 fn a_bad_metric_is_named() {
     let mut p = Dense::new(Fold);

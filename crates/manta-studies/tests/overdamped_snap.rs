@@ -89,7 +89,10 @@ fn the_overdamped_snap_converges_in_its_tolerance_and_inverts_what_minimisation_
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
     assert!(moved < 1e-4, "the vented states are {moved} mm apart");
-    // the flow is what moved the sheet: its integration costs iterations of its own
+    // the flow, not the minimiser, decided where the sheet rests: another vented shape, with
+    // the same dome inverted, and iterations of its own
+    let minimised_energy = minimised.vented.as_ref().unwrap().strain_energy_mj;
+    assert!((minimised_energy - x.strain_energy_mj).abs() > 1e-3 * minimised_energy);
     assert!(flowed.iterations > minimised.iterations);
     assert_eq!(flowed.snap, coarse);
 }
