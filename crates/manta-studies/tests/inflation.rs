@@ -3,31 +3,12 @@
 //! control: a 1 x 2 strip of a 5.0 mm and a 6.5 mm paper dome on one inlet (root clamped),
 //! coarse mesh.
 
-use manta_geometry::{DomeSpec, SheetDesign};
-use manta_model::Material;
+mod common;
+
+use common::two_height_strip;
 use manta_studies::protocols::{
     first_inversion_events, inflate_and_vent, InflationOptions, RiseControl,
 };
-use manta_studies::sheet::{Sheet, SheetSetup};
-
-fn strip() -> Sheet {
-    let mut design = SheetDesign::grid(1, 2, 22.0, &[DomeSpec::paper(5.0), DomeSpec::paper(6.5)]);
-    design.domes.iter_mut().for_each(|d| d.inlet = 0);
-    Sheet::build(SheetSetup {
-        design,
-        material: Material::StVenantKirchhoff {
-            youngs: 26.0,
-            poisson: 0.45,
-        },
-        density: 1.22e-9,
-        mesh_size: 2.4,
-        sheet_size_factor: 1.0,
-        clamped_segments: vec![3],
-        gravity: None,
-        liquid_density: 0.0,
-    })
-    .unwrap()
-}
 
 /// Checks the stopped rises of both domes against the whole rise under `control`.
 fn stopped_rises_agree_with_the_whole_rise(control: RiseControl) {
@@ -35,7 +16,7 @@ fn stopped_rises_agree_with_the_whole_rise(control: RiseControl) {
         control,
         ..InflationOptions::default()
     };
-    let mut sheet = strip();
+    let mut sheet = two_height_strip();
     let u0 = vec![0.0; 3 * sheet.model.num_nodes()];
     let whole = inflate_and_vent(&mut sheet, &[0], &u0, &opts)
         .unwrap()
@@ -56,7 +37,7 @@ fn stopped_rises_agree_with_the_whole_rise(control: RiseControl) {
             .iter()
             .position(|e| e.inverted.contains(&dome))
             .expect("every dome inverts in the whole rise");
-        let mut sheet = strip();
+        let mut sheet = two_height_strip();
         let first = first_inversion_events(&mut sheet, &[0], &u0, &[dome], &opts).unwrap();
         assert_eq!(
             first.len(),

@@ -5,31 +5,12 @@
 //! with the same dome inverted, minimisation rests at 32.60 mJ and the flow at 32.49 mJ.) A
 //! bad tolerance is refused by name.
 
-use manta_geometry::{DomeSpec, SheetDesign};
-use manta_model::Material;
+mod common;
+
+use common::two_height_strip;
 use manta_studies::protocols::{
     inflate_and_vent, Inflation, InflationOptions, RiseControl, SnapModel,
 };
-use manta_studies::sheet::{Sheet, SheetSetup};
-
-fn strip() -> Sheet {
-    let mut design = SheetDesign::grid(1, 2, 22.0, &[DomeSpec::paper(5.0), DomeSpec::paper(6.5)]);
-    design.domes.iter_mut().for_each(|d| d.inlet = 0);
-    Sheet::build(SheetSetup {
-        design,
-        material: Material::StVenantKirchhoff {
-            youngs: 26.0,
-            poisson: 0.45,
-        },
-        density: 1.22e-9,
-        mesh_size: 2.4,
-        sheet_size_factor: 1.0,
-        clamped_segments: vec![3],
-        gravity: None,
-        liquid_density: 0.0,
-    })
-    .unwrap()
-}
 
 fn options(snap: SnapModel) -> InflationOptions {
     InflationOptions {
@@ -40,7 +21,7 @@ fn options(snap: SnapModel) -> InflationOptions {
 }
 
 fn inflate(snap: SnapModel) -> Inflation {
-    let mut sheet = strip();
+    let mut sheet = two_height_strip();
     let u0 = vec![0.0; 3 * sheet.model.num_nodes()];
     let run = inflate_and_vent(&mut sheet, &[0], &u0, &options(snap)).unwrap();
     let events: Vec<_> = run
@@ -99,7 +80,7 @@ fn the_overdamped_snap_converges_in_its_tolerance_and_inverts_what_minimisation_
 
 #[test]
 fn a_bad_snap_tolerance_is_named() {
-    let mut sheet = strip();
+    let mut sheet = two_height_strip();
     let u0 = vec![0.0; 3 * sheet.model.num_nodes()];
     for bad in [0.0, -1.0, f64::NAN] {
         let opts = options(SnapModel::Overdamped { tolerance_mm: bad });

@@ -1,6 +1,10 @@
-//! Designs shared by the study tests.
+//! Designs shared by the study tests (each test crate uses some of them).
+#![allow(dead_code)]
 
+use manta_geometry::{DomeSpec, SheetDesign};
+use manta_model::Material;
 use manta_studies::fin::FinDesign;
+use manta_studies::sheet::{Sheet, SheetSetup};
 
 /// A one-dome fin: the default outline at span and root chord 40 mm, one bistable row, mesh
 /// 2.4 (a solve of its all-active state takes about 5 s).
@@ -27,4 +31,25 @@ pub fn two_dome_fin() -> FinDesign {
         mesh_size: 2.6,
         ..FinDesign::default()
     }
+}
+
+/// A 1 x 2 strip of a 5.0 mm and a 6.5 mm paper dome on one inlet, root clamped, mesh 2.4:
+/// the two heights invert one after the other.
+pub fn two_height_strip() -> Sheet {
+    let mut design = SheetDesign::grid(1, 2, 22.0, &[DomeSpec::paper(5.0), DomeSpec::paper(6.5)]);
+    design.domes.iter_mut().for_each(|d| d.inlet = 0);
+    Sheet::build(SheetSetup {
+        design,
+        material: Material::StVenantKirchhoff {
+            youngs: 26.0,
+            poisson: 0.45,
+        },
+        density: 1.22e-9,
+        mesh_size: 2.4,
+        sheet_size_factor: 1.0,
+        clamped_segments: vec![3],
+        gravity: None,
+        liquid_density: 0.0,
+    })
+    .unwrap()
 }
