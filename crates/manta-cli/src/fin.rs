@@ -139,7 +139,7 @@ impl FinArgs {
         let mut o = FinOptions::default();
         set(&mut o.inflation.step_kpa, self.pressure_step);
         set(&mut o.inflation.max_pressure_kpa, self.max_pressure);
-        o.inflation.snap = self.snap.model();
+        o.inflation.snap = self.snap.model()?;
         o.jobs = self.jobs;
         if let Some(s) = &self.subsets {
             o.subsets = parse_subsets(s)?;

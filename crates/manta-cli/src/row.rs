@@ -136,7 +136,7 @@ impl RowArgs {
                 ControlArg::Pressure => RiseControl::Pressure,
             };
         }
-        o.inflation.snap = self.snap.model();
+        o.inflation.snap = self.snap.model()?;
         if let Some(a) = &self.actuate {
             o.actuate = a.clone();
         }

@@ -11,9 +11,10 @@ pub(crate) struct SnapArgs {
     /// rest first; its landing does not depend on the minimiser's steps).
     #[arg(long, value_enum, default_value = "minimize")]
     snap: SnapArg,
-    /// Local error per step of the overdamped snap (mm, mass-weighted RMS displacement).
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_SNAP_TOLERANCE_MM)]
-    snap_tolerance: f64,
+    /// Local error per step of the overdamped snap (mm, a mass-weighted RMS of the
+    /// displacement components; default 0.04).
+    #[arg(long, allow_hyphen_values = true)]
+    snap_tolerance: Option<f64>,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -26,13 +27,18 @@ enum SnapArg {
 const DEFAULT_SNAP_TOLERANCE_MM: f64 = 0.04;
 
 impl SnapArgs {
-    /// The snap model the flags give (checked by the inflation options' validation).
-    pub(crate) fn model(&self) -> SnapModel {
-        match self.snap {
-            SnapArg::Minimize => SnapModel::Minimize,
-            SnapArg::Overdamped => SnapModel::Overdamped {
-                tolerance_mm: self.snap_tolerance,
-            },
+    /// The snap model the flags give (its tolerance is checked by the inflation options'
+    /// validation); a tolerance without `--snap overdamped` is refused, as it would be ignored.
+    pub(crate) fn model(&self) -> anyhow::Result<SnapModel> {
+        match (self.snap, self.snap_tolerance) {
+            (SnapArg::Minimize, None) => Ok(SnapModel::Minimize),
+            (SnapArg::Minimize, Some(t)) => anyhow::bail!(
+                "--snap-tolerance {t}: the tolerance is of the overdamped snap; give \
+                 --snap overdamped with it"
+            ),
+            (SnapArg::Overdamped, t) => Ok(SnapModel::Overdamped {
+                tolerance_mm: t.unwrap_or(DEFAULT_SNAP_TOLERANCE_MM),
+            }),
         }
     }
 }

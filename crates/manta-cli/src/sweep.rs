@@ -161,7 +161,7 @@ impl SweepArgs {
         spec.all_states = self.all_states;
         set(&mut spec.step_kpa, self.pressure_step);
         set(&mut spec.max_pressure_kpa, self.max_pressure);
-        spec.snap = self.snap.model();
+        spec.snap = self.snap.model()?;
         spec.validate()?;
         Ok(spec)
     }

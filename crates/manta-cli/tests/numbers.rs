@@ -41,6 +41,18 @@ fn negative_and_infinite_numbers_get_the_range_error() {
             vec!["tolerance", "-inf"],
         ),
         (vec!["modes", "--height", "-inf"], vec!["height", "-inf"]),
+        (
+            vec!["fin", "--snap", "overdamped", "--snap-tolerance", "-inf"],
+            vec!["snap tolerance", "-inf", "> 0 mm"],
+        ),
+        (
+            vec!["row", "--snap-tolerance", "0.01"],
+            vec!["--snap-tolerance 0.01", "--snap overdamped"],
+        ),
+        (
+            vec!["sweep", "--snap", "overdamped", "--snap-tolerance", "0"],
+            vec!["snap tolerance", "0"],
+        ),
     ] {
         let mut a = args.clone();
         a.extend(["--quiet", "--out", out]);
