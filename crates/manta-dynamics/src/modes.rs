@@ -9,7 +9,7 @@
 //! the largest computed `ω²` it must equal the number of modes returned, which
 //! [`natural_frequencies`] checks (no mode skipped).
 
-use manta_linalg::dense::symmetric_eigen;
+use manta_linalg::dense::{rotate_block, symmetric_eigen};
 use manta_linalg::{solve_low_rank_updated, LdltSolver, LowRankTerm, SymmetricMatrix};
 use manta_solvers::Problem;
 use serde::{Deserialize, Serialize};
@@ -407,23 +407,8 @@ impl Subspace {
                 .total_cmp(&(wv[b] - sigma).abs())
                 .then(a.cmp(&b))
         });
-        let rotate = |vs: &[Vec<f64>]| -> Vec<Vec<f64>> {
-            order
-                .iter()
-                .map(|&c| {
-                    let mut out = vec![0.0; n];
-                    for (r, v) in vs.iter().enumerate() {
-                        let coef = q[r * p + c];
-                        for (o, vi) in out.iter_mut().zip(v) {
-                            *o += coef * vi;
-                        }
-                    }
-                    out
-                })
-                .collect()
-        };
-        self.x = rotate(&self.x);
-        let kx = rotate(&kx);
+        self.x = rotate_block(&self.x, &order, &q, n, p);
+        let kx = rotate_block(&kx, &order, &q, n, p);
         for (j, &c) in order.iter().enumerate() {
             self.theta[j] = wv[c];
             let mut mx = vec![0.0; n];

@@ -1,4 +1,5 @@
-//! Small dense helpers (row-major): cyclic Jacobi eigen-decomposition and LU solve.
+//! Small dense helpers (row-major): cyclic Jacobi eigen-decomposition, the rotation of a
+//! block of vectors by its eigenvectors, and LU solve.
 
 /// Eigen-decomposition `A = V diag(w) V^T` of a symmetric `n x n` row-major matrix by the
 /// cyclic Jacobi method. Returns `(w, v)` with eigenvalues ascending and `v[i*n + k]` the
@@ -120,4 +121,29 @@ pub fn lu_solve(a: &[f64], n: usize, b: &mut [f64], tol: f64) -> Result<(), (usi
         b[k] = s / m[k * n + k];
     }
     Ok(())
+}
+
+/// Vectors `sum_r q[r, c] v_r` for the columns `c` of the `p x p` row-major `q` in `order`.
+pub fn rotate_block(
+    vs: &[Vec<f64>],
+    order: &[usize],
+    q: &[f64],
+    n: usize,
+    p: usize,
+) -> Vec<Vec<f64>> {
+    order
+        .iter()
+        .map(|&c| {
+            let mut out = vec![0.0; n];
+            for (r, v) in vs.iter().enumerate() {
+                let coef = q[r * p + c];
+                if coef != 0.0 {
+                    for (o, vi) in out.iter_mut().zip(v) {
+                        *o += coef * vi;
+                    }
+                }
+            }
+            out
+        })
+        .collect()
 }

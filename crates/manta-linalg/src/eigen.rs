@@ -1,6 +1,6 @@
 //! Eigenvalues nearest zero by block shift-invert iteration with Rayleigh–Ritz.
 
-use crate::dense::symmetric_eigen;
+use crate::dense::{rotate_block, symmetric_eigen};
 use crate::error::LinalgError;
 use crate::ldlt::LdltSolver;
 use crate::matrix::SymmetricMatrix;
@@ -335,23 +335,4 @@ impl<'a> SubspaceBlock<'a> {
             residuals: sel.iter().map(|&j| self.res[j]).collect(),
         }
     }
-}
-
-/// Vectors `sum_r q[r, c] v_r` for the columns `c` of the `p x p` row-major `q` in `order`.
-fn rotate_block(vs: &[Vec<f64>], order: &[usize], q: &[f64], n: usize, p: usize) -> Vec<Vec<f64>> {
-    order
-        .iter()
-        .map(|&c| {
-            let mut out = vec![0.0; n];
-            for (r, v) in vs.iter().enumerate() {
-                let coef = q[r * p + c];
-                if coef != 0.0 {
-                    for (o, vi) in out.iter_mut().zip(v) {
-                        *o += coef * vi;
-                    }
-                }
-            }
-            out
-        })
-        .collect()
 }
