@@ -1,7 +1,7 @@
 //! Deterministic parallel finite-element assembly.
 
+use crate::partition::Part;
 use crate::pattern::SparsityPattern;
-use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
 /// Per-element buffers handed to the assembly kernel.
@@ -24,10 +24,10 @@ pub struct LocalContribution {
     pub want_hessian: bool,
 }
 
-/// Raw pointer wrapper used for the race-free colour-parallel scatter.
+/// Raw pointer wrapper used for the race-free parallel scatter.
 #[derive(Clone, Copy)]
 struct SharedMut(*mut f64);
-// SAFETY: only used to write disjoint entries (elements of one colour share no node).
+// SAFETY: only used to write disjoint entries (parts assembled at the same time share no node).
 unsafe impl Send for SharedMut {}
 unsafe impl Sync for SharedMut {}
 
@@ -38,24 +38,20 @@ impl SharedMut {
     }
 }
 
-/// Colours with fewer elements than this are assembled on the calling thread.
-const PARALLEL_MIN_COLOR: usize = 512;
-
 /// Deterministic parallel finite-element assembler. Built once per mesh; refills values
 /// without re-sorting.
 ///
 /// Assembles `E = sum_e E_e`, `g = sum_e P_e^T g_e` and the upper triangle of
 /// `K = sum_e P_e^T H_e P_e`.
 ///
-/// Determinism: elements are greedily coloured (in element order) so that no two elements
-/// of one colour share a node. Colours are processed in a fixed order, and inside a colour
-/// every global entry receives at most one contribution, so each entry is the sum of its
-/// element contributions in a fixed order (increasing colour) independently of the number
-/// of threads or scheduling; energies are summed sequentially in element order. No per-thread
-/// copies of the global arrays are needed.
+/// Determinism: the elements are split once into node-disjoint parts ([`crate::partition`]):
+/// the two halves of a split are assembled at the same time, then the elements that touch
+/// both. Every global entry is therefore the sum of its element contributions in one fixed
+/// order, independently of the number of threads or scheduling; energies are summed
+/// sequentially in element order. No per-thread copies of the global arrays are needed.
 ///
 /// Memory: for each element with `m` nodes, `m(m+1)/2` `u32` block offsets (12 nodes: 312 bytes)
-/// plus the node list; plus one `u32` colour-ordered element index and one `f64` energy slot.
+/// plus the node list; plus one `u32` element index in the split and one `f64` energy slot.
 pub struct Assembler {
     pattern: Arc<SparsityPattern>,
     element_nodes: Vec<Vec<usize>>,
@@ -63,13 +59,12 @@ pub struct Assembler {
     /// in row-major upper order.
     off_ptr: Vec<usize>,
     offsets: Vec<u32>,
-    /// element indices grouped by colour; colour `c` is `color_elems[color_ptr[c]..color_ptr[c+1]]`
-    color_ptr: Vec<usize>,
-    color_elems: Vec<u32>,
+    /// The node-disjoint nested split the parallel assembly follows.
+    parts: Part,
 }
 
 impl Assembler {
-    /// Builds the pattern, block offsets and the element colouring.
+    /// Builds the pattern, block offsets and the node-disjoint split of the elements.
     ///
     /// `element_nodes[e]` is the global node list of element `e` (any length, nodes distinct).
     ///
@@ -105,67 +100,13 @@ impl Assembler {
             }
         }
 
-        // Greedy colouring: colour of element = smallest colour not used by any of its nodes.
-        let mut node_colors: Vec<Vec<u64>> = vec![Vec::new(); num_nodes];
-        let mut elem_color = vec![0u32; element_nodes.len()];
-        let mut used: Vec<u64> = Vec::new();
-        let mut num_colors = 0usize;
-        for (e, nodes) in element_nodes.iter().enumerate() {
-            used.clear();
-            for &a in nodes {
-                let nc = &node_colors[a];
-                if used.len() < nc.len() {
-                    used.resize(nc.len(), 0);
-                }
-                for (u, w) in used.iter_mut().zip(nc) {
-                    *u |= *w;
-                }
-            }
-            let mut c = 0usize;
-            loop {
-                let w = c / 64;
-                if w >= used.len() || used[w] == u64::MAX {
-                    if w >= used.len() {
-                        break;
-                    }
-                    c = (w + 1) * 64;
-                    continue;
-                }
-                let free = !used[w];
-                c = w * 64 + free.trailing_zeros() as usize;
-                break;
-            }
-            elem_color[e] = c as u32;
-            num_colors = num_colors.max(c + 1);
-            for &a in nodes {
-                let nc = &mut node_colors[a];
-                if nc.len() <= c / 64 {
-                    nc.resize(c / 64 + 1, 0);
-                }
-                nc[c / 64] |= 1u64 << (c % 64);
-            }
-        }
-        drop(node_colors);
-        let mut color_ptr = vec![0usize; num_colors + 1];
-        for &c in &elem_color {
-            color_ptr[c as usize + 1] += 1;
-        }
-        for c in 0..num_colors {
-            color_ptr[c + 1] += color_ptr[c];
-        }
-        let mut fill = color_ptr.clone();
-        let mut color_elems = vec![0u32; element_nodes.len()];
-        for (e, &c) in elem_color.iter().enumerate() {
-            color_elems[fill[c as usize]] = e as u32;
-            fill[c as usize] += 1;
-        }
+        let parts = Part::build(num_nodes, &element_nodes);
         Self {
             pattern: Arc::new(pattern),
             element_nodes,
             off_ptr,
             offsets,
-            color_ptr,
-            color_elems,
+            parts,
         }
     }
 
@@ -184,12 +125,7 @@ impl Assembler {
         &self.element_nodes[e]
     }
 
-    /// Number of colours of the element colouring (parallel phases per assembly).
-    pub fn num_colors(&self) -> usize {
-        self.color_ptr.len() - 1
-    }
-
-    /// Loops over all elements in parallel (rayon, colour by colour) and assembles
+    /// Loops over all elements in parallel (rayon, part by part) and assembles
     /// `E = sum_e E_e` (returned), `gradient = sum_e P_e^T g_e` (zeroed first) and, when
     /// `values` is `Some`, the upper triangle of `K = sum_e P_e^T H_e P_e` into the
     /// pattern's value array (zeroed first; only `H_e` entries that map to `row <= col`
@@ -234,8 +170,7 @@ impl Assembler {
         let first_error: Mutex<Option<(usize, E)>> = Mutex::new(None);
         let col_ptr = pat.col_ptr();
 
-        for c in 0..self.num_colors() {
-            let elems = &self.color_elems[self.color_ptr[c]..self.color_ptr[c + 1]];
+        {
             let body = |local: &mut LocalContribution, &e: &u32| {
                 let e = e as usize;
                 let nodes = &self.element_nodes[e];
@@ -262,10 +197,10 @@ impl Assembler {
                         && local.hessian.len() == if want_hessian { ndof * ndof } else { 0 },
                     "kernel must not resize the local buffers"
                 );
-                // SAFETY: elements of one colour share no node, so the gradient entries,
-                // energy slot and (node-pair block) value entries written here are disjoint
-                // from those written by any concurrently processed element; all indices are
-                // in bounds by construction of the pattern and offsets.
+                // SAFETY: parts assembled at the same time share no node, so the gradient
+                // entries, energy slot and (node-pair block) value entries written here are
+                // disjoint from those written by any concurrently processed element; all
+                // indices are in bounds by construction of the pattern and offsets.
                 unsafe {
                     *energy_ptr.get().add(e) = local.energy;
                     for (p, &a) in nodes.iter().enumerate() {
@@ -298,20 +233,51 @@ impl Assembler {
                     }
                 }
             };
-            // Small colours are not worth a fork-join; the sum order per entry is the same.
-            if elems.len() >= PARALLEL_MIN_COLOR {
-                elems
-                    .par_iter()
-                    .with_min_len(16)
-                    .for_each_init(LocalContribution::default, body);
-            } else {
-                let mut local = LocalContribution::default();
-                elems.iter().for_each(|e| body(&mut local, e));
-            }
+            walk(&self.parts, &body, forks_for(rayon::current_num_threads()));
         }
         if let Some((_, err)) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
             return Err(err);
         }
         Ok(energies.iter().sum())
     }
+}
+
+/// Runs `body` over the elements of `part`: the halves of a split at the same time (they
+/// share no node), then its separator; each leaf in order on one thread. Splits deeper than
+/// `forks` run on the calling thread.
+///
+/// Why scoped threads and not rayon's pool: between assemblies the solver factorises on one
+/// thread, and rayon's idle workers spin meanwhile; on a 2-core machine that slowed the
+/// factorisation by 20-30 %, more than the parallel assembly gained.
+fn walk<B>(part: &Part, body: &B, forks: u32)
+where
+    B: Fn(&mut LocalContribution, &u32) + Sync,
+{
+    match part {
+        Part::Leaf(list) => {
+            let mut local = LocalContribution::default();
+            list.iter().for_each(|e| body(&mut local, e));
+        }
+        Part::Split {
+            left,
+            right,
+            separator,
+        } => {
+            if forks > 0 {
+                std::thread::scope(|scope| {
+                    scope.spawn(|| walk(left, body, forks - 1));
+                    walk(right, body, forks - 1);
+                });
+            } else {
+                walk(left, body, 0);
+                walk(right, body, 0);
+            }
+            walk(separator, body, forks);
+        }
+    }
+}
+
+/// Nesting depth of forks that keeps `threads` threads busy: `ceil(log2 threads)`.
+fn forks_for(threads: usize) -> u32 {
+    threads.max(1).next_power_of_two().trailing_zeros()
 }

@@ -1,7 +1,7 @@
 //! manta-linalg: sparse symmetric linear algebra for the manta nonlinear shell toolkit.
 //!
 //! * [`SparsityPattern`] / [`Assembler`]: node-blocked upper-CSC patterns and deterministic
-//!   colour-parallel finite-element assembly of energy, gradient and Hessian.
+//!   parallel finite-element assembly of energy, gradient and Hessian over node-disjoint parts.
 //! * [`SymmetricMatrix`]: symmetric matrix on a pattern (mat-vec, Dirichlet elimination).
 //! * [`LdltSolver`]: sparse `P A P^T = L D L^T` (faer, AMD once per pattern) with Sylvester
 //!   inertia and relative zero-pivot detection.
@@ -16,6 +16,7 @@ mod error;
 mod ldlt;
 mod lowrank;
 mod matrix;
+mod partition;
 mod pattern;
 pub mod phases;
 

@@ -92,7 +92,6 @@ fn assembly_matches_dense() {
     let asm = Assembler::new(nn, dpn, els.clone());
     assert_eq!(asm.num_elements(), els.len());
     assert_eq!(asm.element_nodes(3), els[3].as_slice());
-    assert!(asm.num_colors() >= 6);
     let n = nn * dpn;
     let pat = asm.pattern().clone();
     let mut g = vec![1.0; n];
@@ -204,6 +203,54 @@ fn assembly_deterministic_across_thread_counts() {
     let c = run(3);
     assert!(a == b, "1 vs 2 threads differ");
     assert!(a == c, "1 vs 3 threads differ");
+
+    // the split assembly (this grid is split: 2262 elements) against a serial sum
+    let els = tri_grid(nx, ny);
+    let kernel = random_kernel(dpn);
+    let (mut g, mut v) = (vec![0.0; n], vec![0.0; nnz]);
+    for (e, nodes) in els.iter().enumerate() {
+        let nd = nodes.len() * dpn;
+        let mut loc = LocalContribution {
+            nodes: nodes.clone(),
+            gradient: vec![0.0; nd],
+            hessian: vec![0.0; nd * nd],
+            want_hessian: true,
+            ..Default::default()
+        };
+        kernel(e, &mut loc).unwrap();
+        for (p, &na) in nodes.iter().enumerate() {
+            for (q, &nb) in nodes.iter().enumerate() {
+                for i in 0..dpn {
+                    g[na * dpn + i] += if q == 0 {
+                        loc.gradient[p * dpn + i]
+                    } else {
+                        0.0
+                    };
+                    for j in 0..dpn {
+                        let (row, col) = (na * dpn + i, nb * dpn + j);
+                        if row <= col {
+                            let k = asm.pattern().position(row, col).unwrap();
+                            v[k] += loc.hessian[(p * dpn + i) * nd + q * dpn + j];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let worst = |bits: &[u64], reference: &[f64]| {
+        bits.iter()
+            .zip(reference)
+            .map(|(&x, y)| (f64::from_bits(x) - y).abs())
+            .fold(0.0_f64, f64::max)
+    };
+    assert!(
+        worst(&a.1, &g) < 1e-12,
+        "gradient differs from the serial sum"
+    );
+    assert!(
+        worst(&a.2, &v) < 1e-12,
+        "tangent differs from the serial sum"
+    );
 }
 
 #[test]
