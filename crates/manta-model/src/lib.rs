@@ -9,6 +9,7 @@ pub mod crease;
 pub mod error;
 mod fixed;
 pub use fixed::positions;
+mod hessian_product;
 pub mod hyperdual;
 pub mod kl_triangle;
 pub mod material;

@@ -692,33 +692,8 @@ impl ShellModel {
         let x = self.positions(u, lambda);
         let states = self.states_at(&x, lambda);
         let mut out = vec![0.0; v.len()];
-        self.assembler.assemble(&mut out, None, |e, local| {
-            // only elements touching a non-zero entry of v contribute (v is often sparse:
-            // the prescribed displacements of a few nodes)
-            if local
-                .nodes
-                .iter()
-                .all(|&n| v[3 * n] == 0.0 && v[3 * n + 1] == 0.0 && v[3 * n + 2] == 0.0)
-            {
-                return Ok(());
-            }
-            let mut tmp = LocalContribution {
-                nodes: local.nodes.clone(),
-                ..Default::default()
-            };
-            let nd = 3 * local.nodes.len();
-            tmp.gradient = vec![0.0; nd];
-            tmp.hessian = vec![0.0; nd * nd];
-            tmp.want_hessian = true;
-            self.kernel(e, &x, lambda, &states, &mut tmp)?;
-            for r in 0..nd {
-                let mut s = 0.0;
-                for c in 0..nd {
-                    s += tmp.hessian[r * nd + c] * v[3 * local.nodes[c / 3] + c % 3];
-                }
-                local.gradient[r] = s;
-            }
-            Ok::<(), ProblemError>(())
+        crate::hessian_product::add_hessian_times(&self.assembler, v, &mut out, |e, local| {
+            self.kernel(e, &x, lambda, &states, local)
         })?;
         // rank-one gas terms
         for (c, cavity) in self.cavities.iter().enumerate() {
@@ -1020,9 +995,19 @@ impl Problem for ShellModel {
         r: &mut [f64],
         q: &mut [f64],
     ) -> Result<Option<f64>, ProblemError> {
+        let energy = self.residual_only(u, lambda, r)?;
+        q.copy_from_slice(&self.load_vector(u, lambda)?);
+        Ok(energy)
+    }
+
+    fn residual_only(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError> {
         let energy = self.evaluate(u, lambda, r, None, &mut Vec::new())?;
         crate::fixed::zero_fixed_residual(r, &self.fixed);
-        q.copy_from_slice(&self.load_vector(u, lambda)?);
         Ok(Some(energy))
     }
 

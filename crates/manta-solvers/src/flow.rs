@@ -204,8 +204,7 @@ impl<'a, P: Problem + ?Sized> Flow<'a, P> {
 
     /// The potential at `z` (residual into `r`).
     fn evaluate(&mut self, z: &[f64], r: &mut [f64]) -> Result<f64, String> {
-        let mut q = vec![0.0; z.len()];
-        match self.problem.residual(z, self.lambda, r, &mut q) {
+        match self.problem.residual_only(z, self.lambda, r) {
             Ok(Some(e)) if e.is_finite() && r.iter().all(|v| v.is_finite()) => Ok(e),
             Ok(Some(_)) => Err("non-finite potential or residual".into()),
             Ok(None) => Err("the problem has no potential (the flow needs one)".into()),

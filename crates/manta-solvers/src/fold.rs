@@ -162,16 +162,14 @@ impl FoldWatch {
         h: f64,
     ) -> Option<f64> {
         let phi = &self.vector;
-        let (mut r, mut q) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+        let mut r = vec![0.0; u.len()];
         let mut sum = 0.0;
         for s in [1.0, -1.0] {
             for t in [1.0, -1.0] {
                 let x: Vec<f64> = (0..u.len())
                     .map(|i| u[i] + s * eps * b[i] + t * h * phi[i])
                     .collect();
-                problem
-                    .residual(&x, lambda + s * eps, &mut r, &mut q)
-                    .ok()?;
+                problem.residual_only(&x, lambda + s * eps, &mut r).ok()?;
                 sum += s * t * dot(phi, &r);
             }
         }

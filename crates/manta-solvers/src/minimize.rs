@@ -259,15 +259,13 @@ pub fn minimize_energy<P: Problem + ?Sized>(
 struct Potential<'a, P: Problem + ?Sized> {
     problem: &'a mut P,
     lambda: f64,
-    /// Scratch load vector.
-    q: Vec<f64>,
 }
 
 impl<P: Problem + ?Sized> Potential<'_, P> {
     /// `Π(x)`, with `r(x)` in `r`; None where the problem has no potential or either is not
     /// finite.
     fn at(&mut self, x: &[f64], r: &mut [f64]) -> Option<f64> {
-        match self.problem.residual(x, self.lambda, r, &mut self.q) {
+        match self.problem.residual_only(x, self.lambda, r) {
             Ok(Some(e)) if e.is_finite() && r.iter().all(|v| v.is_finite()) => Some(e),
             _ => None,
         }
@@ -410,8 +408,7 @@ impl<'a, P: Problem + ?Sized> Minimizer<'a, P> {
         let fixed: Option<Vec<bool>> = problem.fixed_dofs().map(<[bool]>::to_vec);
         let tol = opts.rtol * problem.force_scale().max(1e-300);
         let mut r = vec![0.0; n];
-        let q = vec![0.0; n];
-        let mut potential = Potential { problem, lambda, q };
+        let mut potential = Potential { problem, lambda };
         let Some(energy) = potential.at(u, &mut r) else {
             return Err(failure(
                 0,

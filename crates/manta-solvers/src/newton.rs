@@ -549,23 +549,28 @@ impl<P: Problem + ?Sized> NewtonSolve<'_, '_, P> {
             not_converged(step, iter, lambda, rnorm, linalg_text(&e))
         };
         let tangent = &*self.tangent;
-        let mut held_solve = |v: &mut [f64]| tangent.solve(v);
-        self.a.iter_mut().zip(&self.r).for_each(|(x, y)| *x = -y);
-        self.secant
-            .apply(&mut held_solve, &mut self.a)
-            .map_err(linear_failure)?;
-        let mut dl = 0.0;
         // A constraint on λ alone (load control) fixes δλ = -g / (∂g/∂λ) without `K⁻¹q`,
         // which is then only needed where δλ ≠ 0 (mostly the first correction of a step).
         let cval = &tests.cval;
         let lambda_only = cval
             .as_ref()
             .is_some_and(|cv| cv.d_du.is_empty() && cv.d_dlambda != 0.0 && cv.value == 0.0);
-        if let (false, Some(c), Some(cv)) = (lambda_only, self.constraint.as_deref_mut(), cval) {
+        let bordered = !lambda_only && self.constraint.is_some() && cval.is_some();
+        self.a.iter_mut().zip(&self.r).for_each(|(x, y)| *x = -y);
+        if bordered {
             self.b.copy_from_slice(&self.q);
+            let mut held_solve_pair = |a: &mut [f64], b: &mut [f64]| tangent.solve_pair(a, b);
             self.secant
-                .apply(&mut held_solve, &mut self.b)
+                .apply_pair(&mut held_solve_pair, &mut self.a, &mut self.b)
                 .map_err(linear_failure)?;
+        } else {
+            let mut held_solve = |v: &mut [f64]| tangent.solve(v);
+            self.secant
+                .apply(&mut held_solve, &mut self.a)
+                .map_err(linear_failure)?;
+        }
+        let mut dl = 0.0;
+        if let (true, Some(c), Some(cv)) = (bordered, self.constraint.as_deref_mut(), cval) {
             let (a, b) = (&self.a, &self.b);
             dl = match c.solve_increment(&self.u, lambda, self.u0, self.lambda0, a, b) {
                 Some(d) => d,
@@ -696,8 +701,8 @@ impl<P: Problem + ?Sized> NewtonSolve<'_, '_, P> {
                 .map(|i| ls.payload.r[i] - r[i] + 0.5 * (q[i] + ls.payload.q[i]) * ls.s * dl)
                 .collect();
             let tangent = &*self.tangent;
-            let mut held_solve = |v: &mut [f64]| tangent.solve(v);
-            let updated = self.secant.update(&mut held_solve, &s_taken, &y);
+            let mut held_solve_pair = |a: &mut [f64], b: &mut [f64]| tangent.solve_pair(a, b);
+            let updated = self.secant.update(&mut held_solve_pair, &s_taken, &y);
             if let Err(e) = updated {
                 return Err(self.fail(iter, linalg_text(&e)));
             }

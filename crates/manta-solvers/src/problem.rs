@@ -32,6 +32,19 @@ pub trait Problem {
         r: &mut [f64],
         q: &mut [f64],
     ) -> Result<Option<f64>, ProblemError>;
+    /// Fills `r` alone and returns the potential, for solvers at a fixed load that never read
+    /// `q` (minimisers, flows, difference quotients). The default calls [`Problem::residual`];
+    /// problems whose load vector costs an assembly of its own (prescribed displacements:
+    /// `q = -K ubar`) skip it here.
+    fn residual_only(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError> {
+        let mut q = vec![0.0; r.len()];
+        self.residual(u, lambda, r, &mut q)
+    }
     /// Fills tangent values (upper CSC in pattern order, len nnz) and the low-rank list
     /// (cleared by the caller).
     fn tangent(
@@ -152,6 +165,27 @@ impl Tangent {
                 index: i,
             });
         }
+        Ok(())
+    }
+
+    /// Solves `(K + Σ c g gᵀ) x = a` and `= b` in place, in one pass over the factor where
+    /// there are no low-rank terms (the factor is read once for both).
+    pub(crate) fn solve_pair(&self, a: &mut [f64], b: &mut [f64]) -> Result<(), LinalgError> {
+        if !self.low_rank.is_empty() {
+            self.solve(a)?;
+            return self.solve(b);
+        }
+        let n = a.len();
+        let mut both = [&*a, &*b].concat();
+        self.solver.solve_in_place_multi(&mut both, 2)?;
+        if let Some(i) = both.iter().position(|v| !v.is_finite()) {
+            return Err(LinalgError::NotFinite {
+                what: "solution of the tangent system",
+                index: i % n,
+            });
+        }
+        a.copy_from_slice(&both[..n]);
+        b.copy_from_slice(&both[n..]);
         Ok(())
     }
 

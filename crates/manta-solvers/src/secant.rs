@@ -12,11 +12,14 @@
 //! to `H_kᵀ s`, so the modes the held factorisation gets wrong are corrected one by one while
 //! the others keep their `M⁻¹` response. Stored as `H_k = M⁻¹ + Σ_i p_i z_iᵀ` with
 //! `p_i = (s_i - H_i y_i) / (z_iᵀ y_i)` and `z_i = H_iᵀ s_i = M⁻¹ s_i + Σ_{j<i} z_j (p_j · s_i)`
-//! (`M` symmetric). Applying `H` costs one solve with `M` and `2k` dot products; a new pair two
-//! solves. A pair whose denominator `z·y` is below `1e-12 ‖s‖‖H y‖` (no curvature seen along
+//! (`M` symmetric). Applying `H` costs one solve with `M` and `2k` dot products; a new pair one
+//! solve with two right-hand sides. A pair whose denominator `z·y` is below `1e-12 ‖s‖‖H y‖` (no curvature seen along
 //! `s`) is not stored.
 
 use crate::problem::{dot, norm};
+
+/// Applies `M⁻¹` to two vectors in place, in one pass over the factor.
+pub(crate) type SolvePair<'a, E> = dyn FnMut(&mut [f64], &mut [f64]) -> Result<(), E> + 'a;
 
 /// The rank-one terms `p_i z_iᵀ` added to `M⁻¹`.
 #[derive(Debug, Default)]
@@ -67,35 +70,46 @@ impl BroydenInverse {
         Ok(())
     }
 
-    /// `v ← Hᵀ v = M⁻¹ v + Σ z_i (p_i · v)`.
-    fn apply_transpose<E>(
+    /// `a ← H a`, `b ← H b` with one call of `solve_pair` (applying `M⁻¹` to both in place).
+    pub(crate) fn apply_pair<E>(
         &self,
-        solve: &mut dyn FnMut(&mut [f64]) -> Result<(), E>,
-        v: &mut [f64],
+        solve_pair: &mut SolvePair<'_, E>,
+        a: &mut [f64],
+        b: &mut [f64],
     ) -> Result<(), E> {
-        let coefficients: Vec<f64> = self.p.iter().map(|p| dot(p, v)).collect();
-        solve(v)?;
-        for (z, c) in self.z.iter().zip(coefficients) {
-            v.iter_mut().zip(z).for_each(|(x, zi)| *x += c * zi);
+        let coefficients = |v: &[f64]| -> Vec<f64> { self.z.iter().map(|z| dot(z, v)).collect() };
+        let (ca, cb) = (coefficients(a), coefficients(b));
+        solve_pair(a, b)?;
+        for ((p, ka), kb) in self.p.iter().zip(ca).zip(cb) {
+            a.iter_mut().zip(p).for_each(|(x, pi)| *x += ka * pi);
+            b.iter_mut().zip(p).for_each(|(x, pi)| *x += kb * pi);
         }
         Ok(())
     }
 
     /// Adds the pair `(s, y)`; returns whether it was stored (not full, finite, with curvature
     /// along `s`).
+    /// `solve_pair` applies `M⁻¹` to two vectors in place: `H y` and `z = Hᵀ s =
+    /// M⁻¹ s + Σ z_i (p_i · s)` share one call.
     pub(crate) fn update<E>(
         &mut self,
-        solve: &mut dyn FnMut(&mut [f64]) -> Result<(), E>,
+        solve_pair: &mut SolvePair<'_, E>,
         s: &[f64],
         y: &[f64],
     ) -> Result<bool, E> {
         if self.is_full() {
             return Ok(false);
         }
-        let mut hy = y.to_vec();
-        self.apply(solve, &mut hy)?;
-        let mut z = s.to_vec();
-        self.apply_transpose(solve, &mut z)?;
+        let (mut hy, mut z) = (y.to_vec(), s.to_vec());
+        let along_z: Vec<f64> = self.z.iter().map(|zi| dot(zi, y)).collect();
+        let along_p: Vec<f64> = self.p.iter().map(|pi| dot(pi, s)).collect();
+        solve_pair(&mut hy, &mut z)?;
+        for (pi, c) in self.p.iter().zip(along_z) {
+            hy.iter_mut().zip(pi).for_each(|(x, v)| *x += c * v);
+        }
+        for (zi, c) in self.z.iter().zip(along_p) {
+            z.iter_mut().zip(zi).for_each(|(x, v)| *x += c * v);
+        }
         let denominator = dot(&z, y);
         let floor = 1e-12 * norm(s) * norm(&hy);
         if !(denominator.is_finite() && denominator.abs() > floor) {
@@ -127,6 +141,15 @@ mod tests {
         }
     }
 
+    /// `M = diag(m)` solved in place for two vectors.
+    fn pair(m: &[f64]) -> impl FnMut(&mut [f64], &mut [f64]) -> Result<(), ()> + '_ {
+        move |a: &mut [f64], b: &mut [f64]| {
+            let mut solve = diagonal(m);
+            solve(a)?;
+            solve(b)
+        }
+    }
+
     fn matvec(a: &[[f64; 3]; 3], x: &[f64]) -> Vec<f64> {
         (0..3)
             .map(|i| (0..3).map(|j| a[i][j] * x[j]).sum())
@@ -143,7 +166,7 @@ mod tests {
             ([0.1, -1.0, 0.4], [0.0, -2.0, 3.0]),
         ];
         for (s, y) in &pairs {
-            assert!(h.update(&mut solve, s, y).unwrap());
+            assert!(h.update(&mut pair(&m), s, y).unwrap());
         }
         // the last pair holds exactly; Broyden keeps H y = s for the newest pair only
         let (s, y) = pairs[1];
@@ -155,6 +178,13 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(err < 1e-14, "H y - s = {err:e}");
+        // both vectors of a pair get what each gets alone
+        let (mut a, mut b) = (vec![0.3, -1.0, 2.0], vec![1.5, 0.2, -0.4]);
+        let (mut a1, mut b1) = (a.clone(), b.clone());
+        h.apply_pair(&mut pair(&m), &mut a, &mut b).unwrap();
+        h.apply(&mut solve, &mut a1).unwrap();
+        h.apply(&mut solve, &mut b1).unwrap();
+        assert_eq!((a, b), (a1, b1));
     }
 
     #[test]
@@ -182,7 +212,7 @@ mod tests {
                 x.iter_mut().zip(&s).for_each(|(xi, si)| *xi += si);
                 let r_new = residual(&x);
                 let y: Vec<f64> = r_new.iter().zip(&r).map(|(n, o)| n - o).collect();
-                h.update(solve, &s, &y).unwrap();
+                h.update(&mut pair(&m), &s, &y).unwrap();
                 r = r_new;
                 history.push(norm(&r));
             }
@@ -198,13 +228,12 @@ mod tests {
     #[test]
     fn a_pair_without_curvature_or_beyond_capacity_is_not_stored() {
         let m = [1.0, 1.0];
-        let mut solve = diagonal(&m);
         let mut h = BroydenInverse::new(1);
         // z·y = s·y = 0 with M = I
-        assert!(!h.update(&mut solve, &[1.0, 0.0], &[0.0, 1.0]).unwrap());
+        assert!(!h.update(&mut pair(&m), &[1.0, 0.0], &[0.0, 1.0]).unwrap());
         assert_eq!(h.len(), 0);
-        assert!(h.update(&mut solve, &[1.0, 0.0], &[2.0, 0.0]).unwrap());
-        assert!(!h.update(&mut solve, &[0.0, 1.0], &[0.0, 3.0]).unwrap());
+        assert!(h.update(&mut pair(&m), &[1.0, 0.0], &[2.0, 0.0]).unwrap());
+        assert!(!h.update(&mut pair(&m), &[0.0, 1.0], &[0.0, 3.0]).unwrap());
         assert_eq!(h.len(), 1);
         h.clear();
         assert_eq!(h.len(), 0);

@@ -465,32 +465,8 @@ impl SolidModel {
         let x = self.positions(u, lambda);
         let states = self.states_at(&x, lambda);
         let mut out = vec![0.0; v.len()];
-        self.assembler.assemble(&mut out, None, |e, local| {
-            // only elements touching a non-zero entry of v contribute
-            if local
-                .nodes
-                .iter()
-                .all(|&n| v[3 * n] == 0.0 && v[3 * n + 1] == 0.0 && v[3 * n + 2] == 0.0)
-            {
-                return Ok(());
-            }
-            let nd = 3 * local.nodes.len();
-            let mut tmp = LocalContribution {
-                nodes: local.nodes.clone(),
-                gradient: vec![0.0; nd],
-                hessian: vec![0.0; nd * nd],
-                want_hessian: true,
-                ..Default::default()
-            };
-            self.kernel(e, &x, &states, &mut tmp)?;
-            for r in 0..nd {
-                let mut s = 0.0;
-                for c in 0..nd {
-                    s += tmp.hessian[r * nd + c] * v[3 * local.nodes[c / 3] + c % 3];
-                }
-                local.gradient[r] = s;
-            }
-            Ok::<(), ProblemError>(())
+        crate::hessian_product::add_hessian_times(&self.assembler, v, &mut out, |e, local| {
+            self.kernel(e, &x, &states, local)
         })?;
         for c in 0..self.pressures.len() {
             if let Some(coef) = self.gas_rank_one_coefficient(c, &states[c]) {
@@ -662,9 +638,19 @@ impl Problem for SolidModel {
         r: &mut [f64],
         q: &mut [f64],
     ) -> Result<Option<f64>, ProblemError> {
+        let energy = self.residual_only(u, lambda, r)?;
+        q.copy_from_slice(&self.load_vector(u, lambda)?);
+        Ok(energy)
+    }
+
+    fn residual_only(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError> {
         let energy = self.evaluate(u, lambda, r, None, &mut Vec::new())?;
         crate::fixed::zero_fixed_residual(r, &self.fixed);
-        q.copy_from_slice(&self.load_vector(u, lambda)?);
         Ok(Some(energy))
     }
 

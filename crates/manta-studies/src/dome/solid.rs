@@ -56,6 +56,14 @@ impl Problem for SolidCellModel {
     ) -> Result<Option<f64>, ProblemError> {
         self.model.residual(u, lambda, r, q)
     }
+    fn residual_only(
+        &mut self,
+        u: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+    ) -> Result<Option<f64>, ProblemError> {
+        self.model.residual_only(u, lambda, r)
+    }
     fn tangent(
         &mut self,
         u: &[f64],
