@@ -233,7 +233,7 @@ impl Assembler {
                     }
                 }
             };
-            walk(&self.parts, &body, forks_for(rayon::current_num_threads()));
+            walk(&self.parts, &body, forks_for(assembly_threads()));
         }
         if let Some((_, err)) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
             return Err(err);
@@ -280,4 +280,32 @@ where
 /// Nesting depth of forks that keeps `threads` threads busy: `ceil(log2 threads)`.
 fn forks_for(threads: usize) -> u32 {
     threads.max(1).next_power_of_two().trailing_zeros()
+}
+
+thread_local! {
+    /// This thread's limit on assembly threads, where [`with_assembly_threads`] set one.
+    static ASSEMBLY_THREADS: std::cell::Cell<Option<usize>> = const { std::cell::Cell::new(None) };
+}
+
+/// Runs `f` with the assemblies it makes on this thread limited to `threads` threads (at
+/// least one): for a thread that is one of several running independent jobs, so that the
+/// jobs do not share the cores with each other's assembly helpers. Results do not depend on
+/// it (see [`Assembler`]).
+pub fn with_assembly_threads<R>(threads: usize, f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<usize>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            ASSEMBLY_THREADS.set(self.0);
+        }
+    }
+    let _restore = Restore(ASSEMBLY_THREADS.replace(Some(threads.max(1))));
+    f()
+}
+
+/// Threads an assembly on this thread may use: the limit set by [`with_assembly_threads`],
+/// else the size of the rayon pool the caller is in (`RAYON_NUM_THREADS`, or one per core).
+fn assembly_threads() -> usize {
+    ASSEMBLY_THREADS
+        .get()
+        .unwrap_or_else(rayon::current_num_threads)
 }

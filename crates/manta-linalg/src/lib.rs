@@ -20,7 +20,7 @@ mod partition;
 mod pattern;
 pub mod phases;
 
-pub use assembly::{Assembler, LocalContribution};
+pub use assembly::{with_assembly_threads, Assembler, LocalContribution};
 pub use eigen::{eigenvalues_near_zero, eigenvalues_near_zero_of, EigenEstimate};
 pub use error::{set_diagnostic_dofs_per_node, LinalgError};
 pub use ldlt::{FactorKind, Inertia, LdltSolver, DEFAULT_SINGULAR_TOLERANCE};

@@ -1,6 +1,8 @@
 //! Independent jobs of a study (the activation subsets of a fin, the designs of a sweep) on
 //! several threads. The solvers are sequential (a factorisation of these sheets is faster on
-//! one core than on two), so independent jobs are what fills a second core.
+//! one core than on two), so independent jobs are what fills a second core; each job's
+//! assemblies get the job's share of the cores (one each when there are as many jobs as
+//! cores).
 //!
 //! Each thread builds its own workspace (a sheet with its model and factorisations) once and
 //! takes jobs from a shared counter; results come back to the calling thread as they finish.
@@ -56,23 +58,27 @@ where
         for _ in 0..threads.min(jobs) {
             let send = send.clone();
             let (next, stop, workspace, work) = (&next, &stop, &workspace, &work);
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let share = (cores / threads).max(1);
             scope.spawn(move || {
-                let mut w = match workspace() {
-                    Ok(w) => w,
-                    Err(e) => {
-                        let _ = send.send(Err(e));
-                        return;
+                manta_linalg::with_assembly_threads(share, || {
+                    let mut w = match workspace() {
+                        Ok(w) => w,
+                        Err(e) => {
+                            let _ = send.send(Err(e));
+                            return;
+                        }
+                    };
+                    while !stop.load(Ordering::Relaxed) {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= jobs {
+                            break;
+                        }
+                        if send.send(Ok((k, work(&mut w, k)))).is_err() {
+                            break;
+                        }
                     }
-                };
-                while !stop.load(Ordering::Relaxed) {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= jobs {
-                        break;
-                    }
-                    if send.send(Ok((k, work(&mut w, k)))).is_err() {
-                        break;
-                    }
-                }
+                })
             });
         }
         drop(send);
