@@ -24,6 +24,25 @@ pub struct LocalContribution {
     pub want_hessian: bool,
 }
 
+impl LocalContribution {
+    /// Empties the buffers for an element with `nodes`: zero energy, `nodes.len() *
+    /// dofs_per_node` zero gradient entries, and the square of that in zero Hessian entries
+    /// when `want_hessian` (else none).
+    pub fn prepare(&mut self, nodes: &[usize], dofs_per_node: usize, want_hessian: bool) {
+        let ndof = nodes.len() * dofs_per_node;
+        self.nodes.clear();
+        self.nodes.extend_from_slice(nodes);
+        self.energy = 0.0;
+        self.gradient.clear();
+        self.gradient.resize(ndof, 0.0);
+        self.hessian.clear();
+        if want_hessian {
+            self.hessian.resize(ndof * ndof, 0.0);
+        }
+        self.want_hessian = want_hessian;
+    }
+}
+
 /// Raw pointer wrapper used for the race-free parallel scatter.
 #[derive(Clone, Copy)]
 struct SharedMut(*mut f64);
@@ -175,16 +194,7 @@ impl Assembler {
                 let e = e as usize;
                 let nodes = &self.element_nodes[e];
                 let ndof = nodes.len() * d;
-                local.nodes.clear();
-                local.nodes.extend_from_slice(nodes);
-                local.energy = 0.0;
-                local.gradient.clear();
-                local.gradient.resize(ndof, 0.0);
-                local.hessian.clear();
-                if want_hessian {
-                    local.hessian.resize(ndof * ndof, 0.0);
-                }
-                local.want_hessian = want_hessian;
+                local.prepare(nodes, d, want_hessian);
                 if let Err(err) = kernel(e, local) {
                     let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
                     if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
@@ -243,12 +253,8 @@ impl Assembler {
 }
 
 /// Runs `body` over the elements of `part`: the halves of a split at the same time (they
-/// share no node), then its separator; each leaf in order on one thread. Splits deeper than
-/// `forks` run on the calling thread.
-///
-/// Why scoped threads and not rayon's pool: between assemblies the solver factorises on one
-/// thread, and rayon's idle workers spin meanwhile; on a 2-core machine that slowed the
-/// factorisation by 20-30 %, more than the parallel assembly gained.
+/// share no node, `rayon::join`), then its separator; each leaf in order on one thread.
+/// Splits deeper than `forks` run on the calling thread.
 fn walk<B>(part: &Part, body: &B, forks: u32)
 where
     B: Fn(&mut LocalContribution, &u32) + Sync,
@@ -264,10 +270,10 @@ where
             separator,
         } => {
             if forks > 0 {
-                std::thread::scope(|scope| {
-                    scope.spawn(|| walk(left, body, forks - 1));
-                    walk(right, body, forks - 1);
-                });
+                rayon::join(
+                    || walk(left, body, forks - 1),
+                    || walk(right, body, forks - 1),
+                );
             } else {
                 walk(left, body, 0);
                 walk(right, body, 0);

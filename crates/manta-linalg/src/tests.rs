@@ -204,7 +204,10 @@ fn assembly_deterministic_across_thread_counts() {
     assert!(a == b, "1 vs 2 threads differ");
     assert!(a == c, "1 vs 3 threads differ");
     let limited = crate::with_assembly_threads(1, || run(3));
-    assert!(a == limited, "a thread limited to one assembly thread differs");
+    assert!(
+        a == limited,
+        "a thread limited to one assembly thread differs"
+    );
 
     // the split assembly (this grid is split: 2262 elements) against a serial sum
     let els = tri_grid(nx, ny);

@@ -37,14 +37,7 @@ where
             continue;
         }
         let nd = 3 * nodes.len();
-        local.nodes.clear();
-        local.nodes.extend_from_slice(nodes);
-        local.energy = 0.0;
-        local.gradient.clear();
-        local.gradient.resize(nd, 0.0);
-        local.hessian.clear();
-        local.hessian.resize(nd * nd, 0.0);
-        local.want_hessian = true;
+        local.prepare(nodes, 3, true);
         kernel(e, &mut local)?;
         for (row, &a) in (0..nd).zip(nodes.iter().flat_map(|a| [a, a, a])) {
             let h = &local.hessian[row * nd..(row + 1) * nd];

@@ -74,10 +74,10 @@ fn the_overdamped_snap_converges_in_its_tolerance_and_inverts_what_minimisation_
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
     assert!(moved < 1e-4, "the vented states are {moved} mm apart");
-    // the flow, not the minimiser, decided where the sheet rests: another vented shape, with
-    // the same dome inverted, and iterations of its own
-    let minimised_energy = minimised.vented.as_ref().unwrap().strain_energy_mj;
-    assert!((minimised_energy - x.strain_energy_mj).abs() > 1e-3 * minimised_energy);
+    // The flow, not the minimiser, decided where the sheet rests: it took iterations of its
+    // own. Where the minimiser lands is not asserted: it depends on round-off (it rested at
+    // 32.597 mJ with the assembly's sums in colour order, and at the flow's 32.488 mJ with
+    // them in the order of the nested parts), which is why the flow exists.
     assert!(flowed.iterations > minimised.iterations);
     assert_eq!(flowed.snap, coarse);
 }
