@@ -147,7 +147,9 @@ fn leaf(mut list: Vec<u32>) -> Part {
 /// holds both; each further connected component continues the numbering.
 fn by_level(mut list: Vec<u32>, element_nodes: &[Vec<usize>], level: &mut [u32]) -> Vec<u32> {
     let incidence = Incidence::new(&list, element_nodes);
-    let start = element_nodes[list[0] as usize][0];
+    let Some(&start) = incidence.nodes.first() else {
+        return list; // elements without nodes: nothing to order by
+    };
     let far = incidence.sweep(element_nodes, start, level);
     incidence.sweep(element_nodes, far, level);
     let key = |e: u32| element_nodes[e as usize].iter().map(|&a| level[a]).min();
@@ -298,6 +300,18 @@ mod tests {
         let star: Vec<Vec<usize>> = (1..3000).map(|k| vec![0, k, k + 1]).collect();
         let part = Part::build(3001, &star);
         assert!(matches!(part, Part::Leaf(ref l) if l.len() == star.len()));
+    }
+
+    #[test]
+    fn elements_without_nodes_are_kept() {
+        let mut els = grid(40, 30);
+        els.insert(0, Vec::new());
+        els.extend((0..300).map(|_| Vec::new()));
+        let mut all = Part::build(40 * 30, &els).elements();
+        all.sort_unstable();
+        assert_eq!(all, (0..els.len() as u32).collect::<Vec<_>>());
+        let empty: Vec<Vec<usize>> = (0..600).map(|_| Vec::new()).collect();
+        assert_eq!(Part::build(0, &empty).elements().len(), 600);
     }
 
     #[test]
