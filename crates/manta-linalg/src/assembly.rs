@@ -189,62 +189,60 @@ impl Assembler {
         let first_error: Mutex<Option<(usize, E)>> = Mutex::new(None);
         let col_ptr = pat.col_ptr();
 
-        {
-            let body = |local: &mut LocalContribution, &e: &u32| {
-                let e = e as usize;
-                let nodes = &self.element_nodes[e];
-                let ndof = nodes.len() * d;
-                local.prepare(nodes, d, want_hessian);
-                if let Err(err) = kernel(e, local) {
-                    let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
-                    if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
-                        *guard = Some((e, err));
-                    }
-                    return;
+        let body = |local: &mut LocalContribution, &e: &u32| {
+            let e = e as usize;
+            let nodes = &self.element_nodes[e];
+            let ndof = nodes.len() * d;
+            local.prepare(nodes, d, want_hessian);
+            if let Err(err) = kernel(e, local) {
+                let mut guard = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                if guard.as_ref().is_none_or(|(e0, _)| e < *e0) {
+                    *guard = Some((e, err));
                 }
-                assert!(
-                    local.gradient.len() == ndof
-                        && local.hessian.len() == if want_hessian { ndof * ndof } else { 0 },
-                    "kernel must not resize the local buffers"
-                );
-                // SAFETY: parts assembled at the same time share no node, so the gradient
-                // entries, energy slot and (node-pair block) value entries written here are
-                // disjoint from those written by any concurrently processed element; all
-                // indices are in bounds by construction of the pattern and offsets.
-                unsafe {
-                    *energy_ptr.get().add(e) = local.energy;
-                    for (p, &a) in nodes.iter().enumerate() {
-                        for i in 0..d {
-                            *grad_ptr.get().add(a * d + i) += local.gradient[p * d + i];
-                        }
+                return;
+            }
+            assert!(
+                local.gradient.len() == ndof
+                    && local.hessian.len() == if want_hessian { ndof * ndof } else { 0 },
+                "kernel must not resize the local buffers"
+            );
+            // SAFETY: parts assembled at the same time share no node, so the gradient
+            // entries, energy slot and (node-pair block) value entries written here are
+            // disjoint from those written by any concurrently processed element; all
+            // indices are in bounds by construction of the pattern and offsets.
+            unsafe {
+                *energy_ptr.get().add(e) = local.energy;
+                for (p, &a) in nodes.iter().enumerate() {
+                    for i in 0..d {
+                        *grad_ptr.get().add(a * d + i) += local.gradient[p * d + i];
                     }
-                    if want_hessian {
-                        let offs = &self.offsets[self.off_ptr[e]..self.off_ptr[e + 1]];
-                        let h = &local.hessian;
-                        let mut t = 0usize;
-                        for p in 0..nodes.len() {
-                            for q in p..nodes.len() {
-                                let k = offs[t] as usize;
-                                t += 1;
-                                let (a, b) = (nodes[p], nodes[q]);
-                                // global block (row node, col node) with row node <= col node,
-                                // and the matching local node indices (lr, lc).
-                                let (cn, lr, lc) = if a <= b { (b, p, q) } else { (a, q, p) };
-                                for j in 0..d {
-                                    let base = col_ptr[cn * d + j] + k * d;
-                                    let imax = if p == q { j + 1 } else { d };
-                                    for i in 0..imax {
-                                        *vals_ptr.get().add(base + i) +=
-                                            h[(lr * d + i) * ndof + lc * d + j];
-                                    }
+                }
+                if want_hessian {
+                    let offs = &self.offsets[self.off_ptr[e]..self.off_ptr[e + 1]];
+                    let h = &local.hessian;
+                    let mut t = 0usize;
+                    for p in 0..nodes.len() {
+                        for q in p..nodes.len() {
+                            let k = offs[t] as usize;
+                            t += 1;
+                            let (a, b) = (nodes[p], nodes[q]);
+                            // global block (row node, col node) with row node <= col node,
+                            // and the matching local node indices (lr, lc).
+                            let (cn, lr, lc) = if a <= b { (b, p, q) } else { (a, q, p) };
+                            for j in 0..d {
+                                let base = col_ptr[cn * d + j] + k * d;
+                                let imax = if p == q { j + 1 } else { d };
+                                for i in 0..imax {
+                                    *vals_ptr.get().add(base + i) +=
+                                        h[(lr * d + i) * ndof + lc * d + j];
                                 }
                             }
                         }
                     }
                 }
-            };
-            walk(&self.parts, &body, forks_for(assembly_threads()));
-        }
+            }
+        };
+        walk(&self.parts, &body, forks_for(assembly_threads()));
         if let Some((_, err)) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
             return Err(err);
         }

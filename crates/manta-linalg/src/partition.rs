@@ -235,19 +235,7 @@ impl Incidence {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Triangles of an `nx x ny` node grid.
-    fn grid(nx: usize, ny: usize) -> Vec<Vec<usize>> {
-        let mut els = Vec::new();
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let a = j * nx + i;
-                els.push(vec![a, a + 1, a + nx + 1]);
-                els.push(vec![a, a + nx + 1, a + nx]);
-            }
-        }
-        els
-    }
+    use crate::tests::tri_grid as grid;
 
     fn nodes(part: &Part, els: &[Vec<usize>]) -> std::collections::HashSet<usize> {
         part.elements()

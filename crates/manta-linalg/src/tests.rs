@@ -16,7 +16,7 @@ fn rnd(seed: u64) -> f64 {
 }
 
 /// Triangle mesh of an `nx x ny` node grid.
-fn tri_grid(nx: usize, ny: usize) -> Vec<Vec<usize>> {
+pub(crate) fn tri_grid(nx: usize, ny: usize) -> Vec<Vec<usize>> {
     let mut els = Vec::new();
     for j in 0..ny - 1 {
         for i in 0..nx - 1 {

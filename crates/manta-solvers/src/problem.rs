@@ -89,6 +89,17 @@ pub(crate) struct Tangent {
     factorized: bool,
 }
 
+/// An error naming the first non-finite entry of a solution of the tangent system.
+fn finite_solution(x: &[f64]) -> Result<(), LinalgError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(LinalgError::NotFinite {
+            what: "solution of the tangent system",
+            index,
+        }),
+        None => Ok(()),
+    }
+}
+
 impl Tangent {
     pub(crate) fn new(pattern: Arc<SparsityPattern>) -> Result<Self, LinalgError> {
         let mut solver = LdltSolver::new(&pattern)?;
@@ -159,13 +170,7 @@ impl Tangent {
         } else {
             solve_low_rank_updated(&self.solver, &self.low_rank, rhs)?;
         }
-        if let Some(i) = rhs.iter().position(|v| !v.is_finite()) {
-            return Err(LinalgError::NotFinite {
-                what: "solution of the tangent system",
-                index: i,
-            });
-        }
-        Ok(())
+        finite_solution(rhs)
     }
 
     /// Solves `(K + Σ c g gᵀ) x = a` and `= b` in place, in one pass over the factor where
@@ -178,15 +183,10 @@ impl Tangent {
         let n = a.len();
         let mut both = [&*a, &*b].concat();
         self.solver.solve_in_place_multi(&mut both, 2)?;
-        if let Some(i) = both.iter().position(|v| !v.is_finite()) {
-            return Err(LinalgError::NotFinite {
-                what: "solution of the tangent system",
-                index: i % n,
-            });
-        }
         a.copy_from_slice(&both[..n]);
         b.copy_from_slice(&both[n..]);
-        Ok(())
+        finite_solution(a)?;
+        finite_solution(b)
     }
 
     /// Inertia of the full tangent `K + Σ c g gᵀ` (Sylvester's law via the LDLᵀ pivots and

@@ -12,9 +12,9 @@
 //! to `H_kᵀ s`, so the modes the held factorisation gets wrong are corrected one by one while
 //! the others keep their `M⁻¹` response. Stored as `H_k = M⁻¹ + Σ_i p_i z_iᵀ` with
 //! `p_i = (s_i - H_i y_i) / (z_iᵀ y_i)` and `z_i = H_iᵀ s_i = M⁻¹ s_i + Σ_{j<i} z_j (p_j · s_i)`
-//! (`M` symmetric). Applying `H` costs one solve with `M` and `2k` dot products; a new pair one
-//! solve with two right-hand sides. A pair whose denominator `z·y` is below `1e-12 ‖s‖‖H y‖` (no curvature seen along
-//! `s`) is not stored.
+//! (`M` symmetric). Applying `H` costs one solve with `M` and `2k` dot products; a new pair
+//! one solve with two right-hand sides. A pair whose denominator `z·y` is below
+//! `1e-12 ‖s‖‖H y‖` (no curvature seen along `s`) is not stored.
 
 use crate::problem::{dot, norm};
 
@@ -62,11 +62,9 @@ impl BroydenInverse {
         solve: &mut dyn FnMut(&mut [f64]) -> Result<(), E>,
         v: &mut [f64],
     ) -> Result<(), E> {
-        let coefficients: Vec<f64> = self.z.iter().map(|z| dot(z, v)).collect();
+        let coefficients = dots(&self.z, v);
         solve(v)?;
-        for (p, c) in self.p.iter().zip(coefficients) {
-            v.iter_mut().zip(p).for_each(|(x, pi)| *x += c * pi);
-        }
+        add_combination(v, &self.p, &coefficients);
         Ok(())
     }
 
@@ -77,19 +75,15 @@ impl BroydenInverse {
         a: &mut [f64],
         b: &mut [f64],
     ) -> Result<(), E> {
-        let coefficients = |v: &[f64]| -> Vec<f64> { self.z.iter().map(|z| dot(z, v)).collect() };
-        let (ca, cb) = (coefficients(a), coefficients(b));
+        let (ca, cb) = (dots(&self.z, a), dots(&self.z, b));
         solve_pair(a, b)?;
-        for ((p, ka), kb) in self.p.iter().zip(ca).zip(cb) {
-            a.iter_mut().zip(p).for_each(|(x, pi)| *x += ka * pi);
-            b.iter_mut().zip(p).for_each(|(x, pi)| *x += kb * pi);
-        }
+        add_combination(a, &self.p, &ca);
+        add_combination(b, &self.p, &cb);
         Ok(())
     }
 
     /// Adds the pair `(s, y)`; returns whether it was stored (not full, finite, with curvature
-    /// along `s`).
-    /// `solve_pair` applies `M⁻¹` to two vectors in place: `H y` and `z = Hᵀ s =
+    /// along `s`). `solve_pair` applies `M⁻¹` to two vectors in place: `H y` and `z = Hᵀ s =
     /// M⁻¹ s + Σ z_i (p_i · s)` share one call.
     pub(crate) fn update<E>(
         &mut self,
@@ -101,15 +95,10 @@ impl BroydenInverse {
             return Ok(false);
         }
         let (mut hy, mut z) = (y.to_vec(), s.to_vec());
-        let along_z: Vec<f64> = self.z.iter().map(|zi| dot(zi, y)).collect();
-        let along_p: Vec<f64> = self.p.iter().map(|pi| dot(pi, s)).collect();
+        let (along_z, along_p) = (dots(&self.z, y), dots(&self.p, s));
         solve_pair(&mut hy, &mut z)?;
-        for (pi, c) in self.p.iter().zip(along_z) {
-            hy.iter_mut().zip(pi).for_each(|(x, v)| *x += c * v);
-        }
-        for (zi, c) in self.z.iter().zip(along_p) {
-            z.iter_mut().zip(zi).for_each(|(x, v)| *x += c * v);
-        }
+        add_combination(&mut hy, &self.p, &along_z);
+        add_combination(&mut z, &self.z, &along_p);
         let denominator = dot(&z, y);
         let floor = 1e-12 * norm(s) * norm(&hy);
         if !(denominator.is_finite() && denominator.abs() > floor) {
@@ -126,6 +115,18 @@ impl BroydenInverse {
         self.p.push(p);
         self.z.push(z);
         Ok(true)
+    }
+}
+
+/// `w_i · v` for every `w_i` of `vectors`.
+fn dots(vectors: &[Vec<f64>], v: &[f64]) -> Vec<f64> {
+    vectors.iter().map(|w| dot(w, v)).collect()
+}
+
+/// `v += Σ c_i w_i`.
+fn add_combination(v: &mut [f64], vectors: &[Vec<f64>], coefficients: &[f64]) {
+    for (w, &c) in vectors.iter().zip(coefficients) {
+        v.iter_mut().zip(w).for_each(|(x, wi)| *x += c * wi);
     }
 }
 

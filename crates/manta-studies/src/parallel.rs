@@ -55,11 +55,11 @@ where
     let stop = AtomicBool::new(false);
     let outcome = std::thread::scope(|scope| -> Result<(), E> {
         let (send, receive) = mpsc::channel::<Result<(usize, R), E>>();
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let share = (cores / threads).max(1);
         for _ in 0..threads.min(jobs) {
             let send = send.clone();
             let (next, stop, workspace, work) = (&next, &stop, &workspace, &work);
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let share = (cores / threads).max(1);
             scope.spawn(move || {
                 manta_linalg::with_assembly_threads(share, || {
                     let mut w = match workspace() {
